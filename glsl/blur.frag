@@ -1,0 +1,65 @@
+#version 460
+// Subsurface blur: a growable Poisson-disc filter (Sander et al. 2004). The radius per
+// texel is kernel_size_map x max radius (mm), converted to texels through the UV stretch.
+// Dilation at seams works through alpha (1.0 = outside the mesh).
+// No discard: culled texels are skipped by the early depth test alone.
+layout(early_fragment_tests) in;
+#include "common.glsl"
+
+// 0: plain blur. 1: the slides' rule: if any sample has alpha 1.0, copy the sample with
+// the lowest alpha. 2: coverage-weighted: outside samples get no weight, and outside texels
+// with covered samples take their coverage-normalised mean.
+layout(constant_id = 0) const int DILATE_MODE = 1;
+
+layout(set = 0, binding = 0) uniform sampler2D src;
+layout(set = 0, binding = 1) uniform sampler2D kernel_size_map;
+layout(set = 0, binding = 2) uniform sampler2D stretch_map;
+layout(std140, set = 0, binding = 3) uniform Taps {
+    vec4 taps[MAX_TAPS];  // xy: offset in the unit disc, z: weight
+};
+layout(push_constant) uniform Push {
+    vec2 inv_size;        // 1 / light-map size
+    float radius_mm;      // radius at kernel size 1.0, for this pass
+    float mm_per_unit;    // scene scale
+    int tap_count;
+    float max_radius_texels;
+} pc;
+layout(location = 0) out vec4 out_color;
+
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    vec2 uv = gl_FragCoord.xy * pc.inv_size;
+    vec4 c = texelFetch(src, p, 0);
+    float stretch = texelFetch(stretch_map, p, 0).r;
+    float k = textureLod(kernel_size_map, uv, 0.0).r;
+    // Guard: uncovered texels have no stretch; degenerate UVs have a huge one.
+    float r = stretch > 1e-30 ? k * pc.radius_mm / (stretch * pc.mm_per_unit) : 0.0;
+    r = clamp(r, 0.0, pc.max_radius_texels);
+
+    vec3 sum = vec3(0.0);
+    float wsum = 0.0;
+    float cov = 0.0;
+    bool outside = false;
+    vec4 lowest = vec4(0.0, 0.0, 0.0, 2.0);
+    for (int i = 0; i < pc.tap_count; ++i) {
+        vec4 t = taps[i];
+        vec4 s = textureLod(src, uv + t.xy * (r * pc.inv_size), 0.0);
+        sum += s.rgb * t.z;
+        wsum += t.z;
+        cov += (1.0 - s.a) * t.z;
+        outside = outside || s.a >= 1.0;
+        if (s.a < lowest.a) lowest = s;
+    }
+    if (DILATE_MODE == 1) {
+        out_color = outside ? lowest : vec4(sum / max(wsum, 1e-30), c.a);
+    } else if (DILATE_MODE == 2) {
+        if (cov > 1e-4 * wsum) {
+            vec3 rgb = sum / cov;
+            out_color = c.a < 1.0 ? vec4(rgb * (1.0 - c.a), c.a) : vec4(rgb, 0.0);
+        } else {
+            out_color = c;
+        }
+    } else {
+        out_color = vec4(sum / max(wsum, 1e-30), c.a);
+    }
+}

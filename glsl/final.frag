@@ -1,0 +1,104 @@
+#version 460
+// Final pass: albedo x blurred light, bump-mapped specular with a per-pixel exponent
+// (dimmed by the blurred light's luminance for the shadowing light), rim light when
+// backlit; exposure, filmic tone map, sRGB encode.
+#include "common.glsl"
+
+layout(constant_id = 0) const bool SPECULAR = true;
+layout(constant_id = 1) const bool RIM = true;
+// 1: write only the specular term (for --dump).
+layout(constant_id = 2) const int OUTPUT_MODE = 0;
+
+layout(set = 0, binding = 1) uniform sampler2D light_map;
+layout(set = 0, binding = 2) uniform sampler2D albedo_map;
+layout(set = 0, binding = 3) uniform sampler2D normal_map;
+layout(set = 0, binding = 4) uniform sampler2D specular_map;
+layout(set = 0, binding = 5) uniform sampler2D exponent_map;
+
+layout(location = 0) in vec3 v_pos;
+layout(location = 1) in vec3 v_normal;
+layout(location = 2) in vec2 v_uv;
+layout(location = 3) in vec4 v_tangent;
+layout(location = 0) out vec4 out_color;
+
+vec3 aces_filmic(vec3 x) {
+    // Narkowicz 2015 fit of the ACES curve.
+    return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
+}
+
+vec3 srgb_encode(vec3 c) {
+    return mix(c * 12.92, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));
+}
+
+float fresnel_schlick(float f0, float cos_t) {
+    float m = clamp(1.0 - cos_t, 0.0, 1.0);
+    float m2 = m * m;
+    return f0 + (1.0 - f0) * m2 * m2 * m;
+}
+
+void main() {
+    vec2 uv = vec2(v_uv.x, 1.0 - v_uv.y);  // images are stored top row first
+    vec3 Ng = safe_normalize(v_normal, vec3(0.0, 0.0, 1.0));
+    vec3 V = safe_normalize(frame.camera_pos.xyz - v_pos, Ng);
+
+    // Blurred irradiance, un-premultiplied by coverage (alpha 1 = outside the mesh), so
+    // bilinear taps that straddle a UV seam do not darken it.
+    vec4 lm = texture(light_map, uv);
+    vec3 E = lm.rgb / max(1.0 - lm.a, 1e-3);
+    vec3 albedo = texture(albedo_map, uv).rgb;
+    vec3 color = albedo * E;
+    vec3 spec_only = vec3(0.0);
+
+    if (SPECULAR || RIM) {
+        // Tangent frame: T = dP/du, B = sign * cross(N, T) = dP/dv (OBJ v-up), which is the
+        // normal map's green axis (OpenGL convention).
+        vec3 T = v_tangent.xyz - Ng * dot(Ng, v_tangent.xyz);
+        T = safe_normalize(T, abs(Ng.x) < 0.9 ? normalize(cross(Ng, vec3(1, 0, 0))) : normalize(cross(Ng, vec3(0, 1, 0))));
+        float handed = v_tangent.w < 0.0 ? -1.0 : 1.0;
+        vec3 B = cross(Ng, T) * handed;
+        vec3 tn = texture(normal_map, uv).rgb * 2.0 - 1.0;
+        vec3 N = safe_normalize(T * tn.x + B * tn.y + Ng * tn.z, Ng);
+        float ks = texture(specular_map, uv).r;
+        float expo = mix(frame.exponent_range.x, frame.exponent_range.y, texture(exponent_map, uv).r);
+        float ndv = max(dot(N, V), 0.0);
+
+        // Shadow dimming (slides): the shadowing light's specular is scaled by the blurred
+        // light's luminance, relative to the unshadowed irradiance here, so that it is ~1
+        // in light and ~0 in shadow whatever the light's intensity.
+        vec3 E_open = vec3(0.0);
+        for (int i = 0; i < frame.counts.x; ++i) {
+            vec3 L;
+            float atten;
+            light_at(i, v_pos, L, atten);
+            E_open += frame.lights[i].radiance.rgb * max(dot(Ng, L), 0.0) * atten;
+        }
+        float dim = clamp(luminance(E) / max(luminance(E_open), 1e-6), 0.0, 1.0);
+
+        for (int i = 0; i < frame.counts.x; ++i) {
+            vec3 L;
+            float atten;
+            light_at(i, v_pos, L, atten);
+            vec3 rad = frame.lights[i].radiance.rgb * atten;
+            if (SPECULAR) {
+                float ndl = max(dot(N, L), 0.0);
+                vec3 H = safe_normalize(L + V, N);
+                float ndh = max(dot(N, H), 0.0);
+                // Normalised Blinn-Phong. Guard: pow(0, 0) is undefined, so the base is > 0.
+                float d = (expo + 8.0) / (8.0 * 3.14159265) * pow(max(ndh, 1e-6), max(expo, 1e-3));
+                float f = fresnel_schlick(frame.final_params.w, max(dot(H, V), 0.0));
+                float shadow = frame.lights[i].radiance.w > 0.5 ? dim : 1.0;
+                vec3 s = rad * (ks * frame.final_params.y * d * f * ndl * shadow);
+                spec_only += s;
+            }
+            if (RIM) {
+                // Rim light: dot(-L, V) x Fresnel; only when the light is behind the object.
+                float back = max(dot(-L, V), 0.0);
+                color += rad * albedo * (frame.final_params.z * back * fresnel_schlick(0.0, ndv));
+            }
+        }
+    }
+    color += spec_only;
+    vec3 outc = OUTPUT_MODE == 1 ? spec_only : color;
+    vec3 mapped = aces_filmic(outc * frame.final_params.x);
+    out_color = vec4(srgb_encode(mapped), 1.0);
+}

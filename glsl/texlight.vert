@@ -1,0 +1,35 @@
+#version 460
+// Texture-space lighting: the mesh rasterized with its UVs as position.
+// z carries the early-Z culling decision: z < CULL_TEST_Z where the camera will use the
+// texel (front-facing, near enough, inside the frustum), z > CULL_TEST_Z elsewhere.
+#include "common.glsl"
+layout(location = 0) in vec3 in_pos;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv;
+layout(location = 0) out vec3 v_pos;
+layout(location = 1) out vec3 v_normal;
+
+void main() {
+    v_pos = in_pos;
+    v_normal = in_normal;
+    // Visibility score, > 0 where visible; the minimum over the enabled tests.
+    float score = 1.0;
+    vec3 to_eye = frame.camera_pos.xyz - in_pos;
+    float dist = length(to_eye);
+    if (frame.cull.x > 0.5) {
+        vec3 n = safe_normalize(in_normal, vec3(0.0));
+        score = min(score, dot(n, to_eye / max(dist, 1e-20)) + frame.cull_margin.x);
+    }
+    if (frame.cull.y > 0.5) {
+        score = min(score, (frame.cull.w + frame.cull_margin.z - dist) / max(frame.cull.w, 1e-20));
+    }
+    if (frame.cull.z > 0.5) {
+        vec4 c = frame.view_proj * vec4(in_pos, 1.0);
+        float m = 1.0 + frame.cull_margin.y;
+        // Behind the camera counts as outside.
+        score = min(score, c.w > 1e-20 ? (m * c.w - max(abs(c.x), abs(c.y))) / c.w : -1.0);
+    }
+    float z = clamp(CULL_TEST_Z - 0.5 * clamp(score, -1.0, 1.0), 0.0, 1.0);
+    // OBJ v = 0 is the bottom image row; Vulkan NDC y = -1 is the top row.
+    gl_Position = vec4(in_uv.x * 2.0 - 1.0, 1.0 - 2.0 * in_uv.y, z, 1.0);
+}

@@ -1,0 +1,138 @@
+//! `dermis`: the command-line renderer. A thin layer over the library.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use dermis::{Context, ContextDesc, FrameOptions, Renderer, Scene};
+
+#[derive(Parser)]
+#[command(name = "dermis", version, about = "Real-time texture-space skin rendering on Vulkan")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the Vulkan devices, the one dermis picks, its driver and the limits dermis uses.
+    Info,
+    /// Render a scene (the built-in default when none is given) to a PNG.
+    Render {
+        /// Scene file (TOML). Default: the built-in head.
+        scene: Option<PathBuf>,
+        /// Output PNG.
+        #[arg(short, long, default_value = "dermis.png")]
+        output: PathBuf,
+        /// Render any OBJ instead of a scene: its MTL textures or a default skin, framed automatically.
+        #[arg(long, conflicts_with = "scene")]
+        mesh: Option<PathBuf>,
+        /// Millimetres per unit for --mesh.
+        #[arg(long, default_value_t = 45.0)]
+        mm_per_unit: f32,
+        /// Write every intermediate map as a PNG into this folder.
+        #[arg(long)]
+        dump: Option<PathBuf>,
+        /// Print per-pass GPU times.
+        #[arg(long)]
+        timings: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    if std::env::var_os("RUST_LOG").is_some() {
+        simple_log();
+    }
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("dermis: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> dermis::Result<()> {
+    match cli.cmd {
+        Command::Info => {
+            for d in dermis::gpu::list_devices()? {
+                let status = if d.rejected.is_empty() {
+                    "usable".to_string()
+                } else {
+                    format!("rejected: {}", d.rejected.join(", "))
+                };
+                println!("device {}: {} ({:?}) {}", d.index, d.name, d.kind, status);
+            }
+            let ctx = Context::new(&ContextDesc::default())?;
+            let p = ctx.properties();
+            let (driver, info) = ctx.driver_info();
+            println!("picked: {}", ctx.device_name());
+            println!("driver: {driver} {info}");
+            println!(
+                "api: {}.{}.{}",
+                dermis::gpu::vk::api_version_major(p.api_version),
+                dermis::gpu::vk::api_version_minor(p.api_version),
+                dermis::gpu::vk::api_version_patch(p.api_version)
+            );
+            let l = &p.limits;
+            println!("maxImageDimension2D: {}", l.max_image_dimension2_d);
+            println!("maxPushConstantsSize: {}", l.max_push_constants_size);
+            println!("maxUniformBufferRange: {}", l.max_uniform_buffer_range);
+            println!("maxColorAttachments: {}", l.max_color_attachments);
+            println!("timestampPeriod: {} ns", l.timestamp_period);
+            println!(
+                "validation: {}",
+                if ctx.validation_enabled() { "on" } else { "off (DERMIS_VALIDATION=1 turns it on)" }
+            );
+            Ok(())
+        }
+        Command::Render { scene, output, mesh, mm_per_unit, dump, timings } => {
+            let scene = match (scene, mesh) {
+                (Some(s), _) => Scene::load(&s)?,
+                (None, Some(m)) => Scene::from_mesh(&m, mm_per_unit)?,
+                (None, None) => Scene::builtin_default()?,
+            };
+            let ctx = Context::new(&ContextDesc::default())?;
+            let mut r = Renderer::new(&ctx, &scene)?;
+            let t = r.render(&scene, &FrameOptions::default())?;
+            if timings {
+                for (name, ms) in &t.passes {
+                    println!("{name:>18}: {ms:9.3} ms");
+                }
+                println!("{:>18}: {:9.3} ms", "frame", t.total_ms());
+            }
+            r.save_final_png(&output)?;
+            println!("wrote {}", output.display());
+            if let Some(dir) = dump {
+                for f in r.dump(&scene, &dir)? {
+                    println!("wrote {}", dir.join(f).display());
+                }
+            }
+            let log = ctx.validation_log().take();
+            for m in &log {
+                eprintln!("validation: {m}");
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Minimal stderr logger for RUST_LOG (level names: error, warn, info, debug).
+fn simple_log() {
+    struct L(log::LevelFilter);
+    impl log::Log for L {
+        fn enabled(&self, m: &log::Metadata) -> bool {
+            m.level() <= self.0
+        }
+        fn log(&self, r: &log::Record) {
+            if self.enabled(r.metadata()) {
+                eprintln!("[{}] {}", r.level(), r.args());
+            }
+        }
+        fn flush(&self) {}
+    }
+    let level = std::env::var("RUST_LOG").ok().and_then(|s| s.parse().ok()).unwrap_or(log::LevelFilter::Info);
+    let _ = log::set_boxed_logger(Box::new(L(level)));
+    log::set_max_level(level);
+}

@@ -1,0 +1,668 @@
+//! The Vulkan context: instance, device, queue, allocator and the validation gate.
+//!
+//! # Ownership
+//! A [`Context`] either *owns* its instance and device ([`Context::new`]) or *borrows* a
+//! host's ([`Context::from_raw`]). It destroys exactly what it created: its own command
+//! pool, its debug messenger and, when it owns them, the device and instance. Every
+//! resource dermis creates holds a clone of the `Context`, so the device outlives all of
+//! them; the last clone dropped tears the context down.
+
+use std::collections::BTreeMap;
+use std::ffi::{c_char, CStr, CString};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, Allocator, AllocatorCreateDesc};
+
+use super::debug::{messenger_callback, validation_requested, ValidationLog};
+use crate::error::{Error, Result, VkResultExt};
+
+/// Device extensions dermis needs. A host that creates its own device must enable these.
+pub fn required_device_extensions() -> &'static [&'static CStr] {
+    &[ash::khr::push_descriptor::NAME]
+}
+
+/// Vulkan 1.3 features dermis needs: dynamic rendering and synchronization2.
+pub fn required_features_13() -> vk::PhysicalDeviceVulkan13Features<'static> {
+    vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true)
+}
+
+/// How to create an owned context.
+#[derive(Clone, Debug)]
+pub struct ContextDesc {
+    /// Enable `VK_LAYER_KHRONOS_validation` with synchronization validation.
+    /// Defaults to the `DERMIS_VALIDATION` environment variable.
+    pub validation: bool,
+    /// Pick the device whose index or name contains this string.
+    /// Defaults to the `DERMIS_DEVICE` environment variable.
+    pub device: Option<String>,
+}
+
+impl Default for ContextDesc {
+    fn default() -> Self {
+        Self { validation: validation_requested(), device: std::env::var("DERMIS_DEVICE").ok() }
+    }
+}
+
+/// A host's Vulkan objects, for [`Context::from_raw`].
+pub struct HostHandles {
+    /// The loader entry the host used.
+    pub entry: ash::Entry,
+    /// The host's instance.
+    pub instance: ash::Instance,
+    /// The physical device behind `device`.
+    pub physical_device: vk::PhysicalDevice,
+    /// The host's device, created with [`required_device_extensions`] and [`required_features_13`].
+    pub device: ash::Device,
+    /// A queue family with graphics support.
+    pub queue_family: u32,
+    /// The queue dermis may use for its own one-shot uploads.
+    pub queue: vk::Queue,
+    /// The host's allocator; `None` makes dermis create its own on the host's device.
+    pub allocator: Option<Arc<Mutex<Allocator>>>,
+}
+
+enum AllocatorSlot {
+    Owned(Mutex<Option<Allocator>>),
+    Host(Arc<Mutex<Allocator>>),
+}
+
+pub(crate) struct Shared {
+    _entry: ash::Entry,
+    pub(crate) instance: ash::Instance,
+    pub(crate) physical: vk::PhysicalDevice,
+    pub(crate) device: ash::Device,
+    pub(crate) queue: vk::Queue,
+    /// Serialises one-shot submits on `queue`.
+    queue_lock: Mutex<()>,
+    pub(crate) queue_family: u32,
+    pub(crate) push_descriptor: ash::khr::push_descriptor::Device,
+    debug_instance: Option<ash::ext::debug_utils::Instance>,
+    pub(crate) debug_device: Option<ash::ext::debug_utils::Device>,
+    messenger: vk::DebugUtilsMessengerEXT,
+    log: Arc<ValidationLog>,
+    allocator: AllocatorSlot,
+    live: Mutex<BTreeMap<u64, String>>,
+    next_id: AtomicU64,
+    pub(crate) one_shot_pool: Mutex<vk::CommandPool>,
+    pub(crate) properties: vk::PhysicalDeviceProperties,
+    owns_device: bool,
+    owns_instance: bool,
+    validation: bool,
+}
+
+/// A cheap, clonable handle on the Vulkan context. See the module docs for ownership.
+#[derive(Clone)]
+pub struct Context(pub(crate) Arc<Shared>);
+
+/// A device that was considered, and why it was rejected (empty when accepted).
+#[derive(Clone, Debug)]
+pub struct DeviceCandidate {
+    /// Index in `vkEnumeratePhysicalDevices` order.
+    pub index: usize,
+    /// The device's name.
+    pub name: String,
+    /// Its type.
+    pub kind: vk::PhysicalDeviceType,
+    /// Why it cannot be used; empty if it can.
+    pub rejected: Vec<String>,
+}
+
+fn cstr_name(raw: &[c_char]) -> String {
+    // SAFETY: Vulkan fills these fixed arrays with NUL-terminated strings.
+    unsafe { CStr::from_ptr(raw.as_ptr()) }.to_string_lossy().into_owned()
+}
+
+/// Checks one physical device against dermis's needs.
+///
+/// # Safety
+/// `pd` must be a physical device enumerated from `instance`.
+unsafe fn check_device(
+    instance: &ash::Instance,
+    index: usize,
+    pd: vk::PhysicalDevice,
+) -> (DeviceCandidate, Option<u32>) {
+    let props = unsafe { instance.get_physical_device_properties(pd) };
+    let mut c =
+        DeviceCandidate { index, name: cstr_name(&props.device_name), kind: props.device_type, rejected: vec![] };
+    if props.api_version < vk::API_VERSION_1_3 {
+        c.rejected.push(format!(
+            "Vulkan {}.{} < 1.3",
+            vk::api_version_major(props.api_version),
+            vk::api_version_minor(props.api_version)
+        ));
+    }
+    let exts = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
+    for need in required_device_extensions() {
+        if !exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(*need)) {
+            c.rejected.push(format!("missing {}", need.to_string_lossy()));
+        }
+    }
+    if props.api_version >= vk::API_VERSION_1_3 {
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+        let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+        unsafe { instance.get_physical_device_features2(pd, &mut f2) };
+        if f13.dynamic_rendering == 0 {
+            c.rejected.push("no dynamicRendering".into());
+        }
+        if f13.synchronization2 == 0 {
+            c.rejected.push("no synchronization2".into());
+        }
+    }
+    let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+    let family = families
+        .iter()
+        .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS) && f.timestamp_valid_bits > 0)
+        .map(|i| i as u32);
+    if family.is_none() {
+        c.rejected.push("no graphics queue with timestamps".into());
+    }
+    (c, family)
+}
+
+fn type_score(kind: vk::PhysicalDeviceType) -> u32 {
+    match kind {
+        vk::PhysicalDeviceType::DISCRETE_GPU => 4,
+        vk::PhysicalDeviceType::INTEGRATED_GPU => 3,
+        vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+        vk::PhysicalDeviceType::CPU => 1,
+        _ => 0,
+    }
+}
+
+impl Context {
+    /// Creates a headless instance and device of dermis's own.
+    ///
+    /// Device choice: a device named by `desc.device` (index or part of the name), else the
+    /// best qualifying one, discrete GPUs first. Rejections are logged and, when nothing
+    /// qualifies, returned in the error.
+    pub fn new(desc: &ContextDesc) -> Result<Self> {
+        // SAFETY: loading the system loader; its functions are used only through ash.
+        let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::Loader(e.to_string()))?;
+        let layers_avail =
+            unsafe { entry.enumerate_instance_layer_properties() }.vk("vkEnumerateInstanceLayerProperties")?;
+        let inst_exts = unsafe { entry.enumerate_instance_extension_properties(None) }
+            .vk("vkEnumerateInstanceExtensionProperties")?;
+        let has_ext = |n: &CStr| inst_exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(n));
+        let validation_layer = c"VK_LAYER_KHRONOS_validation";
+        if desc.validation && !layers_avail.iter().any(|l| l.layer_name_as_c_str().ok() == Some(validation_layer)) {
+            return Err(Error::Unsupported(
+                "VK_LAYER_KHRONOS_validation (install Debian's vulkan-validationlayers)".into(),
+            ));
+        }
+        let debug_utils = has_ext(ash::ext::debug_utils::NAME);
+        let mut ext_names: Vec<*const c_char> = vec![];
+        if debug_utils {
+            ext_names.push(ash::ext::debug_utils::NAME.as_ptr());
+        }
+        let layer_names: Vec<*const c_char> = if desc.validation { vec![validation_layer.as_ptr()] } else { vec![] };
+        let app_name = CString::new("dermis").unwrap();
+        let app = vk::ApplicationInfo::default()
+            .application_name(&app_name)
+            .engine_name(&app_name)
+            .api_version(vk::API_VERSION_1_3);
+        let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
+        let log = Arc::new(ValidationLog::default());
+        let mut early_messenger = messenger_info(&log);
+        let mut info = vk::InstanceCreateInfo::default()
+            .application_info(&app)
+            .enabled_extension_names(&ext_names)
+            .enabled_layer_names(&layer_names);
+        if desc.validation {
+            info = info.push_next(&mut features);
+        }
+        if debug_utils {
+            // Catches messages from vkCreateInstance/vkDestroyInstance themselves.
+            info = info.push_next(&mut early_messenger);
+        }
+        // SAFETY: every pointer in `info` refers to locals alive for the call.
+        let instance = unsafe { entry.create_instance(&info, None) }.vk("vkCreateInstance")?;
+        let (debug_instance, messenger) = if debug_utils {
+            let di = ash::ext::debug_utils::Instance::new(&entry, &instance);
+            let m = unsafe { di.create_debug_utils_messenger(&messenger_info(&log), None) };
+            match m {
+                Ok(m) => (Some(di), m),
+                Err(e) => {
+                    unsafe { instance.destroy_instance(None) };
+                    return Err(Error::Vk { call: "vkCreateDebugUtilsMessengerEXT", result: e });
+                }
+            }
+        } else {
+            (None, vk::DebugUtilsMessengerEXT::null())
+        };
+        let destroy_instance = |instance: &ash::Instance| unsafe {
+            if let Some(di) = &debug_instance {
+                di.destroy_debug_utils_messenger(messenger, None);
+            }
+            instance.destroy_instance(None);
+        };
+
+        let picked = unsafe { pick_device(&instance, desc.device.as_deref()) };
+        let (physical, family) = match picked {
+            Ok(p) => p,
+            Err(e) => {
+                destroy_instance(&instance);
+                return Err(e);
+            }
+        };
+        let priorities = [1.0f32];
+        let queue_info =
+            [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
+        let dev_exts: Vec<*const c_char> = required_device_extensions().iter().map(|e| e.as_ptr()).collect();
+        let mut f13 = required_features_13();
+        let dev_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_extension_names(&dev_exts)
+            .push_next(&mut f13);
+        let device = match unsafe { instance.create_device(physical, &dev_info, None) } {
+            Ok(d) => d,
+            Err(e) => {
+                destroy_instance(&instance);
+                return Err(Error::Vk { call: "vkCreateDevice", result: e });
+            }
+        };
+        let queue = unsafe { device.get_device_queue(family, 0) };
+        let allocator = match Allocator::new(&AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device: physical,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        }) {
+            Ok(a) => a,
+            Err(e) => {
+                unsafe { device.destroy_device(None) };
+                destroy_instance(&instance);
+                return Err(Error::Alloc { name: "allocator".into(), source: e });
+            }
+        };
+        // SAFETY: all handles were just created from each other.
+        unsafe {
+            Self::assemble(
+                entry,
+                instance,
+                physical,
+                device,
+                family,
+                queue,
+                AllocatorSlot::Owned(Mutex::new(Some(allocator))),
+                debug_instance,
+                messenger,
+                log,
+                true,
+                desc.validation,
+            )
+        }
+    }
+
+    /// Wraps a host application's instance and device. dermis never destroys them; it
+    /// destroys only the objects it creates itself (its command pool and resources, and
+    /// its own allocator when `host.allocator` is `None`).
+    ///
+    /// Validation messages are recorded only if the host enabled `VK_EXT_debug_utils`;
+    /// dermis then installs a messenger of its own on the host's instance.
+    ///
+    /// # Safety
+    /// - All handles in `host` must be valid and belong together: `device` created from
+    ///   `physical_device` of `instance`, with [`required_device_extensions`] and
+    ///   [`required_features_13`] enabled, and `queue` from `queue_family` of `device`.
+    /// - They must stay valid until the returned context and every object made from it are
+    ///   dropped.
+    /// - The host must not use `queue` from another thread while dermis submits on it
+    ///   (dermis only submits in its one-shot upload/readback helpers).
+    pub unsafe fn from_raw(host: HostHandles, enable_debug_utils_messenger: bool) -> Result<Self> {
+        let HostHandles { entry, instance, physical_device, device, queue_family, queue, allocator } = host;
+        let (missing, _) = unsafe { check_device(&instance, 0, physical_device) };
+        if !missing.rejected.is_empty() {
+            return Err(Error::Unsupported(missing.rejected.join(", ")));
+        }
+        let log = Arc::new(ValidationLog::default());
+        let (debug_instance, messenger) = if enable_debug_utils_messenger {
+            let di = ash::ext::debug_utils::Instance::new(&entry, &instance);
+            let m = unsafe { di.create_debug_utils_messenger(&messenger_info(&log), None) }
+                .vk("vkCreateDebugUtilsMessengerEXT")?;
+            (Some(di), m)
+        } else {
+            (None, vk::DebugUtilsMessengerEXT::null())
+        };
+        let slot = match allocator {
+            Some(a) => AllocatorSlot::Host(a),
+            None => AllocatorSlot::Owned(Mutex::new(Some(
+                Allocator::new(&AllocatorCreateDesc {
+                    instance: instance.clone(),
+                    device: device.clone(),
+                    physical_device,
+                    debug_settings: Default::default(),
+                    buffer_device_address: false,
+                    allocation_sizes: Default::default(),
+                })
+                .map_err(|e| Error::Alloc { name: "allocator".into(), source: e })?,
+            ))),
+        };
+        unsafe {
+            Self::assemble(
+                entry,
+                instance,
+                physical_device,
+                device,
+                queue_family,
+                queue,
+                slot,
+                debug_instance,
+                messenger,
+                log,
+                false,
+                enable_debug_utils_messenger,
+            )
+        }
+    }
+
+    /// # Safety
+    /// The handles must be valid and belong together; see [`Context::from_raw`].
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn assemble(
+        entry: ash::Entry,
+        instance: ash::Instance,
+        physical: vk::PhysicalDevice,
+        device: ash::Device,
+        queue_family: u32,
+        queue: vk::Queue,
+        allocator: AllocatorSlot,
+        debug_instance: Option<ash::ext::debug_utils::Instance>,
+        messenger: vk::DebugUtilsMessengerEXT,
+        log: Arc<ValidationLog>,
+        owns: bool,
+        validation: bool,
+    ) -> Result<Self> {
+        let properties = unsafe { instance.get_physical_device_properties(physical) };
+        let push_descriptor = ash::khr::push_descriptor::Device::new(&instance, &device);
+        let debug_device = debug_instance.as_ref().map(|_| ash::ext::debug_utils::Device::new(&instance, &device));
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(queue_family)
+            .flags(vk::CommandPoolCreateFlags::TRANSIENT | vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        let pool = unsafe { device.create_command_pool(&pool_info, None) }.vk("vkCreateCommandPool")?;
+        let ctx = Context(Arc::new(Shared {
+            _entry: entry,
+            instance,
+            physical,
+            device,
+            queue,
+            queue_lock: Mutex::new(()),
+            queue_family,
+            push_descriptor,
+            debug_instance,
+            debug_device,
+            messenger,
+            log,
+            allocator,
+            live: Mutex::new(BTreeMap::new()),
+            next_id: AtomicU64::new(1),
+            one_shot_pool: Mutex::new(pool),
+            properties,
+            owns_device: owns,
+            owns_instance: owns,
+            validation,
+        }));
+        ctx.name(pool, "dermis.one_shot_pool");
+        Ok(ctx)
+    }
+
+    /// The raw device, for code inside `src/gpu`.
+    pub(crate) fn device(&self) -> &ash::Device {
+        &self.0.device
+    }
+
+    /// The device's name.
+    pub fn device_name(&self) -> String {
+        cstr_name(&self.0.properties.device_name)
+    }
+
+    /// Physical-device properties (limits, driver version, timestamp period).
+    pub fn properties(&self) -> &vk::PhysicalDeviceProperties {
+        &self.0.properties
+    }
+
+    /// The queue family dermis records for.
+    pub fn queue_family(&self) -> u32 {
+        self.0.queue_family
+    }
+
+    /// The driver's name and info string (VkPhysicalDeviceDriverProperties).
+    pub fn driver_info(&self) -> (String, String) {
+        let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+        // SAFETY: valid physical device; the chain lives on the stack for the call.
+        unsafe { self.0.instance.get_physical_device_properties2(self.0.physical, &mut p2) };
+        (cstr_name(&driver.driver_name), cstr_name(&driver.driver_info))
+    }
+
+    /// True when the validation layer is on.
+    pub fn validation_enabled(&self) -> bool {
+        self.0.validation
+    }
+
+    /// The log the messenger writes to. Keep a clone to read messages emitted while the
+    /// context itself is destroyed (the object tracker reports leaks at `vkDestroyDevice`).
+    pub fn validation_log(&self) -> Arc<ValidationLog> {
+        self.0.log.clone()
+    }
+
+    /// Names a Vulkan object through debug utils (no-op when debug utils is off).
+    pub fn name<H: vk::Handle>(&self, handle: H, name: &str) {
+        if let Some(dd) = &self.0.debug_device {
+            let Ok(name) = CString::new(name) else { return };
+            let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&name);
+            // SAFETY: `handle` is a live object of this device; naming is advisory.
+            let _ = unsafe { dd.set_debug_utils_object_name(&info) };
+        }
+    }
+
+    /// Allocates memory through gpu-allocator, recording the allocation as live.
+    pub(crate) fn allocate(&self, desc: &AllocationCreateDesc<'_>) -> Result<(u64, Allocation)> {
+        let r = match &self.0.allocator {
+            AllocatorSlot::Owned(m) => {
+                let mut g = m.lock().unwrap_or_else(|e| e.into_inner());
+                g.as_mut().expect("allocator alive while context lives").allocate(desc)
+            }
+            AllocatorSlot::Host(a) => a.lock().unwrap_or_else(|e| e.into_inner()).allocate(desc),
+        };
+        let a = r.map_err(|e| Error::Alloc { name: desc.name.to_string(), source: e })?;
+        let id = self.0.next_id.fetch_add(1, Ordering::Relaxed);
+        self.0.live.lock().unwrap_or_else(|e| e.into_inner()).insert(id, desc.name.to_string());
+        Ok((id, a))
+    }
+
+    /// Frees an allocation made by [`Context::allocate`].
+    pub(crate) fn free(&self, id: u64, allocation: Allocation) {
+        let r = match &self.0.allocator {
+            AllocatorSlot::Owned(m) => {
+                let mut g = m.lock().unwrap_or_else(|e| e.into_inner());
+                g.as_mut().expect("allocator alive while context lives").free(allocation)
+            }
+            AllocatorSlot::Host(a) => a.lock().unwrap_or_else(|e| e.into_inner()).free(allocation),
+        };
+        if let Err(e) = r {
+            log::error!("freeing GPU allocation failed: {e}");
+        }
+        self.0.live.lock().unwrap_or_else(|e| e.into_inner()).remove(&id);
+    }
+
+    /// Names of dermis's live GPU allocations. Empty after every dermis object is dropped.
+    pub fn live_allocations(&self) -> Vec<String> {
+        self.0.live.lock().unwrap_or_else(|e| e.into_inner()).values().cloned().collect()
+    }
+
+    /// Bytes dermis has allocated right now, from gpu-allocator's report (own allocator only).
+    pub fn allocated_bytes(&self) -> Option<u64> {
+        match &self.0.allocator {
+            AllocatorSlot::Owned(m) => {
+                m.lock().unwrap_or_else(|e| e.into_inner()).as_ref().map(|a| a.generate_report().total_allocated_bytes)
+            }
+            AllocatorSlot::Host(_) => None,
+        }
+    }
+
+    /// Submits one command buffer recorded by `record` and waits for it.
+    /// For uploads, readbacks and tests; frames are recorded into caller-owned buffers.
+    pub fn one_shot<R>(&self, record: impl FnOnce(&super::Cmd<'_>) -> Result<R>) -> Result<R> {
+        let d = self.device();
+        let pool = self.0.one_shot_pool.lock().unwrap_or_else(|e| e.into_inner());
+        let info = vk::CommandBufferAllocateInfo::default()
+            .command_pool(*pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: the pool is ours and externally synchronised by the mutex held here.
+        let cb = unsafe { d.allocate_command_buffers(&info) }.vk("vkAllocateCommandBuffers")?[0];
+        let free_cb = || unsafe { d.free_command_buffers(*pool, &[cb]) };
+        let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        if let Err(e) = unsafe { d.begin_command_buffer(cb, &begin) } {
+            free_cb();
+            return Err(Error::Vk { call: "vkBeginCommandBuffer", result: e });
+        }
+        let cmd = super::Cmd { ctx: self, raw: cb };
+        let out = record(&cmd);
+        let out = out.and_then(|o| {
+            unsafe { d.end_command_buffer(cb) }.vk("vkEndCommandBuffer")?;
+            let fence = unsafe { d.create_fence(&vk::FenceCreateInfo::default(), None) }.vk("vkCreateFence")?;
+            let cbs = [vk::CommandBufferSubmitInfo::default().command_buffer(cb)];
+            let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cbs)];
+            let r = {
+                let _q = self.0.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+                unsafe { d.queue_submit2(self.0.queue, &submit, fence) }.vk("vkQueueSubmit2")
+            }
+            .and_then(|_| unsafe { d.wait_for_fences(&[fence], true, u64::MAX) }.vk("vkWaitForFences"));
+            unsafe { d.destroy_fence(fence, None) };
+            r.map(|_| o)
+        });
+        if out.is_err() {
+            // Make sure nothing recorded is still executing before the buffer is freed.
+            let _ = unsafe { d.device_wait_idle() };
+        }
+        free_cb();
+        out
+    }
+
+    /// Waits until the device is idle (shutdown and tests only; never per frame).
+    pub fn wait_idle(&self) -> Result<()> {
+        let _q = self.0.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+        // SAFETY: the queue lock is held, so no submit races this.
+        unsafe { self.device().device_wait_idle() }.vk("vkDeviceWaitIdle")
+    }
+}
+
+fn messenger_info(log: &Arc<ValidationLog>) -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
+    vk::DebugUtilsMessengerCreateInfoEXT::default()
+        .message_severity(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR)
+        .message_type(
+            vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+        )
+        .pfn_user_callback(Some(messenger_callback))
+        .user_data(Arc::as_ptr(log) as *mut std::ffi::c_void)
+}
+
+/// Lists every physical device and why it qualifies or not.
+///
+/// # Safety
+/// `instance` must be a valid instance.
+unsafe fn candidates(instance: &ash::Instance) -> Result<Vec<(DeviceCandidate, vk::PhysicalDevice, Option<u32>)>> {
+    let pds = unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
+    Ok(pds
+        .into_iter()
+        .enumerate()
+        .map(|(i, pd)| {
+            let (c, f) = unsafe { check_device(instance, i, pd) };
+            (c, pd, f)
+        })
+        .collect())
+}
+
+/// # Safety
+/// `instance` must be a valid instance.
+unsafe fn pick_device(instance: &ash::Instance, forced: Option<&str>) -> Result<(vk::PhysicalDevice, u32)> {
+    let mut all = unsafe { candidates(instance) }?;
+    if let Some(f) = forced {
+        for (c, _, _) in all.iter_mut() {
+            let hit = f.parse::<usize>().map(|i| i == c.index).unwrap_or(false)
+                || c.name.to_lowercase().contains(&f.to_lowercase());
+            if !hit {
+                c.rejected.push(format!("not the device DERMIS_DEVICE={f} names"));
+            }
+        }
+    }
+    for (c, _, _) in &all {
+        if c.rejected.is_empty() {
+            log::info!("device {} '{}' ({:?}) qualifies", c.index, c.name, c.kind);
+        } else {
+            log::info!("device {} '{}' rejected: {}", c.index, c.name, c.rejected.join(", "));
+        }
+    }
+    let best = all
+        .iter()
+        .filter(|(c, _, f)| c.rejected.is_empty() && f.is_some())
+        .max_by_key(|(c, _, _)| (type_score(c.kind), std::cmp::Reverse(c.index)));
+    match best {
+        Some((_, pd, Some(f))) => Ok((*pd, *f)),
+        _ => Err(Error::NoDevice(if all.is_empty() {
+            "no Vulkan devices (install Debian's mesa-vulkan-drivers for lavapipe)".into()
+        } else {
+            all.iter()
+                .map(|(c, _, _)| format!("{} '{}': {}", c.index, c.name, c.rejected.join(", ")))
+                .collect::<Vec<_>>()
+                .join("; ")
+        })),
+    }
+}
+
+impl Drop for Shared {
+    fn drop(&mut self) {
+        // SAFETY: this is the last reference; every dermis object holding a Context is gone.
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            self.device.destroy_command_pool(*self.one_shot_pool.get_mut().unwrap_or_else(|e| e.into_inner()), None);
+        }
+        let live = self.live.get_mut().unwrap_or_else(|e| e.into_inner());
+        if !live.is_empty() {
+            let names: Vec<_> = live.values().cloned().collect();
+            log::error!("dermis leaked {} GPU allocations: {}", names.len(), names.join(", "));
+            self.log.push(format!("dermis leak: {} GPU allocations still live: {}", names.len(), names.join(", ")));
+        }
+        if let AllocatorSlot::Owned(m) = &mut self.allocator {
+            let alloc = m.get_mut().unwrap_or_else(|e| e.into_inner()).take();
+            if let Some(a) = alloc {
+                let report = a.generate_report();
+                if !report.allocations.is_empty() {
+                    self.log.push(format!("gpu-allocator reports {} leaked allocations", report.allocations.len()));
+                }
+                drop(a);
+            }
+        }
+        unsafe {
+            if self.owns_device {
+                self.device.destroy_device(None);
+            }
+            if let Some(di) = &self.debug_instance {
+                di.destroy_debug_utils_messenger(self.messenger, None);
+            }
+            if self.owns_instance {
+                self.instance.destroy_instance(None);
+            }
+        }
+    }
+}
+
+/// Enumerates devices for `dermis info`: every device with its rejection reasons.
+pub fn list_devices() -> Result<Vec<DeviceCandidate>> {
+    let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::Loader(e.to_string()))?;
+    let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_3);
+    let info = vk::InstanceCreateInfo::default().application_info(&app);
+    // SAFETY: a plain instance, destroyed below.
+    let instance = unsafe { entry.create_instance(&info, None) }.vk("vkCreateInstance")?;
+    let r = unsafe { candidates(&instance) }.map(|v| v.into_iter().map(|(c, _, _)| c).collect());
+    unsafe { instance.destroy_instance(None) };
+    r
+}

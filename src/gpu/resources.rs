@@ -1,0 +1,335 @@
+//! Images, buffers and samplers. Each holds a [`Context`] clone, is named through debug
+//! utils, owns one gpu-allocator allocation and frees it in `Drop`.
+//!
+//! Ownership rule: a resource is destroyed when its wrapper is dropped. The caller must
+//! make sure the GPU has finished with it first; the renderer does so by dropping frame
+//! resources only after their frame's fence (see `renderer::Retired`).
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+use super::Context;
+use crate::error::{Result, VkResultExt};
+
+/// What an image is for: decides usage flags, aspect and view.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageKind {
+    /// Colour render target that is also sampled and read back.
+    ColorTarget,
+    /// Depth attachment; also sampled (shadow maps) and read back.
+    Depth,
+    /// Sampled texture uploaded from the host.
+    Texture,
+}
+
+/// A 2-D image with one mip level and one view.
+pub struct Image {
+    ctx: Context,
+    raw: vk::Image,
+    view: vk::ImageView,
+    allocation: Option<(u64, Allocation)>,
+    /// Pixel format.
+    pub format: vk::Format,
+    /// Size in texels.
+    pub extent: vk::Extent2D,
+    /// Colour or depth.
+    pub aspect: vk::ImageAspectFlags,
+    name: String,
+}
+
+impl Image {
+    /// Creates an image in device memory.
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        kind: ImageKind,
+        format: vk::Format,
+        width: u32,
+        height: u32,
+    ) -> Result<Self> {
+        let limit = ctx.properties().limits.max_image_dimension2_d;
+        if width == 0 || height == 0 || width > limit || height > limit {
+            return Err(crate::Error::invalid(
+                "image size",
+                format!("{name}: {width}x{height} is outside 1..={limit} (the device's maxImageDimension2D)"),
+            ));
+        }
+        let (usage, aspect) = match kind {
+            ImageKind::ColorTarget => (
+                vk::ImageUsageFlags::COLOR_ATTACHMENT
+                    | vk::ImageUsageFlags::SAMPLED
+                    | vk::ImageUsageFlags::TRANSFER_SRC
+                    | vk::ImageUsageFlags::TRANSFER_DST,
+                vk::ImageAspectFlags::COLOR,
+            ),
+            ImageKind::Depth => (
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                    | vk::ImageUsageFlags::SAMPLED
+                    | vk::ImageUsageFlags::TRANSFER_SRC,
+                vk::ImageAspectFlags::DEPTH,
+            ),
+            ImageKind::Texture => (
+                vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC,
+                vk::ImageAspectFlags::COLOR,
+            ),
+        };
+        let d = ctx.device();
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(format)
+            .extent(vk::Extent3D { width, height, depth: 1 })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(usage)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid device and create info.
+        let raw = unsafe { d.create_image(&info, None) }.vk("vkCreateImage")?;
+        let mut img = Image {
+            ctx: ctx.clone(),
+            raw,
+            view: vk::ImageView::null(),
+            allocation: None,
+            format,
+            extent: vk::Extent2D { width, height },
+            aspect,
+            name: name.to_string(),
+        };
+        let req = unsafe { d.get_image_memory_requirements(raw) };
+        let (id, alloc) = ctx.allocate(&AllocationCreateDesc {
+            name,
+            requirements: req,
+            location: MemoryLocation::GpuOnly,
+            linear: false,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })?;
+        // SAFETY: the memory fits the image's requirements; both are fresh.
+        let bound = unsafe { d.bind_image_memory(raw, alloc.memory(), alloc.offset()) };
+        img.allocation = Some((id, alloc));
+        bound.vk("vkBindImageMemory")?;
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(raw)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(format)
+            .subresource_range(subresource(aspect));
+        img.view = unsafe { d.create_image_view(&view_info, None) }.vk("vkCreateImageView")?;
+        ctx.name(raw, name);
+        ctx.name(img.view, &format!("{name}.view"));
+        Ok(img)
+    }
+
+    /// The raw handle (for hosts that sample dermis's images).
+    pub fn raw(&self) -> vk::Image {
+        self.raw
+    }
+    /// The image view.
+    pub fn view(&self) -> vk::ImageView {
+        self.view
+    }
+    /// The debug name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        let d = self.ctx.device();
+        // SAFETY: the ownership rule above guarantees the GPU is done with the image.
+        unsafe {
+            if self.view != vk::ImageView::null() {
+                d.destroy_image_view(self.view, None);
+            }
+            d.destroy_image(self.raw, None);
+        }
+        if let Some((id, a)) = self.allocation.take() {
+            self.ctx.free(id, a);
+        }
+    }
+}
+
+pub(crate) fn subresource(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange {
+        aspect_mask: aspect,
+        base_mip_level: 0,
+        level_count: 1,
+        base_array_layer: 0,
+        layer_count: 1,
+    }
+}
+
+/// A buffer with its allocation. Host-visible buffers are persistently mapped.
+pub struct Buffer {
+    ctx: Context,
+    raw: vk::Buffer,
+    allocation: Option<(u64, Allocation)>,
+    /// Size in bytes.
+    pub size: u64,
+}
+
+impl Buffer {
+    /// Creates a buffer. `location` decides host visibility.
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> Result<Self> {
+        if size == 0 {
+            return Err(crate::Error::invalid("buffer size", format!("{name}: zero bytes")));
+        }
+        let d = ctx.device();
+        let info = vk::BufferCreateInfo::default().size(size).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid device and create info.
+        let raw = unsafe { d.create_buffer(&info, None) }.vk("vkCreateBuffer")?;
+        let mut buf = Buffer { ctx: ctx.clone(), raw, allocation: None, size };
+        let req = unsafe { d.get_buffer_memory_requirements(raw) };
+        let (id, alloc) = ctx.allocate(&AllocationCreateDesc {
+            name,
+            requirements: req,
+            location,
+            linear: true,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })?;
+        let bound = unsafe { d.bind_buffer_memory(raw, alloc.memory(), alloc.offset()) };
+        buf.allocation = Some((id, alloc));
+        bound.vk("vkBindBufferMemory")?;
+        ctx.name(raw, name);
+        Ok(buf)
+    }
+
+    /// A device-local buffer filled with `data` through a staging copy.
+    pub fn with_data(ctx: &Context, name: &str, usage: vk::BufferUsageFlags, data: &[u8]) -> Result<Self> {
+        let staging = Buffer::new(
+            ctx,
+            &format!("{name}.staging"),
+            data.len() as u64,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::CpuToGpu,
+        )?;
+        staging.write(0, data)?;
+        let buf = Buffer::new(
+            ctx,
+            name,
+            data.len() as u64,
+            usage | vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuOnly,
+        )?;
+        ctx.one_shot(|cmd| {
+            cmd.copy_buffer(&staging, &buf, data.len() as u64);
+            Ok(())
+        })?;
+        Ok(buf)
+    }
+
+    /// Writes bytes into a host-visible buffer.
+    pub fn write(&self, offset: u64, data: &[u8]) -> Result<()> {
+        let slice = self.mapped_mut()?;
+        let start = offset as usize;
+        let end = start.checked_add(data.len()).filter(|e| *e <= slice.len()).ok_or_else(|| {
+            crate::Error::invalid(
+                "buffer write",
+                format!("{} bytes at {offset} overflow {} bytes", data.len(), self.size),
+            )
+        })?;
+        slice[start..end].copy_from_slice(data);
+        Ok(())
+    }
+
+    /// Reads a host-visible buffer.
+    pub fn read(&self) -> Result<&[u8]> {
+        let (_, a) = self.allocation.as_ref().expect("allocated");
+        let size = self.size as usize;
+        a.mapped_slice()
+            .map(|s| &s[..size])
+            .ok_or_else(|| crate::Error::invalid("buffer read", "buffer is not host-visible"))
+    }
+
+    fn mapped_mut(&self) -> Result<&mut [u8]> {
+        let (_, a) = self.allocation.as_ref().expect("allocated");
+        let ptr = a.mapped_ptr().ok_or_else(|| crate::Error::invalid("buffer write", "buffer is not host-visible"))?;
+        // SAFETY: the mapping is `size` bytes long and lives as long as the allocation.
+        // gpu-allocator maps host memory coherent; callers write only to regions the GPU
+        // is not reading (per-frame-slot buffers, staging before submit).
+        Ok(unsafe { std::slice::from_raw_parts_mut(ptr.as_ptr() as *mut u8, self.size as usize) })
+    }
+
+    /// The raw handle.
+    pub fn raw(&self) -> vk::Buffer {
+        self.raw
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        // SAFETY: see the module's ownership rule.
+        unsafe { self.ctx.device().destroy_buffer(self.raw, None) };
+        if let Some((id, a)) = self.allocation.take() {
+            self.ctx.free(id, a);
+        }
+    }
+}
+
+/// Filtering for a [`Sampler`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Filter {
+    /// Bilinear, clamp to edge.
+    Linear,
+    /// Nearest, clamp to edge.
+    Nearest,
+    /// Bilinear depth comparison (LESS_OR_EQUAL), clamp to a white (unshadowed) border.
+    ShadowCompare,
+    /// Bilinear, repeat (material textures).
+    LinearRepeat,
+}
+
+/// A sampler.
+pub struct Sampler {
+    ctx: Context,
+    raw: vk::Sampler,
+}
+
+impl Sampler {
+    /// Creates a sampler.
+    pub fn new(ctx: &Context, name: &str, filter: Filter) -> Result<Self> {
+        let (f, mode) = match filter {
+            Filter::Linear | Filter::ShadowCompare => (vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE),
+            Filter::Nearest => (vk::Filter::NEAREST, vk::SamplerAddressMode::CLAMP_TO_EDGE),
+            Filter::LinearRepeat => (vk::Filter::LINEAR, vk::SamplerAddressMode::REPEAT),
+        };
+        let mut info = vk::SamplerCreateInfo::default()
+            .mag_filter(f)
+            .min_filter(f)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(mode)
+            .address_mode_v(mode)
+            .address_mode_w(mode)
+            .max_lod(0.0);
+        if filter == Filter::ShadowCompare {
+            info = info
+                .compare_enable(true)
+                .compare_op(vk::CompareOp::LESS_OR_EQUAL)
+                .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_BORDER)
+                .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_BORDER)
+                .border_color(vk::BorderColor::FLOAT_OPAQUE_WHITE);
+        }
+        // SAFETY: valid device and create info.
+        let raw = unsafe { ctx.device().create_sampler(&info, None) }.vk("vkCreateSampler")?;
+        ctx.name(raw, name);
+        Ok(Sampler { ctx: ctx.clone(), raw })
+    }
+    /// The raw handle.
+    pub fn raw(&self) -> vk::Sampler {
+        self.raw
+    }
+}
+
+impl Drop for Sampler {
+    fn drop(&mut self) {
+        // SAFETY: see the module's ownership rule.
+        unsafe { self.ctx.device().destroy_sampler(self.raw, None) };
+    }
+}

@@ -1,0 +1,178 @@
+//! Step 3 of the paper: the subsurface blur. A growable Poisson-disc filter whose radius
+//! per texel is the kernel-size map times the maximum radius (mm), converted to texels
+//! through the UV stretch; dilation at seams through alpha; ping-pong passes.
+//!
+//! Early-Z culling: with culling on, each pass draws a full-screen triangle at
+//! `CULL_TEST_Z` against the texture-space depth written by the lighting pass
+//! (compare GREATER, writes off, `layout(early_fragment_tests)`, no `discard`), so culled
+//! texels never run the shader. The depth image stays in `DEPTH_READ_ONLY_OPTIMAL` for
+//! every pass.
+
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+use ash::vk;
+
+use super::{Samplers, DEPTH_FORMAT, LIGHT_MAP_FORMAT};
+use crate::error::Result;
+use crate::gpu::{
+    Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineDesc,
+    Transition, VertexInput,
+};
+use crate::scene::DilateMode;
+use crate::shaders;
+
+/// Push constants of `blur.frag`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct BlurPush {
+    /// 1 / light-map size.
+    pub inv_size: [f32; 2],
+    /// Radius (mm) at kernel size 1, for one pass.
+    pub radius_mm: f32,
+    /// Millimetres per mesh unit.
+    pub mm_per_unit: f32,
+    /// Taps to use from the table.
+    pub tap_count: i32,
+    /// Clamp of the radius in texels.
+    pub max_radius_texels: f32,
+}
+
+/// Settings of one blur (all its passes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BlurSettings {
+    /// Number of ping-pong passes (0: no blur).
+    pub passes: u32,
+    /// Dilation rule.
+    pub dilate: DilateMode,
+    /// Early-Z culling.
+    pub culling: bool,
+    /// Push constants (per pass).
+    pub push: BlurPush,
+}
+
+/// The images a blur reads and writes.
+pub struct BlurTargets<'a> {
+    /// Ping-pong A: holds the unblurred light map on entry ([`Access::FragmentSampled`]).
+    pub light_a: &'a Image,
+    /// Ping-pong B: holds a copy of it ([`Access::ColorAttachment`]).
+    pub light_b: &'a Image,
+    /// UV stretch ([`Access::FragmentSampled`]).
+    pub stretch: &'a Image,
+    /// The kernel-size map ([`Access::FragmentSampled`]).
+    pub kernel_size_map: &'a Image,
+    /// Texture-space culling depth ([`Access::DepthTestReadOnly`]).
+    pub depth: &'a Image,
+    /// The tap table (uniform buffer).
+    pub taps: &'a Buffer,
+}
+
+/// The blur pass and its pipeline variants (dilation mode × culled), built on first use.
+pub struct BlurPass {
+    ctx: Context,
+    pipelines: Mutex<HashMap<(u32, bool), std::sync::Arc<Pipeline>>>,
+}
+
+impl BlurPass {
+    /// Creates the pass; pipelines are built lazily per variant and cached.
+    pub fn new(ctx: &Context) -> Result<Self> {
+        let p = BlurPass { ctx: ctx.clone(), pipelines: Mutex::new(HashMap::new()) };
+        p.pipeline(DilateMode::Slides, false)?;
+        Ok(p)
+    }
+
+    fn pipeline(&self, dilate: DilateMode, culled: bool) -> Result<std::sync::Arc<Pipeline>> {
+        let key = (dilate.shader_value(), culled);
+        let mut map = self.pipelines.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(p) = map.get(&key) {
+            return Ok(p.clone());
+        }
+        let name = format!("dermis.blur.dilate{}{}", key.0, if culled { ".culled" } else { "" });
+        let p = std::sync::Arc::new(Pipeline::new(
+            &self.ctx,
+            &PipelineDesc {
+                name: &name,
+                vertex: shaders::FULLSCREEN_VERT,
+                fragment: Some(shaders::BLUR_FRAG),
+                vertex_input: VertexInput::None,
+                color_formats: &[LIGHT_MAP_FORMAT],
+                color_write_masks: &[],
+                blend: Blend::None,
+                depth: culled.then_some(DepthState {
+                    format: DEPTH_FORMAT,
+                    test: true,
+                    write: false,
+                    // Passes where the lighting pass's z is below CULL_TEST_Z.
+                    compare: vk::CompareOp::GREATER,
+                    dynamic_bias: false,
+                }),
+                cull: vk::CullModeFlags::NONE,
+                bindings: &[
+                    BindingKind::SampledImage,
+                    BindingKind::SampledImage,
+                    BindingKind::SampledImage,
+                    BindingKind::Uniform,
+                ],
+                push_constant_size: std::mem::size_of::<BlurPush>() as u32,
+                specialization: &[(0, key.0)],
+            },
+        )?);
+        map.insert(key, p.clone());
+        Ok(p)
+    }
+
+    /// Records `settings.passes` passes. Returns which target holds the result
+    /// (`false`: A, `true`: B); both end in [`Access::FragmentSampled`].
+    /// `on_pass` is called after each pass (for timestamps).
+    pub fn record(
+        &self,
+        cmd: &Cmd<'_>,
+        t: &BlurTargets<'_>,
+        samplers: &Samplers,
+        s: &BlurSettings,
+        mut on_pass: impl FnMut(u32),
+    ) -> Result<bool> {
+        let pipeline = self.pipeline(s.dilate, s.culling)?;
+        // Track the two targets' last use.
+        let mut state = [Access::FragmentSampled, Access::ColorAttachment];
+        let maps = [t.light_a, t.light_b];
+        for pass in 0..s.passes {
+            let (src, dst) = ((pass % 2) as usize, ((pass + 1) % 2) as usize);
+            cmd.begin_label(&format!("blur pass {pass}"));
+            let mut tr = vec![];
+            if state[src] != Access::FragmentSampled {
+                tr.push(Transition { image: maps[src], from: state[src], to: Access::FragmentSampled });
+                state[src] = Access::FragmentSampled;
+            }
+            // Never Undefined: culled texels must keep what they hold.
+            tr.push(Transition { image: maps[dst], from: state[dst], to: Access::ColorAttachment });
+            state[dst] = Access::ColorAttachment;
+            cmd.barriers(&tr);
+            let depth = s.culling.then_some((t.depth, Load::Load, false));
+            cmd.begin_rendering(&[(maps[dst], Load::Load)], depth);
+            cmd.bind_pipeline(&pipeline);
+            cmd.push_bindings(
+                &pipeline,
+                &[
+                    Bind::Sampled(maps[src], &samplers.linear),
+                    Bind::Sampled(t.kernel_size_map, &samplers.linear),
+                    Bind::Sampled(t.stretch, &samplers.nearest),
+                    Bind::Uniform(t.taps),
+                ],
+            );
+            cmd.push_constants(&pipeline, bytemuck::bytes_of(&s.push));
+            cmd.draw(3);
+            cmd.end_rendering();
+            cmd.end_label();
+            on_pass(pass);
+        }
+        let mut tr = vec![];
+        for i in 0..2 {
+            if state[i] != Access::FragmentSampled {
+                tr.push(Transition { image: maps[i], from: state[i], to: Access::FragmentSampled });
+            }
+        }
+        cmd.barriers(&tr);
+        Ok(s.passes % 2 == 1)
+    }
+}

@@ -1,0 +1,136 @@
+//! Step 4 of the paper: the final pass from the camera. Albedo × blurred light, bump-mapped
+//! specular with a per-pixel exponent dimmed by the blurred light's luminance, and the rim
+//! light when backlit; then exposure, tone map and sRGB encoding.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+use ash::vk;
+
+use super::{GpuMesh, Samplers, COLOR_FORMAT, DEPTH_FORMAT};
+use crate::error::Result;
+use crate::gpu::{
+    Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineDesc, VertexInput,
+};
+use crate::shaders;
+
+/// Shader variant of the final pass (specialization constants).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct FinalVariant {
+    /// Specular term on.
+    pub specular: bool,
+    /// Rim light on.
+    pub rim: bool,
+    /// Write only the specular term.
+    pub specular_only: bool,
+}
+
+/// The material maps as bound by the final pass.
+pub struct MaterialImages<'a> {
+    /// sRGB albedo.
+    pub albedo: &'a Image,
+    /// Tangent normal map.
+    pub normal: &'a Image,
+    /// Specular intensity.
+    pub specular: &'a Image,
+    /// Exponent map.
+    pub exponent: &'a Image,
+}
+
+/// The final pass.
+pub struct FinalPass {
+    ctx: Context,
+    pipelines: Mutex<HashMap<FinalVariant, Arc<Pipeline>>>,
+}
+
+impl FinalPass {
+    /// Creates the pass; variants are built on first use and cached.
+    pub fn new(ctx: &Context) -> Result<Self> {
+        let p = FinalPass { ctx: ctx.clone(), pipelines: Mutex::new(HashMap::new()) };
+        p.pipeline(FinalVariant { specular: true, rim: true, specular_only: false })?;
+        Ok(p)
+    }
+
+    fn pipeline(&self, v: FinalVariant) -> Result<Arc<Pipeline>> {
+        let mut map = self.pipelines.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(p) = map.get(&v) {
+            return Ok(p.clone());
+        }
+        let name = format!("dermis.final.s{}r{}o{}", v.specular as u8, v.rim as u8, v.specular_only as u8);
+        let p = Arc::new(Pipeline::new(
+            &self.ctx,
+            &PipelineDesc {
+                name: &name,
+                vertex: shaders::FINAL_VERT,
+                fragment: Some(shaders::FINAL_FRAG),
+                vertex_input: VertexInput::Mesh(4),
+                color_formats: &[COLOR_FORMAT],
+                color_write_masks: &[],
+                blend: Blend::None,
+                depth: Some(DepthState {
+                    format: DEPTH_FORMAT,
+                    test: true,
+                    write: true,
+                    compare: vk::CompareOp::LESS,
+                    dynamic_bias: false,
+                }),
+                cull: vk::CullModeFlags::NONE,
+                bindings: &[
+                    BindingKind::Uniform,
+                    BindingKind::SampledImage,
+                    BindingKind::SampledImage,
+                    BindingKind::SampledImage,
+                    BindingKind::SampledImage,
+                    BindingKind::SampledImage,
+                ],
+                push_constant_size: 0,
+                specialization: &[(0, v.specular as u32), (1, v.rim as u32), (2, v.specular_only as u32)],
+            },
+        )?);
+        map.insert(v, p.clone());
+        Ok(p)
+    }
+
+    /// Records the pass into colour and depth views already in attachment layouts
+    /// (`COLOR_ATTACHMENT_OPTIMAL`, `DEPTH_ATTACHMENT_OPTIMAL`). `clear` clears them first.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(
+        &self,
+        cmd: &Cmd<'_>,
+        extent: vk::Extent2D,
+        color: vk::ImageView,
+        depth: vk::ImageView,
+        clear: Option<[f32; 4]>,
+        light_map: &Image,
+        material: &MaterialImages<'_>,
+        samplers: &Samplers,
+        mesh: &GpuMesh,
+        frame: &Buffer,
+        variant: FinalVariant,
+    ) -> Result<()> {
+        let pipeline = self.pipeline(variant)?;
+        cmd.begin_label("final");
+        let (cl, dl) = match clear {
+            Some(c) => (Load::Clear(c), Load::ClearDepth(1.0)),
+            None => (Load::Load, Load::Load),
+        };
+        cmd.begin_rendering_views(extent, &[(color, cl)], Some((depth, dl, true)));
+        cmd.bind_pipeline(&pipeline);
+        cmd.push_bindings(
+            &pipeline,
+            &[
+                Bind::Uniform(frame),
+                Bind::Sampled(light_map, &samplers.linear),
+                Bind::Sampled(material.albedo, &samplers.material),
+                Bind::Sampled(material.normal, &samplers.material),
+                Bind::Sampled(material.specular, &samplers.material),
+                Bind::Sampled(material.exponent, &samplers.material),
+            ],
+        );
+        cmd.bind_mesh(&mesh.vertices, &mesh.indices);
+        cmd.draw_indexed(mesh.index_count);
+        cmd.end_rendering();
+        cmd.end_label();
+        Ok(())
+    }
+}

@@ -1,0 +1,106 @@
+//! Step 2 of the paper: texture-space lighting. The mesh is rasterized with its UVs as
+//! position; every light's diffuse N·L (geometric normal) times the key light's shadow is
+//! summed into one light map. Alpha: 0 on covered texels, 1.0 (the clear) outside the mesh.
+//!
+//! The same draw writes the early-Z culling depth: the vertex shader's z is below
+//! `CULL_TEST_Z` where the camera will use the texel, above it elsewhere.
+//! It writes the light map twice (to both ping-pong targets), so texels the blur culls
+//! keep their unblurred value in either, and the UV-stretch map for the blur's radius.
+
+use ash::vk;
+
+use super::GpuMesh;
+use super::{Samplers, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT};
+use crate::error::Result;
+use crate::gpu::{
+    Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineDesc,
+    Transition, VertexInput,
+};
+use crate::shaders;
+
+/// Clear value of the light map: black, alpha 1.0 = outside the mesh.
+pub const OUTSIDE: [f32; 4] = [0.0, 0.0, 0.0, 1.0];
+
+/// The texture-space lighting pass.
+pub struct TextureLightingPass {
+    pipeline: Pipeline,
+}
+
+/// The images this pass writes.
+pub struct LightMapTargets<'a> {
+    /// Ping-pong light map A (the blur's first source).
+    pub light_a: &'a Image,
+    /// Ping-pong light map B.
+    pub light_b: &'a Image,
+    /// UV-stretch map.
+    pub stretch: &'a Image,
+    /// Texture-space culling depth.
+    pub depth: &'a Image,
+}
+
+impl TextureLightingPass {
+    /// Builds the pipeline.
+    pub fn new(ctx: &Context) -> Result<Self> {
+        let pipeline = Pipeline::new(
+            ctx,
+            &PipelineDesc {
+                name: "dermis.texture_lighting",
+                vertex: shaders::TEXLIGHT_VERT,
+                fragment: Some(shaders::TEXLIGHT_FRAG),
+                vertex_input: VertexInput::Mesh(3),
+                color_formats: &[LIGHT_MAP_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT],
+                color_write_masks: &[],
+                blend: Blend::None,
+                depth: Some(DepthState {
+                    format: DEPTH_FORMAT,
+                    test: true,
+                    write: true,
+                    compare: vk::CompareOp::ALWAYS,
+                    dynamic_bias: false,
+                }),
+                cull: vk::CullModeFlags::NONE,
+                bindings: &[BindingKind::Uniform, BindingKind::SampledImage],
+                push_constant_size: 0,
+                specialization: &[],
+            },
+        )?;
+        Ok(TextureLightingPass { pipeline })
+    }
+
+    /// Records the pass. Afterwards `light_a` and `stretch` are in
+    /// [`Access::FragmentSampled`], `light_b` in [`Access::ColorAttachment`] and `depth`
+    /// in [`Access::DepthTestReadOnly`].
+    pub fn record(
+        &self,
+        cmd: &Cmd<'_>,
+        t: &LightMapTargets<'_>,
+        shadow_map: &Image,
+        samplers: &Samplers,
+        mesh: &GpuMesh,
+        frame: &Buffer,
+    ) {
+        cmd.begin_label("texture_lighting");
+        cmd.barriers(&[
+            Transition { image: t.light_a, from: Access::Discard, to: Access::ColorAttachment },
+            Transition { image: t.light_b, from: Access::Discard, to: Access::ColorAttachment },
+            Transition { image: t.stretch, from: Access::Discard, to: Access::ColorAttachment },
+            Transition { image: t.depth, from: Access::Discard, to: Access::DepthAttachment },
+        ]);
+        cmd.begin_rendering(
+            &[(t.light_a, Load::Clear(OUTSIDE)), (t.light_b, Load::Clear(OUTSIDE)), (t.stretch, Load::Clear([0.0; 4]))],
+            // Cleared to 1.0: texels no triangle covers fail the blur's test.
+            Some((t.depth, Load::ClearDepth(1.0), true)),
+        );
+        cmd.bind_pipeline(&self.pipeline);
+        cmd.push_bindings(&self.pipeline, &[Bind::Uniform(frame), Bind::Sampled(shadow_map, &samplers.shadow)]);
+        cmd.bind_mesh(&mesh.vertices, &mesh.indices);
+        cmd.draw_indexed(mesh.index_count);
+        cmd.end_rendering();
+        cmd.barriers(&[
+            Transition { image: t.light_a, from: Access::ColorAttachment, to: Access::FragmentSampled },
+            Transition { image: t.stretch, from: Access::ColorAttachment, to: Access::FragmentSampled },
+            Transition { image: t.depth, from: Access::DepthAttachment, to: Access::DepthTestReadOnly },
+        ]);
+        cmd.end_label();
+    }
+}

@@ -1,0 +1,3 @@
+//! CPU reference implementations, in f64, for the tests and the accuracy study.
+pub mod irradiance;
+pub mod raster;

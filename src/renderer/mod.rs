@@ -1,0 +1,382 @@
+//! The renderer: owns the passes, the scene's GPU resources and the frame targets, and
+//! records a whole frame. Above `passes`, below the scene loader and the CLI.
+
+mod dump;
+pub mod taps;
+pub mod uniforms;
+
+use std::path::Path;
+
+use ash::vk;
+
+use crate::error::{Error, Result};
+use crate::gpu::{self, Access, Buffer, Cmd, Context, Image, ImageKind, MemoryLocation, TimestampPool, Transition};
+use crate::passes::blur::{BlurPass, BlurPush, BlurSettings, BlurTargets};
+use crate::passes::final_pass::{FinalPass, FinalVariant, MaterialImages};
+use crate::passes::shadow::ShadowPass;
+use crate::passes::texture_lighting::{LightMapTargets, TextureLightingPass};
+use crate::passes::{GpuMesh, Samplers, COLOR_FORMAT, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT};
+use crate::scene::{Scene, TexelFormat, TextureData};
+pub use uniforms::{CullTests, FrameUniforms};
+
+/// Most taps in a blur table.
+pub const MAX_TAPS: usize = 64;
+
+/// What a frame runs, beyond the scene's quality settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameOptions {
+    /// Early-Z tests used when the scene's `quality.culling` is on.
+    pub cull: CullTests,
+    /// Final-pass variant.
+    pub variant: FinalVariant,
+}
+
+impl Default for FrameOptions {
+    fn default() -> Self {
+        FrameOptions {
+            cull: CullTests::default(),
+            variant: FinalVariant { specular: true, rim: true, specular_only: false },
+        }
+    }
+}
+
+/// GPU time of each pass of one frame, in milliseconds, from timestamp queries.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrameTimings {
+    /// (pass name, milliseconds), in execution order.
+    pub passes: Vec<(String, f64)>,
+}
+
+impl FrameTimings {
+    /// The whole frame.
+    pub fn total_ms(&self) -> f64 {
+        self.passes.iter().map(|p| p.1).sum()
+    }
+    /// Sum over passes whose name starts with `prefix`.
+    pub fn sum(&self, prefix: &str) -> f64 {
+        self.passes.iter().filter(|p| p.0.starts_with(prefix)).map(|p| p.1).sum()
+    }
+}
+
+/// An intermediate or final image of a frame, for readback and `--dump`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Target {
+    /// The key light's shadow map (depth).
+    ShadowMap,
+    /// Ping-pong light map A (the unblurred light map until a second blur pass).
+    LightMapA,
+    /// Ping-pong light map B.
+    LightMapB,
+    /// The light map the final pass reads (after the blur).
+    Blurred,
+    /// UV stretch (world units per texel).
+    Stretch,
+    /// Texture-space culling depth.
+    CullDepth,
+    /// The final image (RGBA8, sRGB-encoded).
+    Final,
+}
+
+struct Targets {
+    shadow: Image,
+    light_a: Image,
+    light_b: Image,
+    stretch: Image,
+    cull_depth: Image,
+    color: Image,
+    depth: Image,
+}
+
+struct GpuMaterial {
+    albedo: Image,
+    normal: Image,
+    specular: Image,
+    exponent: Image,
+    kernel_size_map: Image,
+}
+
+fn upload(ctx: &Context, name: &str, t: &TextureData) -> Result<Image> {
+    let format = match t.format {
+        TexelFormat::Srgba8 => vk::Format::R8G8B8A8_SRGB,
+        TexelFormat::Rgba8 => vk::Format::R8G8B8A8_UNORM,
+        TexelFormat::R8 => vk::Format::R8_UNORM,
+    };
+    gpu::upload_texture(ctx, name, format, t.width, t.height, &t.bytes)
+}
+
+/// Renders a [`Scene`]. Create once; call [`Renderer::render`] per frame.
+pub struct Renderer {
+    ctx: Context,
+    samplers: Samplers,
+    shadow: ShadowPass,
+    lighting: TextureLightingPass,
+    blur: BlurPass,
+    final_pass: FinalPass,
+    mesh: GpuMesh,
+    material: GpuMaterial,
+    targets: Targets,
+    frame: Buffer,
+    taps: Buffer,
+    timestamps: TimestampPool,
+    result_in_b: bool,
+    /// Quality the targets were made for.
+    sizes: (u32, u32, [u32; 2]),
+}
+
+const TIMESTAMPS: u32 = 32;
+
+impl Renderer {
+    /// Uploads the scene and creates the passes and targets.
+    pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
+        let mesh = upload_mesh(ctx, scene)?;
+        let m = &scene.material;
+        let material = GpuMaterial {
+            albedo: upload(ctx, "dermis.material.albedo", &m.albedo)?,
+            normal: upload(ctx, "dermis.material.normal", &m.normal)?,
+            specular: upload(ctx, "dermis.material.specular", &m.specular)?,
+            exponent: upload(ctx, "dermis.material.exponent", &m.exponent)?,
+            kernel_size_map: upload(ctx, "dermis.material.kernel_size_map", &m.kernel_size_map)?,
+        };
+        let targets = make_targets(ctx, scene)?;
+        let frame = Buffer::new(
+            ctx,
+            "dermis.frame_uniforms",
+            std::mem::size_of::<FrameUniforms>() as u64,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let taps = Buffer::new(
+            ctx,
+            "dermis.blur_taps",
+            (MAX_TAPS * 16) as u64,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        Ok(Renderer {
+            samplers: Samplers::new(ctx)?,
+            shadow: ShadowPass::new(ctx)?,
+            lighting: TextureLightingPass::new(ctx)?,
+            blur: BlurPass::new(ctx)?,
+            final_pass: FinalPass::new(ctx)?,
+            mesh,
+            material,
+            targets,
+            frame,
+            taps,
+            timestamps: TimestampPool::new(ctx, "dermis.timestamps", TIMESTAMPS)?,
+            result_in_b: false,
+            sizes: (scene.quality.light_map, scene.quality.shadow_map, scene.output),
+            ctx: ctx.clone(),
+        })
+    }
+
+    /// The context.
+    pub fn context(&self) -> &Context {
+        &self.ctx
+    }
+
+    /// Renders one frame of `scene` (same mesh and material as at creation; lights,
+    /// camera, quality and output size may change), waits for it and returns its timings.
+    pub fn render(&mut self, scene: &Scene, opts: &FrameOptions) -> Result<FrameTimings> {
+        let q = &scene.quality;
+        if self.sizes != (q.light_map, q.shadow_map, scene.output) {
+            // Resizing: the previous frame has completed (render waits), so the old
+            // targets can go now.
+            self.targets = make_targets(&self.ctx, scene)?;
+            self.sizes = (q.light_map, q.shadow_map, scene.output);
+        }
+        let uniforms = FrameUniforms::new(scene, &opts.cull, q.shadow_map);
+        self.frame.write(0, bytemuck::bytes_of(&uniforms))?;
+        let table = taps::poisson_disc(q.blur_taps as usize, q.seed);
+        self.taps.write(0, bytemuck::cast_slice(&taps::pack(&table, MAX_TAPS)))?;
+        let settings = blur_settings(scene);
+        let mut names: Vec<String> = vec![];
+        let result_in_b = self.ctx.one_shot(|cmd| self.record(cmd, scene, &settings, opts, &mut names))?;
+        self.result_in_b = result_in_b;
+        let stamps = self.timestamps.read(0, names.len() as u32 + 1)?;
+        let period = self.timestamps.period_ns;
+        let passes = names
+            .into_iter()
+            .enumerate()
+            .map(|(i, n)| (n, stamps[i + 1].saturating_sub(stamps[i]) as f64 * period * 1e-6))
+            .collect();
+        Ok(FrameTimings { passes })
+    }
+
+    fn record(
+        &self,
+        cmd: &Cmd<'_>,
+        scene: &Scene,
+        blur: &BlurSettings,
+        opts: &FrameOptions,
+        names: &mut Vec<String>,
+    ) -> Result<bool> {
+        let t = &self.targets;
+        let ts = &self.timestamps;
+        cmd.reset_queries(ts, 0, TIMESTAMPS);
+        cmd.timestamp(ts, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
+        let mark = |name: &str, names: &mut Vec<String>| {
+            names.push(name.to_string());
+            cmd.timestamp(ts, names.len() as u32, vk::PipelineStageFlags2::ALL_COMMANDS);
+        };
+        let key = scene.key_light().is_some();
+        self.shadow.record(cmd, &t.shadow, &self.mesh, &self.frame, key);
+        mark("shadow", names);
+        self.lighting.record(
+            cmd,
+            &LightMapTargets { light_a: &t.light_a, light_b: &t.light_b, stretch: &t.stretch, depth: &t.cull_depth },
+            &t.shadow,
+            &self.samplers,
+            &self.mesh,
+            &self.frame,
+        );
+        mark("texture_lighting", names);
+        let targets = BlurTargets {
+            light_a: &t.light_a,
+            light_b: &t.light_b,
+            stretch: &t.stretch,
+            kernel_size_map: &self.material.kernel_size_map,
+            depth: &t.cull_depth,
+            taps: &self.taps,
+        };
+        let in_b = self.blur.record(cmd, &targets, &self.samplers, blur, |p| mark(&format!("blur.{p}"), names))?;
+        let light = if in_b { &t.light_b } else { &t.light_a };
+        cmd.barriers(&[
+            Transition { image: &t.color, from: Access::Discard, to: Access::ColorAttachment },
+            Transition { image: &t.depth, from: Access::Discard, to: Access::DepthAttachment },
+        ]);
+        self.final_pass.record(
+            cmd,
+            t.color.extent,
+            t.color.view(),
+            t.depth.view(),
+            Some([0.02, 0.02, 0.025, 1.0]),
+            light,
+            &MaterialImages {
+                albedo: &self.material.albedo,
+                normal: &self.material.normal,
+                specular: &self.material.specular,
+                exponent: &self.material.exponent,
+            },
+            &self.samplers,
+            &self.mesh,
+            &self.frame,
+            opts.variant,
+        )?;
+        cmd.barriers(&[
+            Transition { image: &t.color, from: Access::ColorAttachment, to: Access::FragmentSampled },
+            Transition { image: &t.depth, from: Access::DepthAttachment, to: Access::FragmentSampled },
+        ]);
+        mark("final", names);
+        Ok(in_b)
+    }
+
+    /// Fills every colour target with NaN (tests: whatever a pass fails to write shows).
+    pub fn poison_targets(&self) -> Result<()> {
+        let t = &self.targets;
+        for img in [&t.light_a, &t.light_b, &t.stretch, &t.color] {
+            gpu::poison(&self.ctx, img, f32::NAN, Access::FragmentSampled)?;
+        }
+        Ok(())
+    }
+
+    /// Reads a target of the last frame back as f32 channels (top row first).
+    pub fn read(&self, target: Target) -> Result<(u32, u32, usize, Vec<f32>)> {
+        let t = &self.targets;
+        let (img, access) = match target {
+            Target::ShadowMap => (&t.shadow, Access::FragmentSampled),
+            Target::LightMapA => (&t.light_a, Access::FragmentSampled),
+            Target::LightMapB => (&t.light_b, Access::FragmentSampled),
+            Target::Blurred => (if self.result_in_b { &t.light_b } else { &t.light_a }, Access::FragmentSampled),
+            Target::Stretch => (&t.stretch, Access::FragmentSampled),
+            Target::CullDepth => (&t.cull_depth, Access::DepthTestReadOnly),
+            Target::Final => (&t.color, Access::FragmentSampled),
+        };
+        let (_, ch) = gpu::format_info(img.format).expect("dermis formats are known");
+        let data = gpu::read_image(&self.ctx, img, access)?;
+        Ok((img.extent.width, img.extent.height, ch, data))
+    }
+
+    /// Reads the final image as RGBA8.
+    pub fn read_final_rgba8(&self) -> Result<(u32, u32, Vec<u8>)> {
+        let (w, h, _, d) = self.read(Target::Final)?;
+        Ok((w, h, d.iter().map(|v| (v * 255.0).round().clamp(0.0, 255.0) as u8).collect()))
+    }
+
+    /// Writes the final image to `path` as a PNG, atomically (temporary file, then rename).
+    pub fn save_final_png(&self, path: &Path) -> Result<()> {
+        let (w, h, px) = self.read_final_rgba8()?;
+        save_png_atomic(path, w, h, image::ColorType::Rgba8, &px)
+    }
+}
+
+/// The blur settings a scene asks for.
+pub fn blur_settings(scene: &Scene) -> BlurSettings {
+    let q = &scene.quality;
+    let passes = q.blur_passes;
+    // Variances add over passes: each pass uses radius / sqrt(passes) so the total blur
+    // radius does not depend on the pass count.
+    let per_pass = if passes > 0 { scene.material.max_radius_mm / (passes as f32).sqrt() } else { 0.0 };
+    BlurSettings {
+        passes,
+        dilate: q.dilate,
+        culling: q.culling,
+        push: BlurPush {
+            inv_size: [1.0 / q.light_map as f32; 2],
+            radius_mm: per_pass,
+            mm_per_unit: scene.mm_per_unit,
+            tap_count: q.blur_taps as i32,
+            max_radius_texels: (q.light_map as f32 * 0.125).max(1.0),
+        },
+    }
+}
+
+/// Writes a PNG through a temporary file in the same folder, then renames it, so an
+/// existing file is never left half-written.
+pub fn save_png_atomic(path: &Path, w: u32, h: u32, ct: image::ColorType, px: &[u8]) -> Result<()> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let tmp =
+        dir.join(format!(".{}.tmp-{}", path.file_name().and_then(|n| n.to_str()).unwrap_or("out"), std::process::id()));
+    image::save_buffer_with_format(&tmp, px, w, h, ct, image::ImageFormat::Png).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::asset(path, e)
+    })?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })
+}
+
+fn upload_mesh(ctx: &Context, scene: &Scene) -> Result<GpuMesh> {
+    let m = &scene.mesh;
+    if m.indices.is_empty() {
+        return Err(Error::invalid("mesh", "no triangles"));
+    }
+    Ok(GpuMesh {
+        vertices: Buffer::with_data(
+            ctx,
+            "dermis.mesh.vertices",
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            bytemuck::cast_slice(&m.vertices),
+        )?,
+        indices: Buffer::with_data(
+            ctx,
+            "dermis.mesh.indices",
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            bytemuck::cast_slice(&m.indices),
+        )?,
+        index_count: m.indices.len() as u32,
+    })
+}
+
+fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
+    let q = &scene.quality;
+    let (l, s) = (q.light_map, q.shadow_map);
+    let [w, h] = scene.output;
+    Ok(Targets {
+        shadow: Image::new(ctx, "dermis.shadow_map", ImageKind::Depth, DEPTH_FORMAT, s, s)?,
+        light_a: Image::new(ctx, "dermis.light_map.a", ImageKind::ColorTarget, LIGHT_MAP_FORMAT, l, l)?,
+        light_b: Image::new(ctx, "dermis.light_map.b", ImageKind::ColorTarget, LIGHT_MAP_FORMAT, l, l)?,
+        stretch: Image::new(ctx, "dermis.stretch_map", ImageKind::ColorTarget, STRETCH_FORMAT, l, l)?,
+        cull_depth: Image::new(ctx, "dermis.cull_depth", ImageKind::Depth, DEPTH_FORMAT, l, l)?,
+        color: Image::new(ctx, "dermis.final.color", ImageKind::ColorTarget, COLOR_FORMAT, w, h)?,
+        depth: Image::new(ctx, "dermis.final.depth", ImageKind::Depth, DEPTH_FORMAT, w, h)?,
+    })
+}

@@ -1,0 +1,144 @@
+//! CPU mirror of `glsl/common.glsl`'s `FrameUniforms` (std140) and how it is filled.
+
+use glam::{Mat4, Vec3, Vec4};
+
+use crate::scene::{stable_look_at, Light, LightKind, Scene, MAX_LIGHTS};
+
+/// One light as the shaders see it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuLight {
+    /// xyz: direction to the light (w = 0) or position (w = 1).
+    pub position: [f32; 4],
+    /// rgb: radiance; w: shadowed by the shadow map.
+    pub radiance: [f32; 4],
+    /// xyz: spot axis; w: cos outer.
+    pub spot: [f32; 4],
+    /// x: cos inner.
+    pub spot2: [f32; 4],
+}
+
+/// `FrameUniforms` of `common.glsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FrameUniforms {
+    /// Camera projection × view.
+    pub view_proj: [[f32; 4]; 4],
+    /// Key light projection × view.
+    pub shadow_view_proj: [[f32; 4]; 4],
+    /// xyz: eye; w: mm per unit.
+    pub camera_pos: [f32; 4],
+    /// x: 1/size, y: normal offset, z: PCF radius (texels), w: on.
+    pub shadow_params: [f32; 4],
+    /// x: back-face, y: distance, z: frustum, w: max distance.
+    pub cull: [f32; 4],
+    /// x: facing margin, y: frustum margin, z: distance margin.
+    pub cull_margin: [f32; 4],
+    /// x: exposure, y: specular scale, z: rim, w: F0.
+    pub final_params: [f32; 4],
+    /// x, y: exponent range.
+    pub exponent_range: [f32; 4],
+    /// x: light count.
+    pub counts: [i32; 4],
+    /// Lights.
+    pub lights: [GpuLight; MAX_LIGHTS],
+}
+
+/// Which early-Z tests run, and their thresholds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CullTests {
+    /// Cull back-facing texels.
+    pub backface: bool,
+    /// Cull texels farther than `max_distance`.
+    pub distance: bool,
+    /// Cull texels outside the view frustum.
+    pub frustum: bool,
+    /// Distance threshold, mesh units.
+    pub max_distance: f32,
+    /// Margin added to N·V (cosine): texels up to this far past the silhouette stay.
+    pub facing_margin: f32,
+    /// Frustum margin, NDC units.
+    pub frustum_margin: f32,
+}
+
+impl Default for CullTests {
+    fn default() -> Self {
+        CullTests {
+            backface: true,
+            distance: true,
+            frustum: true,
+            max_distance: 1e30,
+            facing_margin: 0.3,
+            frustum_margin: 0.1,
+        }
+    }
+}
+
+/// The key light's shadow camera: fitted to the bounding sphere (centre `c`, radius `r`).
+/// Directional lights get an orthographic box around the sphere; spot lights a
+/// perspective frustum that just contains it (or a wide one from inside it).
+pub fn shadow_matrix(light: &Light, c: Vec3, r: f32) -> Mat4 {
+    // Guard: a zero-radius sphere (a point mesh) still gets a valid projection.
+    let r = r.max(1e-4 * c.length().max(1.0));
+    match light.kind {
+        LightKind::Directional { to_light } => {
+            let eye = c + to_light * (2.0 * r);
+            let view = stable_look_at(eye, c, Vec3::Y);
+            Mat4::orthographic_rh(-r, r, -r, r, r * 0.99, 3.0 * r * 1.01) * view
+        }
+        LightKind::Spot { position, .. } => {
+            let d = (position - c).length();
+            let view = stable_look_at(position, c, Vec3::Y);
+            if d > r * 1.05 {
+                let half = (r / d).asin();
+                Mat4::perspective_rh(2.0 * half * 1.02, 1.0, (d - r) * 0.99, (d + r) * 1.01) * view
+            } else {
+                // The light is inside the bounding sphere: a wide frustum, near plane close.
+                Mat4::perspective_rh(150f32.to_radians(), 1.0, r * 1e-3, d + r * 1.01) * view
+            }
+        }
+    }
+}
+
+impl FrameUniforms {
+    /// Fills the uniforms for `scene`.
+    pub fn new(scene: &Scene, cull: &CullTests, shadow_size: u32) -> Self {
+        let aspect = scene.output[0] as f32 / scene.output[1] as f32;
+        let (c, r) = scene.mesh.bounding_sphere();
+        let key = scene.key_light();
+        let shadow_view_proj = key.map(|k| shadow_matrix(&scene.lights[k], c, r)).unwrap_or(Mat4::IDENTITY);
+        let texel_world = 2.0 * r / shadow_size as f32;
+        let mut lights = [GpuLight::default(); MAX_LIGHTS];
+        for (i, l) in scene.lights.iter().take(MAX_LIGHTS).enumerate() {
+            let rad = l.radiance.min(Vec3::splat(65504.0));
+            let shadowed = if Some(i) == key { 1.0 } else { 0.0 };
+            lights[i] = match l.kind {
+                LightKind::Directional { to_light } => GpuLight {
+                    position: to_light.extend(0.0).into(),
+                    radiance: rad.extend(shadowed).into(),
+                    ..Default::default()
+                },
+                LightKind::Spot { position, axis, cos_outer, cos_inner } => GpuLight {
+                    position: position.extend(1.0).into(),
+                    radiance: rad.extend(shadowed).into(),
+                    spot: axis.extend(cos_outer).into(),
+                    spot2: [cos_inner, 0.0, 0.0, 0.0],
+                },
+            };
+        }
+        let b = |v: bool| if v { 1.0 } else { 0.0 };
+        let m = &scene.material;
+        FrameUniforms {
+            view_proj: scene.camera.view_proj(aspect).to_cols_array_2d(),
+            shadow_view_proj: shadow_view_proj.to_cols_array_2d(),
+            camera_pos: scene.camera.position.extend(scene.mm_per_unit).into(),
+            shadow_params: [1.0 / shadow_size as f32, 1.5 * texel_world, scene.quality.pcf_radius, b(key.is_some())],
+            cull: [b(cull.backface), b(cull.distance), b(cull.frustum), cull.max_distance],
+            cull_margin: [cull.facing_margin, cull.frustum_margin, 0.0, 0.0],
+            final_params: [scene.exposure, m.specular_scale, m.rim, m.f0],
+            exponent_range: Vec4::new(m.exponent_range[0], m.exponent_range[1], 0.0, 0.0).into(),
+            counts: [scene.lights.len().min(MAX_LIGHTS) as i32, 0, 0, 0],
+            lights,
+        }
+    }
+}

@@ -1,0 +1,222 @@
+//! Triangle meshes: OBJ loading through tobj, tangent frames, bounds.
+
+use std::path::{Path, PathBuf};
+
+use glam::{Vec2, Vec3};
+
+use crate::error::{Error, Result};
+
+/// One vertex as the GPU sees it (48 bytes): position, normal, uv, tangent (xyz, w = handedness).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Vertex {
+    /// Object-space position, in mesh units.
+    pub pos: [f32; 3],
+    /// Unit normal.
+    pub normal: [f32; 3],
+    /// Texture coordinates, OBJ convention (v = 0 at the bottom of the image).
+    pub uv: [f32; 2],
+    /// Unit tangent along +u; w = +1 or -1 so that B = w * cross(N, T) points along +v.
+    pub tangent: [f32; 4],
+}
+
+/// An indexed triangle mesh.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    /// Vertices.
+    pub vertices: Vec<Vertex>,
+    /// Triangle list, counter-clockwise front faces.
+    pub indices: Vec<u32>,
+    /// Texture paths the OBJ's material names, resolved against the OBJ's folder.
+    pub material_paths: MaterialPaths,
+}
+
+/// Textures named by an OBJ's MTL file.
+#[derive(Clone, Debug, Default)]
+pub struct MaterialPaths {
+    /// `map_Kd`.
+    pub albedo: Option<PathBuf>,
+    /// `map_Bump` (tangent-space normal map).
+    pub normal: Option<PathBuf>,
+    /// `map_Ks`.
+    pub specular: Option<PathBuf>,
+}
+
+/// Largest OBJ file dermis reads (bytes). Larger claims fail before any parsing.
+pub const MAX_OBJ_BYTES: u64 = 512 << 20;
+
+impl Mesh {
+    /// Loads an OBJ: triangulated, single index, with normals and UVs required.
+    pub fn load_obj(path: &Path) -> Result<Mesh> {
+        let meta = std::fs::metadata(path).map_err(|e| Error::asset(path, e))?;
+        if meta.len() == 0 {
+            return Err(Error::asset(path, "empty file"));
+        }
+        if meta.len() > MAX_OBJ_BYTES {
+            return Err(Error::asset(
+                path,
+                format!("{} bytes is over dermis's {} byte limit", meta.len(), MAX_OBJ_BYTES),
+            ));
+        }
+        let bytes = std::fs::read(path).map_err(|e| Error::asset(path, e))?;
+        let text = std::str::from_utf8(&bytes).map_err(|e| Error::asset(path, format!("not UTF-8: {e}")))?;
+        let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        Self::parse_obj(text, path, Some(&dir))
+    }
+
+    /// Parses OBJ text. `dir` resolves `mtllib` (none: materials ignored).
+    pub fn parse_obj(text: &str, path: &Path, dir: Option<&Path>) -> Result<Mesh> {
+        let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
+        let mut reader = std::io::BufReader::new(text.as_bytes());
+        let (models, materials) = tobj::load_obj_buf(&mut reader, &opts, |mtl| match dir {
+            Some(d) => tobj::load_mtl(d.join(mtl)),
+            None => Err(tobj::LoadError::OpenFileFailed),
+        })
+        .map_err(|e| Error::asset(path, format!("OBJ parse error: {e}")))?;
+        if models.is_empty() {
+            return Err(Error::asset(path, "no geometry"));
+        }
+        let mut mesh = Mesh::default();
+        for m in &models {
+            let g = &m.mesh;
+            let n = g.positions.len() / 3;
+            if n == 0 || g.indices.is_empty() {
+                continue;
+            }
+            if g.texcoords.len() / 2 != n {
+                return Err(Error::asset(
+                    path,
+                    format!("model '{}' has no UVs (vt); texture-space lighting needs them", m.name),
+                ));
+            }
+            let has_normals = g.normals.len() / 3 == n;
+            let base = mesh.vertices.len() as u32;
+            for i in 0..n {
+                let p = [g.positions[3 * i], g.positions[3 * i + 1], g.positions[3 * i + 2]];
+                let uv = [g.texcoords[2 * i], g.texcoords[2 * i + 1]];
+                let nrm =
+                    if has_normals { [g.normals[3 * i], g.normals[3 * i + 1], g.normals[3 * i + 2]] } else { [0.0; 3] };
+                if p.iter().chain(uv.iter()).chain(nrm.iter()).any(|v| !v.is_finite()) {
+                    return Err(Error::asset(
+                        path,
+                        format!("model '{}' vertex {i} has a NaN or infinite coordinate", m.name),
+                    ));
+                }
+                mesh.vertices.push(Vertex { pos: p, normal: nrm, uv, tangent: [1.0, 0.0, 0.0, 1.0] });
+            }
+            for &ix in &g.indices {
+                if ix as usize >= n {
+                    return Err(Error::asset(path, format!("model '{}' index {ix} is out of range (0..{n})", m.name)));
+                }
+                mesh.indices.push(base + ix);
+            }
+            if !has_normals {
+                mesh.compute_normals_range(base as usize);
+            }
+        }
+        if mesh.indices.is_empty() {
+            return Err(Error::asset(path, "no triangles"));
+        }
+        if let (Ok(mats), Some(d)) = (materials, dir) {
+            if let Some(mat) = mats.first() {
+                let res = |p: &Option<String>| p.as_ref().map(|s| d.join(s));
+                mesh.material_paths = MaterialPaths {
+                    albedo: res(&mat.diffuse_texture),
+                    normal: res(&mat.normal_texture),
+                    specular: res(&mat.specular_texture),
+                };
+            }
+        }
+        mesh.compute_tangents();
+        Ok(mesh)
+    }
+
+    /// Area-weighted vertex normals for vertices from `first` on.
+    fn compute_normals_range(&mut self, first: usize) {
+        let mut acc = vec![Vec3::ZERO; self.vertices.len()];
+        for t in self.indices.chunks_exact(3) {
+            let [a, b, c] = [t[0] as usize, t[1] as usize, t[2] as usize];
+            if a < first || b < first || c < first {
+                continue;
+            }
+            let pa = Vec3::from(self.vertices[a].pos);
+            let n = (Vec3::from(self.vertices[b].pos) - pa).cross(Vec3::from(self.vertices[c].pos) - pa);
+            for i in [a, b, c] {
+                acc[i] += n;
+            }
+        }
+        for (v, n) in self.vertices.iter_mut().zip(acc).skip(first) {
+            v.normal = n.try_normalize().unwrap_or(Vec3::Z).into();
+        }
+    }
+
+    /// Per-vertex tangent frames (Lengyel): T along +u, handedness w so that
+    /// w * cross(N, T) points along +v. Robust to degenerate and mirrored UVs: triangles
+    /// with (near) zero UV area contribute nothing, and a vertex left without a tangent
+    /// gets any unit vector perpendicular to its normal. Zero normals are replaced by +Z.
+    pub fn compute_tangents(&mut self) {
+        let n = self.vertices.len();
+        let mut tan = vec![Vec3::ZERO; n];
+        let mut bit = vec![Vec3::ZERO; n];
+        for t in self.indices.chunks_exact(3) {
+            let [a, b, c] = [t[0] as usize, t[1] as usize, t[2] as usize];
+            let (p0, p1, p2) =
+                (Vec3::from(self.vertices[a].pos), Vec3::from(self.vertices[b].pos), Vec3::from(self.vertices[c].pos));
+            let (w0, w1, w2) =
+                (Vec2::from(self.vertices[a].uv), Vec2::from(self.vertices[b].uv), Vec2::from(self.vertices[c].uv));
+            let (e1, e2) = (p1 - p0, p2 - p0);
+            let (d1, d2) = (w1 - w0, w2 - w0);
+            let det = d1.x * d2.y - d2.x * d1.y;
+            // Guard: collapsed UV triangles (eye sockets) have no defined tangent.
+            if det.abs() < 1e-12 || !det.is_finite() {
+                continue;
+            }
+            let r = 1.0 / det;
+            let sdir = (e1 * d2.y - e2 * d1.y) * r;
+            let tdir = (e2 * d1.x - e1 * d2.x) * r;
+            if !sdir.is_finite() || !tdir.is_finite() {
+                continue;
+            }
+            // Weight by the 3-D area (|sdir x tdir| scales with it) through the raw sums.
+            for i in [a, b, c] {
+                tan[i] += sdir * det.abs();
+                bit[i] += tdir * det.abs();
+            }
+        }
+        for (i, v) in self.vertices.iter_mut().enumerate() {
+            let nrm = Vec3::from(v.normal).try_normalize().unwrap_or(Vec3::Z);
+            v.normal = nrm.into();
+            let t = tan[i] - nrm * nrm.dot(tan[i]);
+            let t = t.try_normalize().unwrap_or_else(|| nrm.any_orthonormal_vector());
+            let w = if nrm.cross(t).dot(bit[i]) < 0.0 { -1.0 } else { 1.0 };
+            v.tangent = [t.x, t.y, t.z, w];
+        }
+    }
+
+    /// Centre and radius of a bounding sphere (box centre, max distance).
+    pub fn bounding_sphere(&self) -> (Vec3, f32) {
+        let (lo, hi) = self.bounds();
+        let c = (lo + hi) * 0.5;
+        let r = self.vertices.iter().map(|v| (Vec3::from(v.pos) - c).length()).fold(0.0f32, f32::max);
+        (c, r)
+    }
+
+    /// Axis-aligned bounds.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.vertices.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), v| {
+            (lo.min(Vec3::from(v.pos)), hi.max(Vec3::from(v.pos)))
+        })
+    }
+
+    /// Scales positions about the origin.
+    pub fn scale(&mut self, s: f32) {
+        for v in &mut self.vertices {
+            v.pos = (Vec3::from(v.pos) * s).into();
+        }
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+}

@@ -1,0 +1,203 @@
+//! The scene: mesh, material maps, lights, camera, quality and output, read from TOML.
+
+pub mod bake;
+pub mod builtin_head;
+mod file;
+mod mesh;
+pub mod texture;
+
+use glam::{Mat4, Vec3};
+
+pub use file::{DilateMode, KernelKind, Quality, SceneFile};
+pub use mesh::{MaterialPaths, Mesh, Vertex, MAX_OBJ_BYTES};
+pub use texture::{TexelFormat, TextureData};
+
+/// A light.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    /// Directional or spot.
+    pub kind: LightKind,
+    /// Linear RGB colour times intensity.
+    pub radiance: Vec3,
+    /// Whether this light casts shadows (the first such light is the key light).
+    pub shadows: bool,
+}
+
+/// What kind of light.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightKind {
+    /// Infinitely far; `to_light` is the unit direction toward it.
+    Directional {
+        /// Unit direction from the scene toward the light.
+        to_light: Vec3,
+    },
+    /// A spot light.
+    Spot {
+        /// Position.
+        position: Vec3,
+        /// Unit axis, from the light outward.
+        axis: Vec3,
+        /// cos of the outer half-angle.
+        cos_outer: f32,
+        /// cos of the inner half-angle.
+        cos_inner: f32,
+    },
+}
+
+impl Light {
+    /// Unit direction toward the light from `p`.
+    pub fn to_light(&self, p: Vec3) -> Vec3 {
+        match self.kind {
+            LightKind::Directional { to_light } => to_light,
+            LightKind::Spot { position, .. } => (position - p).try_normalize().unwrap_or(Vec3::Y),
+        }
+    }
+}
+
+/// A pinhole camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye position.
+    pub position: Vec3,
+    /// Look-at point.
+    pub target: Vec3,
+    /// Vertical field of view, degrees.
+    pub fov_deg: f32,
+    /// Near plane distance.
+    pub near: f32,
+    /// Far plane distance.
+    pub far: f32,
+}
+
+/// Builds a right-handed look-at view matrix with an up vector that is never parallel to
+/// the view direction (the classic lookAt NaN): `up` is swapped for another axis then.
+pub fn stable_look_at(eye: Vec3, target: Vec3, up: Vec3) -> Mat4 {
+    let fwd = (target - eye).try_normalize().unwrap_or(Vec3::NEG_Z);
+    let up = if fwd.dot(up).abs() > 0.999 {
+        if fwd.y.abs() < 0.9 {
+            Vec3::Y
+        } else {
+            Vec3::Z
+        }
+    } else {
+        up
+    };
+    Mat4::look_to_rh(eye, fwd, up)
+}
+
+impl Camera {
+    /// Projection × view for Vulkan (depth 0..1, framebuffer y down).
+    pub fn view_proj(&self, aspect: f32) -> Mat4 {
+        let view = stable_look_at(self.position, self.target, Vec3::Y);
+        let near = self.near.max(1e-6);
+        let far = self.far.max(near * 1.001);
+        let mut proj = Mat4::perspective_rh(self.fov_deg.clamp(0.1, 179.0).to_radians(), aspect.max(1e-6), near, far);
+        proj.y_axis.y = -proj.y_axis.y;
+        proj * view
+    }
+
+    /// A camera that frames a bounding sphere from +Z (the face).
+    pub fn framing(centre: Vec3, radius: f32, fov_deg: f32) -> Camera {
+        let r = radius.max(1e-6);
+        let dist = r / (fov_deg.to_radians() * 0.5).sin() * 1.05;
+        Camera {
+            position: centre + Vec3::Z * dist,
+            target: centre,
+            fov_deg,
+            near: (dist - r * 1.5).max(dist * 0.01),
+            far: dist + r * 2.0,
+        }
+    }
+}
+
+/// The material maps, on the CPU.
+#[derive(Clone, Debug)]
+pub struct Material {
+    /// sRGB albedo.
+    pub albedo: TextureData,
+    /// Tangent-space normal map, green = +v (OpenGL).
+    pub normal: TextureData,
+    /// Specular intensity.
+    pub specular: TextureData,
+    /// Specular exponent, 0..1 over `exponent_range`.
+    pub exponent: TextureData,
+    /// The kernel-size map: blur radius as a fraction of `max_radius_mm`.
+    pub kernel_size_map: TextureData,
+    /// Blur radius (mm) where the kernel-size map is 1.
+    pub max_radius_mm: f32,
+    /// Exponent at map 0 and at map 1.
+    pub exponent_range: [f32; 2],
+    /// Specular scale.
+    pub specular_scale: f32,
+    /// Rim light scale.
+    pub rim: f32,
+    /// Fresnel reflectance at normal incidence (skin: about 0.028).
+    pub f0: f32,
+}
+
+/// A scene ready to render.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// The mesh.
+    pub mesh: Mesh,
+    /// Millimetres per mesh unit.
+    pub mm_per_unit: f32,
+    /// Material.
+    pub material: Material,
+    /// Lights (at most [`MAX_LIGHTS`]).
+    pub lights: Vec<Light>,
+    /// Camera.
+    pub camera: Camera,
+    /// Quality knobs.
+    pub quality: Quality,
+    /// Output width and height.
+    pub output: [u32; 2],
+    /// Exposure multiplier before tone mapping.
+    pub exposure: f32,
+}
+
+/// Most lights a scene may have.
+pub const MAX_LIGHTS: usize = 4;
+
+impl Scene {
+    /// The key light: the first one that casts shadows.
+    pub fn key_light(&self) -> Option<usize> {
+        self.lights.iter().position(|l| l.shadows)
+    }
+}
+
+impl Scene {
+    /// A scene around any mesh with a constant default skin material, the given lights,
+    /// a camera framing it from +Z and default quality. For tests and embedding.
+    pub fn with_mesh(mesh: Mesh, mm_per_unit: f32, lights: Vec<Light>) -> Scene {
+        let (c, r) = mesh.bounding_sphere();
+        Scene {
+            material: Material {
+                albedo: TextureData::constant(TexelFormat::Srgba8, [0.62, 0.4, 0.32, 1.0]),
+                normal: TextureData::constant(TexelFormat::Rgba8, [0.5, 0.5, 1.0, 1.0]),
+                specular: TextureData::constant(TexelFormat::R8, [0.5; 4]),
+                exponent: TextureData::constant(TexelFormat::R8, [0.5; 4]),
+                kernel_size_map: TextureData::constant(TexelFormat::R8, [0.5; 4]),
+                max_radius_mm: 6.0,
+                exponent_range: [10.0, 60.0],
+                specular_scale: 1.0,
+                rim: 0.5,
+                f0: 0.028,
+            },
+            mesh,
+            mm_per_unit,
+            lights,
+            camera: Camera::framing(c, r, 30.0),
+            quality: Quality::default(),
+            output: [256, 256],
+            exposure: 1.0,
+        }
+    }
+}
+
+impl Light {
+    /// A directional light toward `to_light` (normalized here).
+    pub fn directional(to_light: Vec3, radiance: Vec3, shadows: bool) -> Light {
+        Light { kind: LightKind::Directional { to_light: to_light.normalize_or(Vec3::Y) }, radiance, shadows }
+    }
+}
