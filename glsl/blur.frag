@@ -23,6 +23,7 @@ layout(push_constant) uniform Push {
     float mm_per_unit;    // scene scale
     int tap_count;
     float max_radius_texels;
+    float gutter_radius_texels;  // radius at texels outside the mesh (no stretch there)
 } pc;
 layout(location = 0) out vec4 out_color;
 
@@ -32,8 +33,9 @@ void main() {
     vec4 c = texelFetch(src, p, 0);
     float stretch = texelFetch(stretch_map, p, 0).r;
     float k = textureLod(kernel_size_map, uv, 0.0).r;
-    // Guard: uncovered texels have no stretch; degenerate UVs have a huge one.
-    float r = stretch > 1e-30 ? k * pc.radius_mm / (stretch * pc.mm_per_unit) : 0.0;
+    // Guard: degenerate UVs have a huge stretch (radius ~0). Outside the mesh there is no
+    // stretch; a small fixed radius lets dilation reach the covered neighbours.
+    float r = stretch > 1e-30 ? k * pc.radius_mm / (stretch * pc.mm_per_unit) : pc.gutter_radius_texels;
     r = clamp(r, 0.0, pc.max_radius_texels);
 
     vec3 sum = vec3(0.0);

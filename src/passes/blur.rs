@@ -36,6 +36,8 @@ pub struct BlurPush {
     pub tap_count: i32,
     /// Clamp of the radius in texels.
     pub max_radius_texels: f32,
+    /// Radius at texels outside the mesh, where dilation needs to reach covered neighbours.
+    pub gutter_radius_texels: f32,
 }
 
 /// Settings of one blur (all its passes).

@@ -11,8 +11,12 @@ use crate::gpu::{
 };
 use crate::shaders;
 
-/// Depth bias of the shadow pass: (constant, slope) factors.
-pub const DEPTH_BIAS: (f32, f32) = (1.0, 1.75);
+/// Depth bias of the shadow pass: (constant, slope) factors for a given PCF radius. The
+/// lookup compares depths up to (PCF radius + 1) texels away (bilinear compare taps), so
+/// the slope factor must cover that many texels of the receiver's own slope.
+pub fn depth_bias(pcf_radius: f32) -> (f32, f32) {
+    (1.0, 1.5 + pcf_radius.max(0.0) * 1.25)
+}
 
 /// The shadow map pass.
 pub struct ShadowPass {
@@ -49,14 +53,23 @@ impl ShadowPass {
     }
 
     /// Records the pass; `shadow_map` ends in [`Access::FragmentSampled`].
-    pub fn record(&self, cmd: &Cmd<'_>, shadow_map: &Image, mesh: &GpuMesh, frame: &Buffer, draw: bool) {
+    pub fn record(
+        &self,
+        cmd: &Cmd<'_>,
+        shadow_map: &Image,
+        mesh: &GpuMesh,
+        frame: &Buffer,
+        draw: bool,
+        pcf_radius: f32,
+    ) {
         cmd.begin_label("shadow");
         cmd.barriers(&[Transition { image: shadow_map, from: Access::Discard, to: Access::DepthAttachment }]);
         cmd.begin_rendering(&[], Some((shadow_map, Load::ClearDepth(1.0), true)));
         if draw {
             cmd.bind_pipeline(&self.pipeline);
             cmd.push_bindings(&self.pipeline, &[Bind::Uniform(frame)]);
-            cmd.set_depth_bias(DEPTH_BIAS.0, DEPTH_BIAS.1);
+            let (constant, slope) = depth_bias(pcf_radius);
+            cmd.set_depth_bias(constant, slope);
             cmd.bind_mesh(&mesh.vertices, &mesh.indices);
             cmd.draw_indexed(mesh.index_count);
         }

@@ -1,3 +1,4 @@
 //! CPU reference implementations, in f64, for the tests and the accuracy study.
+pub mod blur;
 pub mod irradiance;
 pub mod raster;

@@ -19,6 +19,10 @@ use crate::passes::{GpuMesh, Samplers, COLOR_FORMAT, DEPTH_FORMAT, LIGHT_MAP_FOR
 use crate::scene::{Scene, TexelFormat, TextureData};
 pub use uniforms::{CullTests, FrameUniforms};
 
+/// Blur radius at texels outside the mesh: far enough for the taps to reach a covered
+/// neighbour, so that each pass grows the dilated border by about this much.
+pub const GUTTER_RADIUS_TEXELS: f32 = 1.5;
+
 /// Most taps in a blur table.
 pub const MAX_TAPS: usize = 64;
 
@@ -220,7 +224,7 @@ impl Renderer {
             cmd.timestamp(ts, names.len() as u32, vk::PipelineStageFlags2::ALL_COMMANDS);
         };
         let key = scene.key_light().is_some();
-        self.shadow.record(cmd, &t.shadow, &self.mesh, &self.frame, key);
+        self.shadow.record(cmd, &t.shadow, &self.mesh, &self.frame, key, scene.quality.pcf_radius);
         mark("shadow", names);
         self.lighting.record(
             cmd,
@@ -327,6 +331,7 @@ pub fn blur_settings(scene: &Scene) -> BlurSettings {
             mm_per_unit: scene.mm_per_unit,
             tap_count: q.blur_taps as i32,
             max_radius_texels: (q.light_map as f32 * 0.125).max(1.0),
+            gutter_radius_texels: GUTTER_RADIUS_TEXELS,
         },
     }
 }

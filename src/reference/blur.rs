@@ -1,0 +1,108 @@
+//! Reference subsurface blur: `glsl/blur.frag` in f64, one pass, on a light map read back
+//! from the GPU. Bilinear sampling with clamp-to-edge, texel centres at half integers, as
+//! Vulkan samples.
+
+use crate::renderer::taps::Tap;
+use crate::scene::DilateMode;
+
+/// Inputs of one reference blur pass.
+pub struct BlurInput<'a> {
+    /// Light map, RGBA per texel, `size`² texels, top row first.
+    pub src: &'a [f32],
+    /// Side of the light map.
+    pub size: u32,
+    /// UV stretch, world units per texel.
+    pub stretch: &'a [f32],
+    /// Kernel-size map bytes (R8), its width and height.
+    pub kernel: (&'a [u8], u32, u32),
+    /// Tap table.
+    pub taps: &'a [Tap],
+    /// Radius (mm) at kernel size 1, for this pass.
+    pub radius_mm: f64,
+    /// Scene scale.
+    pub mm_per_unit: f64,
+    /// Radius clamp, texels.
+    pub max_radius_texels: f64,
+    /// Radius outside the mesh, texels.
+    pub gutter_radius_texels: f64,
+    /// Dilation rule.
+    pub dilate: DilateMode,
+}
+
+/// Bilinear sample of a `channels`-channel map at normalized (u, v), clamp to edge.
+pub fn bilinear(data: &[f64], w: u32, h: u32, channels: usize, u: f64, v: f64, out: &mut [f64]) {
+    let x = u * w as f64 - 0.5;
+    let y = v * h as f64 - 0.5;
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let cx = |i: f64| (i as i64).clamp(0, w as i64 - 1) as usize;
+    let cy = |i: f64| (i as i64).clamp(0, h as i64 - 1) as usize;
+    let (xa, xb, ya, yb) = (cx(x0), cx(x0 + 1.0), cy(y0), cy(y0 + 1.0));
+    for c in 0..channels {
+        let t = |xx: usize, yy: usize| data[(yy * w as usize + xx) * channels + c];
+        out[c] =
+            (t(xa, ya) * (1.0 - fx) + t(xb, ya) * fx) * (1.0 - fy) + (t(xa, yb) * (1.0 - fx) + t(xb, yb) * fx) * fy;
+    }
+}
+
+/// One blur pass; returns RGBA per texel.
+pub fn blur_pass(b: &BlurInput<'_>) -> Vec<f64> {
+    let n = b.size as usize;
+    let src: Vec<f64> = b.src.iter().map(|v| *v as f64).collect();
+    let kern: Vec<f64> = b.kernel.0.iter().map(|v| *v as f64 / 255.0).collect();
+    let inv = 1.0 / n as f64;
+    let mut out = vec![0.0; n * n * 4];
+    let mut s = [0.0; 4];
+    let mut k = [0.0; 1];
+    for y in 0..n {
+        for x in 0..n {
+            let i = y * n + x;
+            let c = &src[i * 4..i * 4 + 4];
+            let (u, v) = ((x as f64 + 0.5) * inv, (y as f64 + 0.5) * inv);
+            bilinear(&kern, b.kernel.1, b.kernel.2, 1, u, v, &mut k);
+            let st = b.stretch[i] as f64;
+            let r = if st > 1e-30 { k[0] * b.radius_mm / (st * b.mm_per_unit) } else { b.gutter_radius_texels };
+            let r = r.clamp(0.0, b.max_radius_texels);
+            let (mut sum, mut wsum, mut cov) = ([0.0; 3], 0.0, 0.0);
+            let mut outside = false;
+            let mut lowest = [0.0, 0.0, 0.0, 2.0];
+            for t in b.taps {
+                let (tu, tv) = (u + t.offset[0] as f64 * r * inv, v + t.offset[1] as f64 * r * inv);
+                bilinear(&src, b.size, b.size, 4, tu, tv, &mut s);
+                let w = t.weight as f64;
+                for ch in 0..3 {
+                    sum[ch] += s[ch] * w;
+                }
+                wsum += w;
+                cov += (1.0 - s[3]) * w;
+                outside |= s[3] >= 1.0;
+                if s[3] < lowest[3] {
+                    lowest = s;
+                }
+            }
+            let o = &mut out[i * 4..i * 4 + 4];
+            let mean = |ch: usize| sum[ch] / wsum.max(1e-30);
+            match b.dilate {
+                DilateMode::Slides if outside => o.copy_from_slice(&lowest),
+                DilateMode::Coverage => {
+                    if cov > 1e-4 * wsum {
+                        let a = if c[3] < 1.0 { c[3] } else { 0.0 };
+                        for ch in 0..3 {
+                            o[ch] = sum[ch] / cov * (1.0 - a);
+                        }
+                        o[3] = a;
+                    } else {
+                        o.copy_from_slice(c);
+                    }
+                }
+                _ => {
+                    for ch in 0..3 {
+                        o[ch] = mean(ch);
+                    }
+                    o[3] = c[3];
+                }
+            }
+        }
+    }
+    out
+}
