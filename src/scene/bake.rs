@@ -49,6 +49,8 @@ pub struct SurfacePoint {
     pub pos: Vec3,
     /// Interpolated unit normal.
     pub normal: Vec3,
+    /// Interpolated tangent (xyz) and the first vertex's handedness (w).
+    pub tangent: glam::Vec4,
     /// Index of the triangle.
     pub tri: usize,
 }
@@ -71,12 +73,16 @@ pub fn bake(
         let t = &mesh.indices[hit.tri * 3..hit.tri * 3 + 3];
         let mut pos = Vec3::ZERO;
         let mut nrm = Vec3::ZERO;
+        let mut tan = Vec3::ZERO;
         for k in 0..3 {
             let v = &mesh.vertices[t[k] as usize];
             pos += Vec3::from(v.pos) * hit.bary[k] as f32;
             nrm += Vec3::from(v.normal) * hit.bary[k] as f32;
+            tan += Vec3::from([v.tangent[0], v.tangent[1], v.tangent[2]]) * hit.bary[k] as f32;
         }
-        let sp = SurfacePoint { pos, normal: nrm.try_normalize().unwrap_or(Vec3::Z), tri: hit.tri };
+        let w = mesh.vertices[t[0] as usize].tangent[3];
+        let sp =
+            SurfacePoint { pos, normal: nrm.try_normalize().unwrap_or(Vec3::Z), tangent: tan.extend(w), tri: hit.tri };
         f(&sp, &mut tmp);
         let i = (hit.y * width + hit.x) as usize;
         data[i * channels..(i + 1) * channels].copy_from_slice(&tmp);

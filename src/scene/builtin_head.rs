@@ -60,20 +60,25 @@ fn head_surface(d: Vec3) -> Vec3 {
     // Narrower jaw and chin below the cheekbones.
     if d.y < 0.0 {
         let t = (-d.y).min(1.0);
-        p.x *= 1.0 - 0.32 * t * t;
+        p.x *= 1.0 - 0.42 * t * t;
         p.z *= 1.0 - 0.10 * t;
     }
     // Flatter face and a brow ridge, forward part only.
     if d.z > 0.0 {
         let front = d.z;
-        p.z *= 1.0 - 0.10 * front * front;
+        // The forehead slopes back above the brow.
+        p.z *= 1.0 - 0.06 * front * (d.y - 0.25).max(0.0);
         let brow = (-((d.y - 0.22) / 0.07).powi(2)).exp() * (-(d.x / 0.55).powi(2)).exp();
         p += Vec3::Z * 0.08 * brow * front;
-        // Eye sockets: two shallow dents.
+        // Eye sockets: two dents under the brow, with a bulge for the closed eyelids.
         for sx in [-1.0f32, 1.0] {
-            let e = (-(((d.x - 0.32 * sx) / 0.13).powi(2) + ((d.y - 0.12) / 0.07).powi(2))).exp();
-            p -= Vec3::Z * 0.12 * e * front;
+            let e = (-(((d.x - 0.33 * sx) / 0.15).powi(2) + ((d.y - 0.12) / 0.08).powi(2))).exp();
+            let lid = (-(((d.x - 0.33 * sx) / 0.09).powi(2) + ((d.y - 0.11) / 0.04).powi(2))).exp();
+            p -= Vec3::Z * (0.26 * e - 0.12 * lid) * front;
         }
+        // Temples narrower than the cheekbones.
+        let temple = (-((d.y - 0.3) / 0.2).powi(2)).exp() * d.x.abs().powi(2);
+        p.x *= 1.0 - 0.08 * temple;
         // Lips: a soft ridge.
         let lip = (-((d.y + 0.38) / 0.05).powi(2)).exp() * (-(d.x / 0.25).powi(2)).exp();
         p += Vec3::Z * 0.06 * lip * front;
@@ -82,8 +87,27 @@ fn head_surface(d: Vec3) -> Vec3 {
             let c = (-(((d.x - 0.5 * sx) / 0.2).powi(2) + ((d.y + 0.02) / 0.12).powi(2))).exp();
             p += d * 0.05 * c;
         }
+        // Chin.
+        let chin = (-((d.y + 0.58) / 0.09).powi(2)).exp() * (-(d.x / 0.3).powi(2)).exp();
+        p += Vec3::Z * 0.10 * chin * front;
+    }
+    // Neck: below the jaw the surface turns into a neck that ends in a cap.
+    let s = smoothstep(-0.5, -0.82, d.y);
+    if s > 0.0 {
+        let ring = Vec2::new(d.x, d.z).try_normalize().unwrap_or(Vec2::Y);
+        let depth = ((-d.y - 0.82) / 0.18).clamp(0.0, 1.0);
+        let neck = Vec3::new(ring.x * 0.8, -1.75 - 1.7 * depth, ring.y * 0.85 - 0.3);
+        // The cap closes the neck at its end.
+        let cap = ((-d.y - 0.985) / 0.015).clamp(0.0, 1.0);
+        let neck = neck.lerp(Vec3::new(0.0, neck.y, -0.3), cap);
+        p = p.lerp(neck, s);
     }
     p
+}
+
+fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
+    let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
 }
 
 /// A latitude-longitude grid over a closed surface `f(theta, phi)` into `island`.
@@ -132,13 +156,16 @@ pub fn build(detail: u32) -> BuiltinHead {
     grid(&mut mesh, HEAD, 96 * k, 64 * k, PI, &|t, p| head_surface(dir(t, p)));
     // Nose: an elongated, tilted ellipsoid half sunk into the face.
     parts.push((mesh.triangle_count(), Part::Nose));
-    let nose_root = head_surface(dir(0.0, PI * 0.5 - 0.05)) + Vec3::new(0.0, -0.05, -0.12);
+    let nose_root = head_surface(dir(0.0, PI * 0.5 - 0.02)) + Vec3::new(0.0, -0.02, -0.1);
     grid(&mut mesh, NOSE, 32 * k, 20 * k, PI, &|t, p| {
         let d = dir(t, p);
         // Wider at the bottom (nostrils), pointed forward and down.
         let lower = (1.0 - d.y).clamp(0.0, 2.0) * 0.5;
-        let mut q = Vec3::new(d.x * (0.17 + 0.12 * lower), d.y * 0.46, d.z * (0.22 + 0.16 * lower));
-        q.z += 0.12 * lower;
+        // A wedge: a narrow bridge at the top, wider at the nostrils, the tip forward.
+        let width = 0.07 + 0.22 * lower.powf(1.6);
+        let depth = 0.12 + 0.2 * lower;
+        let mut q = Vec3::new(d.x * width, d.y * 0.55, d.z * depth);
+        q.z += 0.26 * lower - 0.04;
         nose_root + q
     });
     // Ears: thin flattened ellipsoids on both sides, slightly behind the middle.
@@ -150,9 +177,9 @@ pub fn build(detail: u32) -> BuiltinHead {
             let d = dir(t, p);
             // Axis of the thin direction is X: thickness 0.07 units (about 3 mm) at the rim.
             let rim = 1.0 - d.x.abs();
-            let q = Vec3::new(d.x * (0.07 + 0.05 * (1.0 - rim)), d.y * 0.62, d.z * 0.36);
+            let q = Vec3::new(d.x * (0.07 + 0.05 * (1.0 - rim)), d.y * 0.7, d.z * 0.42);
             // Lean back a little and flare away from the head.
-            centre + Vec3::new(q.x + sx * 0.10 * (q.z + 0.36), q.y, q.z - 0.08 * q.y)
+            centre + Vec3::new(q.x + sx * 0.22 * (q.z + 0.42), q.y, q.z - 0.1 * q.y)
         });
     }
     mesh.compute_normals_smooth();
@@ -280,12 +307,10 @@ pub fn bake_maps(head: &BuiltinHead, size: u32) -> BuiltinMaps {
                 let e = gauss2((d.x - 0.32 * sx) / 0.1, (d.y - 0.12) / 0.03) * d.z.max(0.0);
                 c = c.lerp(Vec3::new(0.3, 0.15, 0.12), (e * 0.8).min(0.8));
             }
-            // Short hair on the scalp: above the brow in front, lower at the back.
-            let hair_line = 0.52 - 0.45 * (-d.z).max(0.0);
-            let side_cut = (d.x.abs() - 0.55).max(0.0) * 0.8;
-            let h = ((d.y - hair_line + side_cut) / 0.06).clamp(0.0, 1.0);
-            let strands = fbm(s.pos * Vec3::new(40.0, 8.0, 40.0), 3, 5);
-            c = c.lerp(Vec3::new(0.05, 0.032, 0.02) * (0.7 + 0.6 * strands), h);
+            // A shaved scalp: a faint grey-brown stubble above the hairline.
+            let hair_line = 0.5 - 0.5 * (-d.z).max(0.0);
+            let h = ((d.y - hair_line) / 0.12).clamp(0.0, 1.0) * (0.25 + 0.1 * value_noise(s.pos * 60.0, 5));
+            c = c.lerp(Vec3::new(0.2, 0.15, 0.12), h);
         }
         out.copy_from_slice(&c.to_array());
     });
