@@ -1,4 +1,5 @@
 //! CPU reference implementations, in f64, for the tests and the accuracy study.
 pub mod blur;
+pub mod final_pass;
 pub mod irradiance;
 pub mod raster;

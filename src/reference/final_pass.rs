@@ -1,0 +1,109 @@
+//! Reference shading of the final pass (`glsl/final.frag`) in f64, at one surface point.
+
+use glam::DVec3;
+
+use super::irradiance::light_at;
+use crate::scene::Light;
+
+/// Everything the final pass reads at one pixel.
+pub struct ShadeInput<'a> {
+    /// Surface position.
+    pub pos: DVec3,
+    /// Geometric normal (unit).
+    pub normal: DVec3,
+    /// Tangent (unit, ⟂ normal) and handedness.
+    pub tangent: DVec3,
+    /// Handedness sign.
+    pub handedness: f64,
+    /// Eye position.
+    pub eye: DVec3,
+    /// Blurred light-map sample (rgba, premultiplied by coverage).
+    pub light: [f64; 4],
+    /// Linear albedo.
+    pub albedo: DVec3,
+    /// Tangent-space normal (decoded, −1..1).
+    pub tangent_normal: DVec3,
+    /// Specular intensity.
+    pub ks: f64,
+    /// Exponent map value 0..1.
+    pub exponent_t: f64,
+    /// Lights; `key` is the shadowing one.
+    pub lights: &'a [Light],
+    /// Index of the key light.
+    pub key: Option<usize>,
+    /// Exposure, specular scale, rim scale, F0.
+    pub params: [f64; 4],
+    /// Exponent range.
+    pub exponent_range: [f64; 2],
+    /// Specular on.
+    pub specular: bool,
+    /// Rim on.
+    pub rim: bool,
+}
+
+fn fresnel(f0: f64, c: f64) -> f64 {
+    let m = (1.0 - c).clamp(0.0, 1.0);
+    f0 + (1.0 - f0) * m.powi(5)
+}
+
+fn luminance(c: DVec3) -> f64 {
+    c.dot(DVec3::new(0.2126, 0.7152, 0.0722))
+}
+
+/// Narkowicz's ACES fit.
+pub fn aces(x: f64) -> f64 {
+    ((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0)
+}
+
+/// sRGB encoding.
+pub fn srgb_encode(c: f64) -> f64 {
+    if c < 0.003_130_8 {
+        c * 12.92
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// The final colour before tone mapping.
+pub fn shade(s: &ShadeInput<'_>) -> DVec3 {
+    let ng = s.normal;
+    let v = (s.eye - s.pos).normalize_or(ng);
+    let e = DVec3::new(s.light[0], s.light[1], s.light[2]) / (1.0 - s.light[3]).max(1e-3);
+    let mut color = s.albedo * e;
+    let mut spec = DVec3::ZERO;
+    if s.specular || s.rim {
+        let b = ng.cross(s.tangent) * s.handedness;
+        let n = (s.tangent * s.tangent_normal.x + b * s.tangent_normal.y + ng * s.tangent_normal.z).normalize_or(ng);
+        let expo = s.exponent_range[0] + (s.exponent_range[1] - s.exponent_range[0]) * s.exponent_t;
+        let ndv = n.dot(v).max(0.0);
+        let mut e_open = DVec3::ZERO;
+        for l in s.lights {
+            let (ll, att) = light_at(l, s.pos);
+            e_open += l.radiance.as_dvec3() * ng.dot(ll).max(0.0) * att;
+        }
+        let dim = (luminance(e) / luminance(e_open).max(1e-6)).clamp(0.0, 1.0);
+        for (i, l) in s.lights.iter().enumerate() {
+            let (ll, att) = light_at(l, s.pos);
+            let rad = l.radiance.as_dvec3() * att;
+            if s.specular {
+                let ndl = n.dot(ll).max(0.0);
+                let h = (ll + v).normalize_or(n);
+                let ndh = n.dot(h).max(0.0);
+                let d = (expo + 8.0) / (8.0 * std::f64::consts::PI) * ndh.max(1e-6).powf(expo.max(1e-3));
+                let f = fresnel(s.params[3], h.dot(v).max(0.0));
+                let shadow = if Some(i) == s.key { dim } else { 1.0 };
+                spec += rad * (s.ks * s.params[1] * d * f * ndl * shadow);
+            }
+            if s.rim {
+                let back = (-ll).dot(v).max(0.0);
+                color += rad * s.albedo * (s.params[2] * back * fresnel(0.0, ndv));
+            }
+        }
+    }
+    color + spec
+}
+
+/// Tone map and encode as the final pass does: 0..1 per channel.
+pub fn encode(c: DVec3, exposure: f64) -> [f64; 3] {
+    [c.x, c.y, c.z].map(|x| srgb_encode(aces(x * exposure)))
+}

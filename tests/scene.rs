@@ -1,0 +1,78 @@
+//! Scene files and meshes: the shipped scenes resolve, and malformed input gets a clear,
+//! typed error that names the file and the problem.
+
+use std::path::Path;
+
+use dermis::scene::{Mesh, SceneFile};
+use dermis::{Error, Scene};
+
+fn parse_err(text: &str) -> String {
+    let p = Path::new("bad.toml");
+    let r = SceneFile::parse(text, p).and_then(|f| f.resolve(Path::new("."), p));
+    match r {
+        Err(e @ Error::Asset { .. }) => e.to_string(),
+        Err(e) => panic!("wrong error kind: {e:?}"),
+        Ok(_) => panic!("accepted: {text}"),
+    }
+}
+
+#[test]
+fn default_scene_resolves() {
+    let s = Scene::builtin_default().unwrap();
+    assert_eq!(s.lights.len(), 2);
+    assert_eq!(s.key_light(), Some(0));
+    assert!(s.mesh.triangle_count() > 10_000);
+    assert_eq!(s.material.kernel_size_map.width, 512);
+}
+
+#[test]
+fn malformed_scenes_are_clear_errors() {
+    let base = "mesh = \"builtin\"\nmm_per_unit = 45.0\n";
+    let e = parse_err(&format!("{base}colour = 3\n"));
+    assert!(e.contains("bad.toml") && e.contains("unknown field"), "{e}");
+    let e = parse_err("mesh = \"builtin\"\nmm_per_unit = \"big\"\n");
+    assert!(e.contains("invalid type"), "{e}");
+    let e = parse_err(&format!("{base}[quality]\nlight_map = 0\n"));
+    assert!(e.contains("quality.light_map"), "{e}");
+    let e = parse_err(&format!("{base}[quality]\nlight_map = 100000\n"));
+    assert!(e.contains("quality.light_map"), "{e}");
+    let e = parse_err(&format!("{base}[quality]\nblur_taps = 999\n"));
+    assert!(e.contains("blur_taps"), "{e}");
+    let e = parse_err("mesh = \"builtin\"\nmm_per_unit = -1.0\n");
+    assert!(e.contains("mm_per_unit"), "{e}");
+    let e = parse_err(&format!("{base}[[light]]\nkind = \"laser\"\n"));
+    assert!(e.contains("unknown kind"), "{e}");
+    let e = parse_err(&format!("{base}[[light]]\nkind = \"directional\"\n"));
+    assert!(e.contains("needs `direction`"), "{e}");
+    let e = parse_err("mesh = \"nowhere.obj\"\nmm_per_unit = 45.0\n");
+    assert!(e.contains("nowhere.obj"), "{e}");
+}
+
+#[test]
+fn obj_without_uvs_is_an_error() {
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n";
+    let e = Mesh::parse_obj(obj, Path::new("nouv.obj"), None).unwrap_err().to_string();
+    assert!(e.contains("nouv.obj") && e.contains("no UVs"), "{e}");
+}
+
+#[test]
+fn obj_without_normals_gets_them() {
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n";
+    let m = Mesh::parse_obj(obj, Path::new("tri.obj"), None).unwrap();
+    assert_eq!(m.triangle_count(), 1);
+    assert!((m.vertices[0].normal[2] - 1.0).abs() < 1e-6);
+    assert!((m.vertices[0].tangent[0] - 1.0).abs() < 1e-6, "{:?}", m.vertices[0].tangent);
+}
+
+#[test]
+fn real_head_scene_resolves() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/lee-perry-smith.toml");
+    let obj = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/assets/lee-perry-smith/LeePerrySmith.obj");
+    if !obj.exists() {
+        eprintln!("SKIP: {} is not here", obj.display());
+        return;
+    }
+    let s = Scene::load(&p).unwrap();
+    assert_eq!(s.mesh.triangle_count(), 17_684);
+    assert_eq!(s.material.albedo.width, 1024);
+}
