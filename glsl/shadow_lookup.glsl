@@ -8,7 +8,8 @@ float shadow_pcf(sampler2DShadow map, vec3 p, vec3 N, vec3 L) {
     // Normal offset: a constant part against acne where triangles meet at concave edges,
     // growing toward grazing light where the receiver's slope is steep.
     float cos_t = clamp(dot(N, L), 0.0, 1.0);
-    vec3 q = p + N * frame.shadow_params.y * (2.0 - cos_t);
+    float sin_t = sqrt(1.0 - cos_t * cos_t);
+    vec3 q = p + N * frame.shadow_params.y * (1.0 + 2.0 * sin_t);
     vec4 c = frame.shadow_view_proj * vec4(q, 1.0);
     // Guard: a point on the shadow camera's plane would divide by zero.
     if (abs(c.w) < 1e-20) return 1.0;

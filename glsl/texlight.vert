@@ -6,12 +6,15 @@
 layout(location = 0) in vec3 in_pos;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
+layout(location = 4) in float in_stretch;
 layout(location = 0) out vec3 v_pos;
 layout(location = 1) out vec3 v_normal;
+layout(location = 2) out float v_stretch;
 
 void main() {
     v_pos = in_pos;
     v_normal = in_normal;
+    v_stretch = in_stretch;
     // Visibility score, > 0 where visible; the minimum over the enabled tests.
     float score = 1.0;
     vec3 to_eye = frame.camera_pos.xyz - in_pos;

@@ -24,18 +24,24 @@ fn srgb_decode(b: u8) -> f64 {
 fn final_pass_matches_reference() {
     let mut mesh = Mesh::default();
     for (x, y) in [(-1.0f32, -1.0f32), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-        mesh.vertices.push(Vertex { pos: [x, y, 0.0], normal: [0.0, 0.0, 1.0], uv: [(x + 1.0) / 2.0, (y + 1.0) / 2.0], tangent: [1.0, 0.0, 0.0, 1.0] });
+        mesh.vertices.push(Vertex::new([x, y, 0.0], [0.0, 0.0, 1.0], [(x + 1.0) / 2.0, (y + 1.0) / 2.0]));
     }
     mesh.indices = vec![0, 1, 2, 0, 2, 3];
     mesh.compute_tangents();
     let spot = Light {
-        kind: LightKind::Spot { position: Vec3::new(0.4, 0.3, 1.6), axis: Vec3::new(-0.4, -0.3, -1.6).normalize(), cos_outer: 45f32.to_radians().cos(), cos_inner: 30f32.to_radians().cos() },
+        kind: LightKind::Spot {
+            position: Vec3::new(0.4, 0.3, 1.6),
+            axis: Vec3::new(-0.4, -0.3, -1.6).normalize(),
+            cos_outer: 45f32.to_radians().cos(),
+            cos_inner: 30f32.to_radians().cos(),
+        },
         radiance: Vec3::new(1.6, 1.4, 1.2),
         shadows: false,
     };
     let back = Light::directional(Vec3::new(0.2, 0.1, -1.0), Vec3::new(0.3, 0.3, 0.4), false);
     let mut scene = Scene::with_mesh(mesh, 45.0, vec![spot, back]);
-    scene.camera = Camera { position: Vec3::new(0.3, -0.2, 3.5), target: Vec3::ZERO, fov_deg: 40.0, near: 0.5, far: 10.0 };
+    scene.camera =
+        Camera { position: Vec3::new(0.3, -0.2, 3.5), target: Vec3::ZERO, fov_deg: 40.0, near: 0.5, far: 10.0 };
     scene.material.albedo = TextureData::constant(TexelFormat::Srgba8, [0.7, 0.45, 0.35, 1.0]);
     scene.material.specular = TextureData::constant(TexelFormat::R8, [0.8; 4]);
     scene.material.exponent = TextureData::constant(TexelFormat::R8, [0.6; 4]);
@@ -54,14 +60,21 @@ fn final_pass_matches_reference() {
 
     let inv = scene.camera.view_proj(1.0).as_dmat4().inverse();
     let m = &scene.material;
-    let albedo = DVec3::new(srgb_decode(m.albedo.bytes[0]), srgb_decode(m.albedo.bytes[1]), srgb_decode(m.albedo.bytes[2]));
+    let albedo =
+        DVec3::new(srgb_decode(m.albedo.bytes[0]), srgb_decode(m.albedo.bytes[1]), srgb_decode(m.albedo.bytes[2]));
     let lm64: Vec<f64> = lm.iter().map(|v| *v as f64).collect();
     let (mut checked, mut bad, mut worst) = (0, 0, 0.0f64);
     let (mut lo, mut hi) = (1.0f64, 0.0f64);
     for y in 0..h {
         for x in 0..w {
             let ndc = |z: f64| {
-                let p = inv * DVec4::new((x as f64 + 0.5) / w as f64 * 2.0 - 1.0, (y as f64 + 0.5) / h as f64 * 2.0 - 1.0, z, 1.0);
+                let p = inv
+                    * DVec4::new(
+                        (x as f64 + 0.5) / w as f64 * 2.0 - 1.0,
+                        (y as f64 + 0.5) / h as f64 * 2.0 - 1.0,
+                        z,
+                        1.0,
+                    );
                 p.truncate() / p.w
             };
             let (a, b) = (ndc(0.0), ndc(1.0));
@@ -83,7 +96,11 @@ fn final_pass_matches_reference() {
                 eye: scene.camera.position.as_dvec3(),
                 light,
                 albedo,
-                tangent_normal: DVec3::new(m.normal.bytes[0] as f64 / 255.0 * 2.0 - 1.0, m.normal.bytes[1] as f64 / 255.0 * 2.0 - 1.0, m.normal.bytes[2] as f64 / 255.0 * 2.0 - 1.0),
+                tangent_normal: DVec3::new(
+                    m.normal.bytes[0] as f64 / 255.0 * 2.0 - 1.0,
+                    m.normal.bytes[1] as f64 / 255.0 * 2.0 - 1.0,
+                    m.normal.bytes[2] as f64 / 255.0 * 2.0 - 1.0,
+                ),
                 ks: m.specular.bytes[0] as f64 / 255.0,
                 exponent_t: m.exponent.bytes[0] as f64 / 255.0,
                 lights: &scene.lights,

@@ -15,12 +15,11 @@ fn quad(mesh: &mut Mesh, centre: Vec3, half: f32, uv0: Vec2, uv1: Vec2) {
     for (dx, dz, u, v) in
         [(-1.0, 1.0, uv0.x, uv0.y), (1.0, 1.0, uv1.x, uv0.y), (1.0, -1.0, uv1.x, uv1.y), (-1.0, -1.0, uv0.x, uv1.y)]
     {
-        mesh.vertices.push(Vertex {
-            pos: (centre + Vec3::new(dx * half, 0.0, dz * half)).into(),
-            normal: [0.0, 1.0, 0.0],
-            uv: [u, v],
-            tangent: [1.0, 0.0, 0.0, 1.0],
-        });
+        mesh.vertices.push(Vertex::new(
+            (centre + Vec3::new(dx * half, 0.0, dz * half)).into(),
+            [0.0, 1.0, 0.0],
+            [u, v],
+        ));
     }
     // Counter-clockwise seen from +Y.
     mesh.indices.extend_from_slice(&[b, b + 1, b + 2, b, b + 2, b + 3]);

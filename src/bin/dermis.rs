@@ -36,6 +36,9 @@ enum Command {
         /// Print per-pass GPU times.
         #[arg(long)]
         timings: bool,
+        /// Camera: scene, front, profile, back, close or far.
+        #[arg(long, default_value = "scene")]
+        view: String,
     },
 }
 
@@ -87,12 +90,16 @@ fn run(cli: Cli) -> dermis::Result<()> {
             );
             Ok(())
         }
-        Command::Render { scene, output, mesh, mm_per_unit, dump, timings } => {
-            let scene = match (scene, mesh) {
+        Command::Render { scene, output, mesh, mm_per_unit, dump, timings, view } => {
+            let view = dermis::scene::View::parse(&view).ok_or_else(|| {
+                dermis::Error::invalid("--view", format!("'{view}' (scene, front, profile, back, close, far)"))
+            })?;
+            let mut scene = match (scene, mesh) {
                 (Some(s), _) => Scene::load(&s)?,
                 (None, Some(m)) => Scene::from_mesh(&m, mm_per_unit)?,
                 (None, None) => Scene::builtin_default()?,
             };
+            scene.set_view(view);
             let ctx = Context::new(&ContextDesc::default())?;
             let mut r = Renderer::new(&ctx, &scene)?;
             let t = r.render(&scene, &FrameOptions::default())?;

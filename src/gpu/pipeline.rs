@@ -23,9 +23,10 @@ pub enum BindingKind {
 pub enum VertexInput {
     /// No vertex buffers (full-screen triangle from `gl_VertexIndex`).
     None,
-    /// The first `n` attributes of [`crate::scene::Vertex`] (position, normal, uv,
-    /// tangent: vec3, vec3, vec2, vec4 at locations 0..4), as the shader consumes them.
-    Mesh(u32),
+    /// The attributes of [`crate::scene::Vertex`] at these locations (0 position, 1 normal,
+    /// 2 uv, 3 tangent, 4 stretch: vec3, vec3, vec2, vec4, float), exactly those the
+    /// vertex shader consumes.
+    Mesh(&'static [u32]),
 }
 
 /// Blending of colour attachment 0 (all attachments get the same state).
@@ -180,7 +181,7 @@ impl Pipeline {
             );
         }
         let vb =
-            [vk::VertexInputBindingDescription { binding: 0, stride: 48, input_rate: vk::VertexInputRate::VERTEX }];
+            [vk::VertexInputBindingDescription { binding: 0, stride: 64, input_rate: vk::VertexInputRate::VERTEX }];
         let va = [
             vk::VertexInputAttributeDescription {
                 location: 0,
@@ -206,12 +207,17 @@ impl Pipeline {
                 format: vk::Format::R32G32B32A32_SFLOAT,
                 offset: 32,
             },
+            vk::VertexInputAttributeDescription { location: 4, binding: 0, format: vk::Format::R32_SFLOAT, offset: 48 },
         ];
+        let used: Vec<vk::VertexInputAttributeDescription>;
         let vertex_input = match desc.vertex_input {
             VertexInput::None => vk::PipelineVertexInputStateCreateInfo::default(),
-            VertexInput::Mesh(n) => vk::PipelineVertexInputStateCreateInfo::default()
-                .vertex_binding_descriptions(&vb)
-                .vertex_attribute_descriptions(&va[..(n as usize).min(va.len())]),
+            VertexInput::Mesh(locations) => {
+                used = va.iter().copied().filter(|a| locations.contains(&a.location)).collect();
+                vk::PipelineVertexInputStateCreateInfo::default()
+                    .vertex_binding_descriptions(&vb)
+                    .vertex_attribute_descriptions(&used)
+            }
         };
         let ia = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
         let vp = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);

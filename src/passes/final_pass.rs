@@ -63,7 +63,7 @@ impl FinalPass {
                 name: &name,
                 vertex: shaders::FINAL_VERT,
                 fragment: Some(shaders::FINAL_FRAG),
-                vertex_input: VertexInput::Mesh(4),
+                vertex_input: VertexInput::Mesh(&[0, 1, 2, 3]),
                 color_formats: &[COLOR_FORMAT],
                 color_write_masks: &[],
                 blend: Blend::None,

@@ -32,7 +32,7 @@ impl ShadowPass {
                 name: "dermis.shadow",
                 vertex: shaders::SHADOW_VERT,
                 fragment: None,
-                vertex_input: VertexInput::Mesh(1),
+                vertex_input: VertexInput::Mesh(&[0]),
                 color_formats: &[],
                 color_write_masks: &[],
                 blend: Blend::None,

@@ -47,7 +47,7 @@ impl TextureLightingPass {
                 name: "dermis.texture_lighting",
                 vertex: shaders::TEXLIGHT_VERT,
                 fragment: Some(shaders::TEXLIGHT_FRAG),
-                vertex_input: VertexInput::Mesh(3),
+                vertex_input: VertexInput::Mesh(&[0, 1, 2, 4]),
                 color_formats: &[LIGHT_MAP_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT],
                 color_write_masks: &[],
                 blend: Blend::None,

@@ -38,6 +38,8 @@ pub struct FrameUniforms {
     pub final_params: [f32; 4],
     /// x, y: exponent range.
     pub exponent_range: [f32; 4],
+    /// x: light-map size, y: its inverse.
+    pub light_map: [f32; 4],
     /// x: light count.
     pub counts: [i32; 4],
     /// Lights.
@@ -137,6 +139,7 @@ impl FrameUniforms {
             cull_margin: [cull.facing_margin, cull.frustum_margin, 0.0, 0.0],
             final_params: [scene.exposure, m.specular_scale, m.rim, m.f0],
             exponent_range: Vec4::new(m.exponent_range[0], m.exponent_range[1], 0.0, 0.0).into(),
+            light_map: [scene.quality.light_map as f32, 1.0 / scene.quality.light_map as f32, 0.0, 0.0],
             counts: [scene.lights.len().min(MAX_LIGHTS) as i32, 0, 0, 0],
             lights,
         }

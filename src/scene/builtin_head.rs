@@ -123,12 +123,7 @@ fn grid(mesh: &mut Mesh, island: Island, cols: usize, rows: usize, theta0: f32, 
             let theta = theta0 + 2.0 * PI * c as f32 / cols as f32;
             let p = f(theta, phi);
             let uv = Vec2::new(u0 + (u1 - u0) * c as f32 / cols as f32, v1 - (v1 - v0) * r as f32 / rows as f32);
-            mesh.vertices.push(Vertex {
-                pos: p.into(),
-                normal: [0.0; 3],
-                uv: uv.into(),
-                tangent: [1.0, 0.0, 0.0, 1.0],
-            });
+            mesh.vertices.push(Vertex::new(p.into(), [0.0; 3], uv.into()));
         }
     }
     let w = cols as u32 + 1;

@@ -197,9 +197,12 @@ pub enum DilateMode {
     /// No dilation: a plain blur.
     Off,
     /// The slides' rule: if any sample has alpha 1.0, copy the sample with the lowest alpha.
-    #[default]
+    /// Texels next to a seam then stay unblurred, which leaves a thin line along the scan's
+    /// back-of-head cut.
     Slides,
-    /// Coverage-weighted blur; outside texels take the mean of covered samples.
+    /// Coverage-weighted blur: outside samples get no weight, outside texels take the mean
+    /// of their covered samples. No seam line; the default.
+    #[default]
     Coverage,
 }
 
@@ -256,7 +259,7 @@ impl Default for Quality {
             shadow_map: 1024,
             blur_taps: 16,
             blur_passes: 2,
-            dilate: DilateMode::Slides,
+            dilate: DilateMode::Coverage,
             kernel: KernelKind::Uniform,
             pcf_radius: 1.5,
             culling: false,

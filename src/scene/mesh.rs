@@ -6,7 +6,8 @@ use glam::{Vec2, Vec3};
 
 use crate::error::{Error, Result};
 
-/// One vertex as the GPU sees it (48 bytes): position, normal, uv, tangent (xyz, w = handedness).
+/// One vertex as the GPU sees it (64 bytes): position, normal, uv, tangent (xyz, w =
+/// handedness), UV stretch.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Vertex {
@@ -18,6 +19,17 @@ pub struct Vertex {
     pub uv: [f32; 2],
     /// Unit tangent along +u; w = +1 or -1 so that B = w * cross(N, T) points along +v.
     pub tangent: [f32; 4],
+    /// Mesh units per UV unit around this vertex (see [`Mesh::compute_uv_stretch`]).
+    pub stretch: f32,
+    /// Padding to 64 bytes.
+    pub pad: [f32; 3],
+}
+
+impl Vertex {
+    /// A vertex with derived attributes (tangent, stretch) still to compute.
+    pub fn new(pos: [f32; 3], normal: [f32; 3], uv: [f32; 2]) -> Vertex {
+        Vertex { pos, normal, uv, tangent: [1.0, 0.0, 0.0, 1.0], stretch: 0.0, pad: [0.0; 3] }
+    }
 }
 
 /// An indexed triangle mesh.
@@ -102,7 +114,7 @@ impl Mesh {
                         format!("model '{}' vertex {i} has a NaN or infinite coordinate", m.name),
                     ));
                 }
-                mesh.vertices.push(Vertex { pos: p, normal: nrm, uv, tangent: [1.0, 0.0, 0.0, 1.0] });
+                mesh.vertices.push(Vertex::new(p, nrm, uv));
             }
             for &ix in &g.indices {
                 if ix as usize >= n {
@@ -190,6 +202,37 @@ impl Mesh {
             let t = t.try_normalize().unwrap_or_else(|| nrm.any_orthonormal_vector());
             let w = if nrm.cross(t).dot(bit[i]) < 0.0 { -1.0 } else { 1.0 };
             v.tangent = [t.x, t.y, t.z, w];
+        }
+        self.compute_uv_stretch();
+    }
+
+    /// Per-vertex UV stretch: mesh units per UV unit, sqrt(3-D area / UV area) of the
+    /// adjacent triangles, weighted by 3-D area. The blur converts its radius from mm to
+    /// texels with it. Triangles with collapsed UVs are skipped (their ratio is unbounded);
+    /// a vertex with no other triangle gets 0, which the blur treats as "no stretch known".
+    /// Computed on the CPU and interpolated, because shader derivatives make it constant
+    /// per triangle (visible as a patchwork in the blur).
+    pub fn compute_uv_stretch(&mut self) {
+        let mut acc = vec![(0.0f64, 0.0f64); self.vertices.len()];
+        for t in self.indices.chunks_exact(3) {
+            let v: Vec<&Vertex> = t.iter().map(|&i| &self.vertices[i as usize]).collect();
+            let (p0, p1, p2) = (Vec3::from(v[0].pos), Vec3::from(v[1].pos), Vec3::from(v[2].pos));
+            let (u0, u1, u2) = (Vec2::from(v[0].uv), Vec2::from(v[1].uv), Vec2::from(v[2].uv));
+            let a3 = (p1 - p0).cross(p2 - p0).length() as f64 * 0.5;
+            let e1 = u1 - u0;
+            let e2 = u2 - u0;
+            let auv = (e1.x * e2.y - e1.y * e2.x).abs() as f64 * 0.5;
+            if auv < 1e-12 || !a3.is_finite() || a3 <= 0.0 {
+                continue;
+            }
+            let ratio = (a3 / auv).sqrt();
+            for &i in t {
+                acc[i as usize].0 += ratio * a3;
+                acc[i as usize].1 += a3;
+            }
+        }
+        for (v, (s, w)) in self.vertices.iter_mut().zip(acc) {
+            v.stretch = if w > 0.0 { (s / w) as f32 } else { 0.0 };
         }
     }
 

@@ -201,3 +201,74 @@ impl Light {
         Light { kind: LightKind::Directional { to_light: to_light.normalize_or(Vec3::Y) }, radiance, shadows }
     }
 }
+
+/// Standard views around a scene's camera target, for the CLI and the benchmarks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum View {
+    /// The scene's own camera.
+    Scene,
+    /// From +Z, at the scene camera's distance.
+    Front,
+    /// From +X.
+    Profile,
+    /// From −Z.
+    Back,
+    /// From the front at 0.45 × the distance.
+    Close,
+    /// From the front at 4 × the distance.
+    Far,
+}
+
+impl View {
+    /// Every view, in bench order.
+    pub const ALL: [View; 5] = [View::Front, View::Profile, View::Back, View::Close, View::Far];
+
+    /// Parses `scene|front|profile|back|close|far`.
+    pub fn parse(s: &str) -> Option<View> {
+        Some(match s {
+            "scene" => View::Scene,
+            "front" => View::Front,
+            "profile" => View::Profile,
+            "back" => View::Back,
+            "close" => View::Close,
+            "far" => View::Far,
+            _ => return None,
+        })
+    }
+
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            View::Scene => "scene",
+            View::Front => "front",
+            View::Profile => "profile",
+            View::Back => "back",
+            View::Close => "close",
+            View::Far => "far",
+        }
+    }
+}
+
+impl Scene {
+    /// Sets the camera to `view` (orbiting the scene camera's target at its distance).
+    pub fn set_view(&mut self, view: View) {
+        let c = self.camera;
+        let d = (c.position - c.target).length().max(1e-6);
+        let (dir, dist) = match view {
+            View::Scene => return,
+            View::Front => (Vec3::Z, d),
+            View::Profile => (Vec3::X, d),
+            View::Back => (Vec3::NEG_Z, d),
+            View::Close => (Vec3::Z, d * 0.45),
+            View::Far => (Vec3::Z, d * 4.0),
+        };
+        let (_, r) = self.mesh.bounding_sphere();
+        self.camera = Camera {
+            position: c.target + (dir + Vec3::Y * 0.08).normalize() * dist,
+            target: c.target,
+            fov_deg: c.fov_deg,
+            near: (dist - r * 1.5).max(dist * 0.01),
+            far: dist + r * 2.0,
+        };
+    }
+}
