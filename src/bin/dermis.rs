@@ -112,7 +112,7 @@ fn run(cli: Cli) -> dermis::Result<()> {
             r.save_final_png(&output)?;
             println!("wrote {}", output.display());
             if let Some(dir) = dump {
-                for f in r.dump(&scene, &dir)? {
+                for f in r.dump(&scene, &FrameOptions::default(), &dir)? {
                     println!("wrote {}", dir.join(f).display());
                 }
             }

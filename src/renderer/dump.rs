@@ -27,10 +27,11 @@ fn light_to_rgb(data: &[f32], white: f32) -> Vec<u8> {
 }
 
 impl Renderer {
-    /// Writes `shadow_map.png`, `light_map.png`, `kernel_size_map.png`,
-    /// `blurred_light_map.png`, `stretch_map.png`, `cull_mask.png` and `final.png` into `dir`.
-    /// Call after a frame with at least one blur pass (the unblurred map is ping-pong A).
-    pub fn dump(&self, scene: &Scene, dir: &Path) -> Result<Vec<String>> {
+    /// Renders `scene` and writes `shadow_map.png`, `light_map.png`, `kernel_size_map.png`,
+    /// `blurred_light_map.png`, `stretch_map.png`, `cull_mask.png` and `final.png` into
+    /// `dir`. With two or more blur passes the unblurred map does not survive the frame, so
+    /// a frame without blur is rendered first for `light_map.png`.
+    pub fn dump(&mut self, scene: &Scene, opts: &super::FrameOptions, dir: &Path) -> Result<Vec<String>> {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io { path: dir.to_path_buf(), source: e })?;
         let mut written = vec![];
         let mut save = |name: &str, w: u32, h: u32, ct: image::ColorType, px: &[u8]| -> Result<()> {
@@ -48,11 +49,12 @@ impl Renderer {
         save("shadow_map.png", w, h, image::ColorType::L8, &px)?;
 
         let white = scene.lights.iter().map(|l| l.radiance.max_element()).sum::<f32>().max(1e-6);
-        let unblurred = if scene.quality.blur_passes >= 2 { None } else { Some(Target::LightMapA) };
-        if let Some(t) = unblurred {
-            let (w, h, _, d) = self.read(t)?;
-            save("light_map.png", w, h, image::ColorType::Rgb8, &light_to_rgb(&d, white))?;
-        }
+        let mut unblurred = scene.clone();
+        unblurred.quality.blur_passes = 0;
+        self.render(&unblurred, opts)?;
+        let (w, h, _, d) = self.read(Target::LightMapA)?;
+        save("light_map.png", w, h, image::ColorType::Rgb8, &light_to_rgb(&d, white))?;
+        self.render(scene, opts)?;
         let (w, h, _, d) = self.read(Target::Blurred)?;
         save("blurred_light_map.png", w, h, image::ColorType::Rgb8, &light_to_rgb(&d, white))?;
         let k = &scene.material.kernel_size_map;
