@@ -7,8 +7,8 @@ layout(early_fragment_tests) in;
 #include "common.glsl"
 
 // 0: plain blur. 1: the slides' rule: if any sample has alpha 1.0, copy the sample with
-// the lowest alpha. 2: coverage-weighted: outside samples get no weight, and outside texels
-// with covered samples take their coverage-normalised mean.
+// the lowest alpha. 2: coverage-weighted: outside samples get no weight and outside texels
+// stay outside; no dilation is needed because the final pass divides by coverage too.
 layout(constant_id = 0) const int DILATE_MODE = 1;
 
 layout(set = 0, binding = 0) uniform sampler2D src;
@@ -55,12 +55,7 @@ void main() {
     if (DILATE_MODE == 1) {
         out_color = outside ? lowest : vec4(sum / max(wsum, 1e-30), c.a);
     } else if (DILATE_MODE == 2) {
-        if (cov > 1e-4 * wsum) {
-            vec3 rgb = sum / cov;
-            out_color = c.a < 1.0 ? vec4(rgb * (1.0 - c.a), c.a) : vec4(rgb, 0.0);
-        } else {
-            out_color = c;
-        }
+        out_color = c.a < 1.0 && cov > 1e-4 * wsum ? vec4(sum / cov * (1.0 - c.a), c.a) : c;
     } else {
         out_color = vec4(sum / max(wsum, 1e-30), c.a);
     }

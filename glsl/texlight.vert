@@ -7,6 +7,7 @@ layout(location = 0) in vec3 in_pos;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
 layout(location = 4) in float in_stretch;
+layout(location = 5) in float in_cone;
 layout(location = 0) out vec3 v_pos;
 layout(location = 1) out vec3 v_normal;
 layout(location = 2) out float v_stretch;
@@ -21,7 +22,8 @@ void main() {
     float dist = length(to_eye);
     if (frame.cull.x > 0.5) {
         vec3 n = safe_normalize(in_normal, vec3(0.0));
-        score = min(score, dot(n, to_eye / max(dist, 1e-20)) + frame.cull_margin.x);
+        // The normal cone makes the test conservative for the faces around this vertex.
+        score = min(score, dot(n, to_eye / max(dist, 1e-20)) + in_cone + frame.cull_margin.x);
     }
     if (frame.cull.y > 0.5) {
         score = min(score, (frame.cull.w + frame.cull_margin.z - dist) / max(frame.cull.w, 1e-20));
@@ -32,7 +34,8 @@ void main() {
         // Behind the camera counts as outside.
         score = min(score, c.w > 1e-20 ? (m * c.w - max(abs(c.x), abs(c.y))) / c.w : -1.0);
     }
-    float z = clamp(CULL_TEST_Z - 0.5 * clamp(score, -1.0, 1.0), 0.0, 1.0);
+    // Covered texels get z in [0.01, 0.99]; the clear (1.0) marks texels no triangle covers.
+    float z = CULL_TEST_Z - 0.49 * clamp(score, -1.0, 1.0);
     // OBJ v = 0 is the bottom image row; Vulkan NDC y = -1 is the top row.
     gl_Position = vec4(in_uv.x * 2.0 - 1.0, 1.0 - 2.0 * in_uv.y, z, 1.0);
 }

@@ -130,6 +130,9 @@ fn dilation_fills_the_gutter() {
     let filled_off = gutter.iter().filter(|&&i| !outside(&off.blurred, i)).count();
     println!("gutter texels: {}, filled with dilation: {filled_on}, without: {filled_off}", gutter.len());
     assert_eq!(filled_off, 0, "a plain blur must not write coverage into the gutter");
+    let cov = run(DilateMode::Coverage);
+    let filled_cov = gutter.iter().filter(|&&i| !outside(&cov.blurred, i)).count();
+    assert_eq!(filled_cov, 0, "the coverage blur leaves the gutter outside (the final pass normalises)");
     assert!(filled_on as f64 >= 0.95 * gutter.len() as f64, "dilation filled only {filled_on} of {}", gutter.len());
     // Filled values are real light, not black: mean of filled gutter ≈ mean of their covered neighbours.
     let mean = |m: &[f32], idx: &[usize]| idx.iter().map(|&i| m[i * 4] as f64).sum::<f64>() / idx.len().max(1) as f64;

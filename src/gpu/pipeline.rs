@@ -24,7 +24,8 @@ pub enum VertexInput {
     /// No vertex buffers (full-screen triangle from `gl_VertexIndex`).
     None,
     /// The attributes of [`crate::scene::Vertex`] at these locations (0 position, 1 normal,
-    /// 2 uv, 3 tangent, 4 stretch: vec3, vec3, vec2, vec4, float), exactly those the
+    /// 2 uv, 3 tangent, 4 stretch, 5 normal cone: vec3, vec3, vec2, vec4, float, float),
+    /// exactly those the
     /// vertex shader consumes.
     Mesh(&'static [u32]),
 }
@@ -208,6 +209,7 @@ impl Pipeline {
                 offset: 32,
             },
             vk::VertexInputAttributeDescription { location: 4, binding: 0, format: vk::Format::R32_SFLOAT, offset: 48 },
+            vk::VertexInputAttributeDescription { location: 5, binding: 0, format: vk::Format::R32_SFLOAT, offset: 52 },
         ];
         let used: Vec<vk::VertexInputAttributeDescription>;
         let vertex_input = match desc.vertex_input {

@@ -57,8 +57,10 @@ pub struct BlurSettings {
 pub struct BlurTargets<'a> {
     /// Ping-pong A: holds the unblurred light map on entry ([`Access::FragmentSampled`]).
     pub light_a: &'a Image,
-    /// Ping-pong B: holds a copy of it ([`Access::ColorAttachment`]).
+    /// Ping-pong B: holds a copy of it.
     pub light_b: &'a Image,
+    /// B's last use: [`Access::ColorAttachment`] straight after the lighting pass.
+    pub light_b_state: Access,
     /// UV stretch ([`Access::FragmentSampled`]).
     pub stretch: &'a Image,
     /// The kernel-size map ([`Access::FragmentSampled`]).
@@ -136,7 +138,7 @@ impl BlurPass {
     ) -> Result<bool> {
         let pipeline = self.pipeline(s.dilate, s.culling)?;
         // Track the two targets' last use.
-        let mut state = [Access::FragmentSampled, Access::ColorAttachment];
+        let mut state = [Access::FragmentSampled, t.light_b_state];
         let maps = [t.light_a, t.light_b];
         for pass in 0..s.passes {
             let (src, dst) = ((pass % 2) as usize, ((pass + 1) % 2) as usize);

@@ -18,6 +18,8 @@ pub struct GpuMesh {
     pub indices: Buffer,
     /// Number of indices.
     pub index_count: u32,
+    /// The blur reach (mesh units) the vertices' normal cones were grown by.
+    pub reach: f32,
 }
 
 /// Light-map format: RGBA16F (fp16 overflows at 65504; the irradiance is clamped there).

@@ -18,6 +18,10 @@ use crate::gpu::{
 };
 use crate::shaders;
 
+/// The depth the blur passes test at (`CULL_TEST_Z` in `common.glsl`): texels whose
+/// lighting-pass depth is below it run the blur.
+pub const CULL_TEST_Z: f32 = 0.5;
+
 /// Clear value of the light map: black, alpha 1.0 = outside the mesh.
 pub const OUTSIDE: [f32; 4] = [0.0, 0.0, 0.0, 1.0];
 
@@ -47,7 +51,7 @@ impl TextureLightingPass {
                 name: "dermis.texture_lighting",
                 vertex: shaders::TEXLIGHT_VERT,
                 fragment: Some(shaders::TEXLIGHT_FRAG),
-                vertex_input: VertexInput::Mesh(&[0, 1, 2, 4]),
+                vertex_input: VertexInput::Mesh(&[0, 1, 2, 4, 5]),
                 color_formats: &[LIGHT_MAP_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT],
                 color_write_masks: &[],
                 blend: Blend::None,
@@ -70,6 +74,10 @@ impl TextureLightingPass {
     /// Records the pass. Afterwards `light_a` and `stretch` are in
     /// [`Access::FragmentSampled`], `light_b` in [`Access::ColorAttachment`] and `depth`
     /// in [`Access::DepthTestReadOnly`].
+    ///
+    /// `gutter_runs_blur`: clear the culling depth so that texels outside the mesh pass the
+    /// blur's test (the slides' dilation needs them), or fail it (nothing else does).
+    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         cmd: &Cmd<'_>,
@@ -78,6 +86,7 @@ impl TextureLightingPass {
         samplers: &Samplers,
         mesh: &GpuMesh,
         frame: &Buffer,
+        gutter_runs_blur: bool,
     ) {
         cmd.begin_label("texture_lighting");
         cmd.barriers(&[
@@ -88,8 +97,8 @@ impl TextureLightingPass {
         ]);
         cmd.begin_rendering(
             &[(t.light_a, Load::Clear(OUTSIDE)), (t.light_b, Load::Clear(OUTSIDE)), (t.stretch, Load::Clear([0.0; 4]))],
-            // Cleared to 1.0: texels no triangle covers fail the blur's test.
-            Some((t.depth, Load::ClearDepth(1.0), true)),
+            // Texels no triangle covers keep the clear: 0 passes the blur's test, 1 fails it.
+            Some((t.depth, Load::ClearDepth(if gutter_runs_blur { 0.0 } else { 1.0 }), true)),
         );
         cmd.bind_pipeline(&self.pipeline);
         cmd.push_bindings(&self.pipeline, &[Bind::Uniform(frame), Bind::Sampled(shadow_map, &samplers.shadow)]);

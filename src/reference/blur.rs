@@ -85,12 +85,11 @@ pub fn blur_pass(b: &BlurInput<'_>) -> Vec<f64> {
             match b.dilate {
                 DilateMode::Slides if outside => o.copy_from_slice(&lowest),
                 DilateMode::Coverage => {
-                    if cov > 1e-4 * wsum {
-                        let a = if c[3] < 1.0 { c[3] } else { 0.0 };
+                    if c[3] < 1.0 && cov > 1e-4 * wsum {
                         for ch in 0..3 {
-                            o[ch] = sum[ch] / cov * (1.0 - a);
+                            o[ch] = sum[ch] / cov * (1.0 - c[3]);
                         }
-                        o[3] = a;
+                        o[3] = c[3];
                     } else {
                         o.copy_from_slice(c);
                     }

@@ -183,6 +183,10 @@ impl Renderer {
     /// camera, quality and output size may change), waits for it and returns its timings.
     pub fn render(&mut self, scene: &Scene, opts: &FrameOptions) -> Result<FrameTimings> {
         let q = &scene.quality;
+        if self.mesh.reach != cull_reach(scene) {
+            // The culling margin changed: the normal cones (vertex data) depend on it.
+            self.mesh = upload_mesh(&self.ctx, scene)?;
+        }
         if self.sizes != (q.light_map, q.shadow_map, scene.output) {
             // Resizing: the previous frame has completed (render waits), so the old
             // targets can go now.
@@ -233,11 +237,13 @@ impl Renderer {
             &self.samplers,
             &self.mesh,
             &self.frame,
+            scene.quality.dilate.blurs_gutter(),
         );
         mark("texture_lighting", names);
         let targets = BlurTargets {
             light_a: &t.light_a,
             light_b: &t.light_b,
+            light_b_state: Access::ColorAttachment,
             stretch: &t.stretch,
             kernel_size_map: &self.material.kernel_size_map,
             depth: &t.cull_depth,
@@ -273,6 +279,47 @@ impl Renderer {
         ]);
         mark("final", names);
         Ok(in_b)
+    }
+
+    /// Re-runs only the blur of the last frame with `settings` and returns its GPU time in
+    /// milliseconds (benchmarks). The culling depth is the last frame's, so the view is the
+    /// last frame's too.
+    pub fn time_blur(&mut self, settings: &BlurSettings, taps: u32, seed: u64) -> Result<f64> {
+        let table = taps::poisson_disc(taps as usize, seed);
+        self.taps.write(0, bytemuck::cast_slice(&taps::pack(&table, MAX_TAPS)))?;
+        let t = &self.targets;
+        let ts = &self.timestamps;
+        let in_b = self.ctx.one_shot(|cmd| {
+            cmd.reset_queries(ts, 0, 2);
+            cmd.timestamp(ts, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
+            let targets = BlurTargets {
+                light_a: &t.light_a,
+                light_b: &t.light_b,
+                light_b_state: Access::FragmentSampled,
+                stretch: &t.stretch,
+                kernel_size_map: &self.material.kernel_size_map,
+                depth: &t.cull_depth,
+                taps: &self.taps,
+            };
+            let r = self.blur.record(cmd, &targets, &self.samplers, settings, |_| {})?;
+            cmd.timestamp(ts, 1, vk::PipelineStageFlags2::ALL_COMMANDS);
+            Ok(r)
+        })?;
+        self.result_in_b = in_b;
+        let s = self.timestamps.read(0, 2)?;
+        Ok(s[1].saturating_sub(s[0]) as f64 * self.timestamps.period_ns * 1e-6)
+    }
+
+    /// Of the texels the mesh covers, the fraction the blur culls in the last frame.
+    pub fn culled_fraction(&self) -> Result<f64> {
+        let (_, _, _, depth) = self.read(Target::CullDepth)?;
+        let (mut covered, mut culled) = (0usize, 0usize);
+        // The lighting pass writes z in [0.01, 0.99] on covered texels; the clear is 0 or 1.
+        for z in depth.iter().filter(|z| **z > 0.0 && **z < 1.0) {
+            covered += 1;
+            culled += (*z >= crate::passes::texture_lighting::CULL_TEST_Z) as usize;
+        }
+        Ok(culled as f64 / covered.max(1) as f64)
     }
 
     /// Fills every colour target with NaN (tests: whatever a pass fails to write shows).
@@ -349,17 +396,28 @@ pub fn save_png_atomic(path: &Path, w: u32, h: u32, ct: image::ColorType, px: &[
     std::fs::rename(&tmp, path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })
 }
 
+/// The blur's reach in mesh units: the culling margin (in blur radii) × the largest radius.
+fn cull_reach(scene: &Scene) -> f32 {
+    scene.quality.cull_margin.max(0.0) * scene.material.max_radius_mm / scene.mm_per_unit.max(1e-12)
+}
+
 fn upload_mesh(ctx: &Context, scene: &Scene) -> Result<GpuMesh> {
     let m = &scene.mesh;
     if m.indices.is_empty() {
         return Err(Error::invalid("mesh", "no triangles"));
     }
+    // Normal cones grown by the blur's reach: the culling margin of the back-face test.
+    let mut vertices = m.vertices.clone();
+    for (v, c) in vertices.iter_mut().zip(m.normal_cones(cull_reach(scene))) {
+        v.cone = c;
+    }
     Ok(GpuMesh {
+        reach: cull_reach(scene),
         vertices: Buffer::with_data(
             ctx,
             "dermis.mesh.vertices",
             vk::BufferUsageFlags::VERTEX_BUFFER,
-            bytemuck::cast_slice(&m.vertices),
+            bytemuck::cast_slice(&vertices),
         )?,
         indices: Buffer::with_data(
             ctx,

@@ -57,23 +57,28 @@ pub struct CullTests {
     pub frustum: bool,
     /// Distance threshold, mesh units.
     pub max_distance: f32,
-    /// Margin added to N·V (cosine): texels up to this far past the silhouette stay.
-    pub facing_margin: f32,
-    /// Frustum margin, NDC units.
-    pub frustum_margin: f32,
 }
 
 impl Default for CullTests {
     fn default() -> Self {
-        CullTests {
-            backface: true,
-            distance: true,
-            frustum: true,
-            max_distance: 1e30,
-            facing_margin: 0.3,
-            frustum_margin: 0.1,
-        }
+        CullTests { backface: true, distance: true, frustum: true, max_distance: 1e30 }
     }
+}
+
+/// The culling margins for `scene`: how far each test is widened so that texels within one
+/// blur radius (× `quality.cull_margin`) of the visible set still run the blur.
+/// Returns (facing margin as a cosine, frustum margin in NDC, distance margin in units).
+/// The back-face test's margin lives in the vertices' normal cones (grown by the blur's
+/// reach, see `Mesh::normal_cones`), so the facing margin here is 0.
+pub fn cull_margins(scene: &Scene) -> (f32, f32, f32) {
+    let m = scene.quality.cull_margin.max(0.0);
+    let r_world = scene.material.max_radius_mm / scene.mm_per_unit.max(1e-12);
+    let facing = 0.0;
+    let c = &scene.camera;
+    let dist = (c.position - c.target).length().max(1e-12);
+    let half_h = dist * (c.fov_deg.clamp(0.1, 179.0).to_radians() * 0.5).tan();
+    let frustum = (m * r_world / half_h).min(10.0);
+    (facing, frustum, m * r_world)
 }
 
 /// The key light's shadow camera: fitted to the bounding sphere (centre `c`, radius `r`).
@@ -136,7 +141,10 @@ impl FrameUniforms {
             camera_pos: scene.camera.position.extend(scene.mm_per_unit).into(),
             shadow_params: [1.0 / shadow_size as f32, 1.5 * texel_world, scene.quality.pcf_radius, b(key.is_some())],
             cull: [b(cull.backface), b(cull.distance), b(cull.frustum), cull.max_distance],
-            cull_margin: [cull.facing_margin, cull.frustum_margin, 0.0, 0.0],
+            cull_margin: {
+                let (f, n, d) = cull_margins(scene);
+                [f, n, d, 0.0]
+            },
             final_params: [scene.exposure, m.specular_scale, m.rim, m.f0],
             exponent_range: Vec4::new(m.exponent_range[0], m.exponent_range[1], 0.0, 0.0).into(),
             light_map: [scene.quality.light_map as f32, 1.0 / scene.quality.light_map as f32, 0.0, 0.0],

@@ -200,13 +200,19 @@ pub enum DilateMode {
     /// Texels next to a seam then stay unblurred, which leaves a thin line along the scan's
     /// back-of-head cut.
     Slides,
-    /// Coverage-weighted blur: outside samples get no weight, outside texels take the mean
-    /// of their covered samples. No seam line; the default.
+    /// Coverage-weighted blur: outside samples get no weight and outside texels stay
+    /// outside. It needs no dilation, because the final pass divides by coverage too, and it
+    /// lets early-Z culling skip the gutters. No seam line; the default.
     #[default]
     Coverage,
 }
 
 impl DilateMode {
+    /// Whether texels outside the mesh must run the blur (to be dilated into).
+    pub fn blurs_gutter(self) -> bool {
+        self == DilateMode::Slides
+    }
+
     /// The specialization constant value of the blur shader.
     pub fn shader_value(self) -> u32 {
         match self {
@@ -246,7 +252,8 @@ pub struct Quality {
     pub pcf_radius: f32,
     /// Early-Z culling of the blur.
     pub culling: bool,
-    /// Culling margin (cosine added to N·V).
+    /// Culling margin, in blur radii: the early-Z tests are widened so that texels up to
+    /// this many kernel radii outside the visible set still run the blur (0: none).
     pub cull_margin: f32,
     /// Seed of the Poisson tap table.
     pub seed: u64,
@@ -263,7 +270,7 @@ impl Default for Quality {
             kernel: KernelKind::Uniform,
             pcf_radius: 1.5,
             culling: false,
-            cull_margin: 0.3,
+            cull_margin: 1.0,
             seed: 1,
         }
     }

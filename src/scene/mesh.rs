@@ -21,14 +21,16 @@ pub struct Vertex {
     pub tangent: [f32; 4],
     /// Mesh units per UV unit around this vertex (see [`Mesh::compute_uv_stretch`]).
     pub stretch: f32,
+    /// Normal cone for the early-Z back-face test (see [`Mesh::normal_cones`]).
+    pub cone: f32,
     /// Padding to 64 bytes.
-    pub pad: [f32; 3],
+    pub pad: [f32; 2],
 }
 
 impl Vertex {
     /// A vertex with derived attributes (tangent, stretch) still to compute.
     pub fn new(pos: [f32; 3], normal: [f32; 3], uv: [f32; 2]) -> Vertex {
-        Vertex { pos, normal, uv, tangent: [1.0, 0.0, 0.0, 1.0], stretch: 0.0, pad: [0.0; 3] }
+        Vertex { pos, normal, uv, tangent: [1.0, 0.0, 0.0, 1.0], stretch: 0.0, cone: 0.0, pad: [0.0; 2] }
     }
 }
 
@@ -204,6 +206,88 @@ impl Mesh {
             v.tangent = [t.x, t.y, t.z, w];
         }
         self.compute_uv_stretch();
+        self.compute_normal_cones();
+    }
+
+    /// Per-vertex normal cones at radius 0 (see [`Mesh::normal_cones`]).
+    pub fn compute_normal_cones(&mut self) {
+        let cones = self.normal_cones(0.0);
+        for (v, c) in self.vertices.iter_mut().zip(cones) {
+            v.cone = c;
+        }
+    }
+
+    /// Per-vertex normal cones for the early-Z back-face test, grown by `radius` (mesh
+    /// units, the blur's reach).
+    ///
+    /// For a vertex v: cone(v) = max over vertices u within `radius` of v (v included) of
+    /// |n_u − n_v| + face(u), where face(u) = max |n_f − n_u| over the faces f around u.
+    /// Since n_f·V <= n_v·V + cone(v) for every face f within reach (unit vectors), a texel
+    /// whose interpolated n_v·V + cone is negative lies where every face that the blur
+    /// could gather from faces away, however smooth the vertex normals are (creases and
+    /// eyelids) and however thin the part is (ears). Positions are matched across UV
+    /// seams; zero-area faces are skipped. View-independent: computed once per mesh.
+    pub fn normal_cones(&self, radius: f32) -> Vec<f32> {
+        use std::collections::HashMap;
+        let key = |p: [f32; 3]| p.map(|c| c.to_bits());
+        let mut faces: HashMap<[u32; 3], f32> = HashMap::new();
+        for t in self.indices.chunks_exact(3) {
+            let p: Vec<Vec3> = t.iter().map(|&i| Vec3::from(self.vertices[i as usize].pos)).collect();
+            let Some(nf) = (p[1] - p[0]).cross(p[2] - p[0]).try_normalize() else { continue };
+            for &i in t {
+                let v = &self.vertices[i as usize];
+                let d = (nf - Vec3::from(v.normal)).length();
+                let e = faces.entry(key(v.pos)).or_insert(0.0);
+                *e = e.max(d);
+            }
+        }
+        let face = |v: &Vertex| faces.get(&key(v.pos)).copied().unwrap_or(0.0);
+        let r = radius.max(0.0);
+        if r <= 0.0 || !r.is_finite() {
+            return self.vertices.iter().map(face).collect();
+        }
+        // A point inside a triangle can be within `radius` of a visible point while all three
+        // corners are farther: each vertex reaches `radius` + its longest incident edge.
+        let mut edge = vec![0.0f32; self.vertices.len()];
+        for t in self.indices.chunks_exact(3) {
+            for k in 0..3 {
+                let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
+                let l = (Vec3::from(self.vertices[a].pos) - Vec3::from(self.vertices[b].pos)).length();
+                edge[a] = edge[a].max(l);
+                edge[b] = edge[b].max(l);
+            }
+        }
+        let reach_max = r + edge.iter().copied().fold(0.0, f32::max);
+        // Uniform grid: neighbours within reach lie in the 27 cells around.
+        let cell = |p: Vec3| (p / reach_max).floor().as_ivec3();
+        let mut grid: HashMap<glam::IVec3, Vec<u32>> = HashMap::new();
+        for (i, v) in self.vertices.iter().enumerate() {
+            grid.entry(cell(Vec3::from(v.pos))).or_default().push(i as u32);
+        }
+        self.vertices
+            .iter()
+            .enumerate()
+            .map(|(vi, v)| {
+                let (p, n) = (Vec3::from(v.pos), Vec3::from(v.normal));
+                let reach = r + edge[vi];
+                let c = cell(p);
+                let mut cone = face(v);
+                for dz in -1..=1 {
+                    for dy in -1..=1 {
+                        for dx in -1..=1 {
+                            let Some(list) = grid.get(&(c + glam::IVec3::new(dx, dy, dz))) else { continue };
+                            for &u in list {
+                                let u = &self.vertices[u as usize];
+                                if (Vec3::from(u.pos) - p).length_squared() <= reach * reach {
+                                    cone = cone.max((Vec3::from(u.normal) - n).length() + face(u));
+                                }
+                            }
+                        }
+                    }
+                }
+                cone
+            })
+            .collect()
     }
 
     /// Per-vertex UV stretch: mesh units per UV unit, sqrt(3-D area / UV area) of the
