@@ -1,1 +1,183 @@
-fn main() {}
+//! `cargo bench`: what early-Z culling saves in the texture-space blur.
+//!
+//! For the built-in head and (when present) the real scan, over five views (front,
+//! profile, back, close-up, far away), criterion measures the GPU time of the blur
+//! (timestamp queries, through `iter_custom`) unculled, culled, and as a 1-tap pass of the
+//! same size (the floor: a pass that does almost no work per texel). Then a summary table
+//! is printed and written to `target/bench/RESULTS.md`, with per view:
+//! the culled fraction of covered texels, unculled and culled blur time, their ratio, and
+//! the culling efficiency (unculled − culled) / (unculled × culled fraction): 1.0 when the
+//! time saved is exactly proportional to the texels culled. Last, a whole frame at the
+//! default settings with its per-pass breakdown.
+//!
+//! Times are medians over repeats measured in this one run; compare ratios, not absolute
+//! times, across machines. `DERMIS_BENCH_QUICK=1` shortens everything (fewer repeats).
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
+use dermis::passes::blur::BlurSettings;
+use dermis::renderer::blur_settings;
+use dermis::scene::View;
+use dermis::{Context, ContextDesc, FrameOptions, Renderer, Scene};
+
+struct Case {
+    head: &'static str,
+    scene: Scene,
+}
+
+fn cases() -> Vec<Case> {
+    let mut v = vec![Case { head: "builtin", scene: Scene::builtin_default().expect("default scene") }];
+    let real = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/lee-perry-smith.toml");
+    let obj = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/assets/lee-perry-smith/LeePerrySmith.obj");
+    if obj.exists() {
+        v.push(Case { head: "real", scene: Scene::load(&real).expect("real head scene") });
+    } else {
+        eprintln!("SKIP real head: {} is not here", obj.display());
+    }
+    v
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v[v.len() / 2]
+}
+
+fn quick() -> bool {
+    std::env::var_os("DERMIS_BENCH_QUICK").is_some()
+}
+
+/// One view prepared: the renderer has rendered a frame, so the cull depth is this view's.
+struct Prepared {
+    renderer: Renderer,
+    settings: BlurSettings,
+    taps: u32,
+    seed: u64,
+    culled_fraction: f64,
+}
+
+fn prepare(ctx: &Context, base: &Scene, view: View) -> Prepared {
+    let mut scene = base.clone();
+    scene.set_view(view);
+    scene.quality.culling = true;
+    let mut renderer = Renderer::new(ctx, &scene).expect("renderer");
+    renderer.render(&scene, &FrameOptions::default()).expect("frame");
+    let culled_fraction = renderer.culled_fraction().expect("readback");
+    Prepared {
+        settings: blur_settings(&scene),
+        taps: scene.quality.blur_taps,
+        seed: scene.quality.seed,
+        renderer,
+        culled_fraction,
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Variant {
+    Unculled,
+    Culled,
+    OneTap,
+}
+
+fn time(p: &mut Prepared, v: Variant) -> f64 {
+    let mut s = p.settings;
+    let mut taps = p.taps;
+    match v {
+        Variant::Unculled => s.culling = false,
+        Variant::Culled => s.culling = true,
+        Variant::OneTap => {
+            s.culling = false;
+            s.push.tap_count = 1;
+            taps = 1;
+        }
+    }
+    p.renderer.time_blur(&s, taps, p.seed).expect("blur")
+}
+
+fn bench(c: &mut Criterion) {
+    let ctx = Context::new(&ContextDesc::default()).expect("Vulkan context");
+    let (_, driver) = ctx.driver_info();
+    let device = format!("{} ({})", ctx.device_name(), driver);
+    let repeats = if quick() { 3 } else { 7 };
+    let mut table = String::new();
+    writeln!(
+        table,
+        "Device: {device}. Blur: {} passes; medians of {repeats} runs; GPU time from timestamps.\n",
+        Scene::builtin_default().unwrap().quality.blur_passes
+    )
+    .unwrap();
+    writeln!(table, "| head | view | culled fraction | unculled ms | culled ms | culled/unculled | culling efficiency | 1-tap ms | (unculled − 1-tap)/unculled |").unwrap();
+    writeln!(table, "|---|---|---:|---:|---:|---:|---:|---:|---:|").unwrap();
+
+    for case in cases() {
+        let mut group = c.benchmark_group(format!("blur/{}", case.head));
+        group
+            .sampling_mode(SamplingMode::Flat)
+            .sample_size(10)
+            .warm_up_time(Duration::from_millis(300))
+            .measurement_time(Duration::from_secs(if quick() { 1 } else { 2 }));
+        for view in View::ALL {
+            let mut p = prepare(&ctx, &case.scene, view);
+            for (name, v) in [("unculled", Variant::Unculled), ("culled", Variant::Culled), ("1-tap", Variant::OneTap)]
+            {
+                group.bench_function(format!("{}/{name}", view.name()), |b| {
+                    b.iter_custom(|iters| {
+                        let ms: f64 = (0..iters).map(|_| time(&mut p, v)).sum();
+                        Duration::from_secs_f64(ms * 1e-3)
+                    })
+                });
+            }
+            // Interleave the variants so drift on a noisy machine hits them alike.
+            let (mut un, mut cu, mut one) = (vec![], vec![], vec![]);
+            for _ in 0..repeats {
+                un.push(time(&mut p, Variant::Unculled));
+                cu.push(time(&mut p, Variant::Culled));
+                one.push(time(&mut p, Variant::OneTap));
+            }
+            let (un, cu, one) = (median(un), median(cu), median(one));
+            let f = p.culled_fraction;
+            let eff = if f > 0.0 { (un - cu) / (un * f) } else { f64::NAN };
+            writeln!(
+                table,
+                "| {} | {} | {:.3} | {:.2} | {:.2} | {:.3} | {:.2} | {:.2} | {:.3} |",
+                case.head,
+                view.name(),
+                f,
+                un,
+                cu,
+                cu / un,
+                eff,
+                one,
+                (un - one) / un
+            )
+            .unwrap();
+        }
+        group.finish();
+    }
+
+    // A whole frame at the default settings, per pass.
+    let scene = Scene::builtin_default().unwrap();
+    let mut r = Renderer::new(&ctx, &scene).unwrap();
+    let mut frames = vec![];
+    for _ in 0..repeats + 1 {
+        frames.push(r.render(&scene, &FrameOptions::default()).unwrap());
+    }
+    frames.remove(0); // the first frame warms caches
+    writeln!(table, "\nWhole frame, built-in head, default scene (light map {}², {} blur passes, culling {}), medians of {} frames:\n", scene.quality.light_map, scene.quality.blur_passes, if scene.quality.culling { "on" } else { "off" }, frames.len()).unwrap();
+    writeln!(table, "| pass | ms |\n|---|---:|").unwrap();
+    for (i, (name, _)) in frames[0].passes.iter().enumerate() {
+        writeln!(table, "| {name} | {:.2} |", median(frames.iter().map(|f| f.passes[i].1).collect())).unwrap();
+    }
+    writeln!(table, "| **frame** | **{:.2}** |", median(frames.iter().map(|f| f.total_ms()).collect())).unwrap();
+
+    println!("\n{table}");
+    let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("RESULTS.md"), &table).unwrap();
+    println!("written to {}", out.join("RESULTS.md").display());
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

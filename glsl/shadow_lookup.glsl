@@ -27,4 +27,19 @@ float shadow_pcf(sampler2DShadow map, vec3 p, vec3 N, vec3 L) {
     return sum / 9.0;
 }
 
+// Where the key light's shadow map puts `p`: (uv, depth). w = 0 when behind the light.
+vec4 shadow_coord(vec3 p) {
+    vec4 c = frame.shadow_view_proj * vec4(p, 1.0);
+    if (abs(c.w) < 1e-20) return vec4(0.0);
+    vec3 s = c.xyz / c.w;
+    return vec4(s.xy * 0.5 + 0.5, s.z, 1.0);
+}
+
+// Distance from the shadow camera for a shadow-map depth, in mesh units.
+float shadow_linear_depth(float z) {
+    float n = frame.shadow_depth.x, f = frame.shadow_depth.y;
+    // Orthographic (directional key light): linear in z. Perspective (spot): hyperbolic.
+    return frame.shadow_depth.z > 0.5 ? n + z * (f - n) : n * f / max(f - z * (f - n), 1e-20);
+}
+
 #endif

@@ -5,7 +5,17 @@
 // Output 3: r = world units per light-map texel (the UV stretch), for the blur's radius.
 #include "common.glsl"
 #include "shadow_lookup.glsl"
+#include "profile.glsl"
+
+// Variants: the frame plan turns off what the scene does not call for.
+layout(constant_id = 0) const bool TRANSLUCENT_SHADOW = false;
+layout(constant_id = 1) const bool TRANSMITTANCE = false;
+
 layout(set = 0, binding = 1) uniform sampler2DShadow shadow_map;
+// RGB: summed absorbance of translucent casters; A: opaque depth (slides).
+layout(set = 0, binding = 2) uniform sampler2D translucent_shadow;
+// The same depth as shadow_map, read as a value (thickness for transmittance).
+layout(set = 0, binding = 3) uniform sampler2D shadow_depth_map;
 layout(location = 0) in vec3 v_pos;
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in float v_stretch;
@@ -21,8 +31,31 @@ void main() {
         float atten;
         light_at(i, v_pos, L, atten);
         float ndl = max(dot(N, L), 0.0);
-        float vis = frame.lights[i].radiance.w > 0.5 && ndl > 0.0 ? shadow_pcf(shadow_map, v_pos, N, L) : 1.0;
-        E += frame.lights[i].radiance.rgb * (ndl * atten * vis);
+        bool key = frame.lights[i].radiance.w > 0.5;
+        float vis = key && ndl > 0.0 ? shadow_pcf(shadow_map, v_pos, N, L) : 1.0;
+        vec3 lit = vec3(ndl * atten * vis);
+        if (TRANSLUCENT_SHADOW && key && ndl > 0.0) {
+            // Non-shadowed light is multiplied by what the translucent casters let through.
+            vec4 sc = shadow_coord(v_pos);
+            vec3 absorbed = sc.w > 0.0 ? texture(translucent_shadow, sc.xy).rgb : vec3(0.0);
+            lit *= clamp(vec3(1.0) - absorbed, 0.0, 1.0);
+        }
+        E += frame.lights[i].radiance.rgb * lit;
+        if (TRANSMITTANCE && key) {
+            // Light through thin parts (d'Eon's translucent shadow maps, Jimenez 2010): the
+            // thickness between the surface nearest the light and this point, from the
+            // shadow map, attenuated by the profile's transmittance. A slight inset along
+            // -N keeps the point inside the surface it lies on.
+            vec3 q = v_pos - N * frame.shadow_params.y;
+            vec4 sc = shadow_coord(q);
+            if (sc.w > 0.0 && all(greaterThanEqual(sc.xy, vec2(0.0))) && all(lessThanEqual(sc.xy, vec2(1.0)))) {
+                float d_near = shadow_linear_depth(textureLod(shadow_depth_map, sc.xy, 0.0).r);
+                float d_here = shadow_linear_depth(sc.z);
+                float thickness_mm = max(d_here - d_near, 0.0) * frame.camera_pos.w;
+                float wrap = clamp(0.3 - dot(N, L), 0.0, 1.0);
+                E += frame.lights[i].radiance.rgb * transmittance(thickness_mm) * (wrap * atten * frame.shadow_depth.w);
+            }
+        }
     }
     // Guard: fp16 overflows at 65504; clamp so the light map stays finite.
     out_light = vec4(min(E, vec3(65504.0)), 0.0);

@@ -157,9 +157,14 @@ pub fn upload_texture(
 
 /// Fills a colour image with `value` (NaN to poison outputs in tests) and leaves it in `then`.
 pub fn poison(ctx: &Context, img: &Image, value: f32, then: Access) -> Result<()> {
+    fill(ctx, img, [value; 4], then)
+}
+
+/// Fills a colour image with one colour and leaves it in `then`.
+pub fn fill(ctx: &Context, img: &Image, value: [f32; 4], then: Access) -> Result<()> {
     ctx.one_shot(|cmd| {
         cmd.barriers(&[Transition { image: img, from: Access::Undefined, to: Access::TransferDst }]);
-        cmd.clear_color(img, [value; 4]);
+        cmd.clear_color(img, value);
         cmd.barriers(&[Transition { image: img, from: Access::TransferDst, to: then }]);
         Ok(())
     })

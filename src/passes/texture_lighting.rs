@@ -25,9 +25,19 @@ pub const CULL_TEST_Z: f32 = 0.5;
 /// Clear value of the light map: black, alpha 1.0 = outside the mesh.
 pub const OUTSIDE: [f32; 4] = [0.0, 0.0, 0.0, 1.0];
 
-/// The texture-space lighting pass.
+/// Shader variant of the lighting pass (specialization constants).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct LightingVariant {
+    /// Multiply the key light by the translucent shadow buffer.
+    pub translucent_shadow: bool,
+    /// Add the light transmitted through thin parts.
+    pub transmittance: bool,
+}
+
+/// The texture-space lighting pass and its variants, built on first use and cached.
 pub struct TextureLightingPass {
-    pipeline: Pipeline,
+    ctx: Context,
+    pipelines: std::sync::Mutex<std::collections::HashMap<LightingVariant, std::sync::Arc<Pipeline>>>,
 }
 
 /// The images this pass writes.
@@ -43,12 +53,23 @@ pub struct LightMapTargets<'a> {
 }
 
 impl TextureLightingPass {
-    /// Builds the pipeline.
+    /// Creates the pass and its default variant.
     pub fn new(ctx: &Context) -> Result<Self> {
-        let pipeline = Pipeline::new(
-            ctx,
+        let p = TextureLightingPass { ctx: ctx.clone(), pipelines: Default::default() };
+        p.pipeline(LightingVariant::default())?;
+        Ok(p)
+    }
+
+    fn pipeline(&self, v: LightingVariant) -> Result<std::sync::Arc<Pipeline>> {
+        let mut map = self.pipelines.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(p) = map.get(&v) {
+            return Ok(p.clone());
+        }
+        let name = format!("dermis.texture_lighting.t{}x{}", v.translucent_shadow as u8, v.transmittance as u8);
+        let p = std::sync::Arc::new(Pipeline::new(
+            &self.ctx,
             &PipelineDesc {
-                name: "dermis.texture_lighting",
+                name: &name,
                 vertex: shaders::TEXLIGHT_VERT,
                 fragment: Some(shaders::TEXLIGHT_FRAG),
                 vertex_input: VertexInput::Mesh(&[0, 1, 2, 4, 5]),
@@ -63,12 +84,18 @@ impl TextureLightingPass {
                     dynamic_bias: false,
                 }),
                 cull: vk::CullModeFlags::NONE,
-                bindings: &[BindingKind::Uniform, BindingKind::SampledImage],
+                bindings: &[
+                    BindingKind::Uniform,
+                    BindingKind::SampledImage,
+                    BindingKind::SampledImage,
+                    BindingKind::SampledImage,
+                ],
                 push_constant_size: 0,
-                specialization: &[],
+                specialization: &[(0, v.translucent_shadow as u32), (1, v.transmittance as u32)],
             },
-        )?;
-        Ok(TextureLightingPass { pipeline })
+        )?);
+        map.insert(v, p.clone());
+        Ok(p)
     }
 
     /// Records the pass. Afterwards `light_a` and `stretch` are in
@@ -83,11 +110,14 @@ impl TextureLightingPass {
         cmd: &Cmd<'_>,
         t: &LightMapTargets<'_>,
         shadow_map: &Image,
+        translucent_shadow: &Image,
         samplers: &Samplers,
         mesh: &GpuMesh,
         frame: &Buffer,
         gutter_runs_blur: bool,
-    ) {
+        variant: LightingVariant,
+    ) -> Result<()> {
+        let pipeline = self.pipeline(variant)?;
         cmd.begin_label("texture_lighting");
         cmd.barriers(&[
             Transition { image: t.light_a, from: Access::Discard, to: Access::ColorAttachment },
@@ -100,8 +130,16 @@ impl TextureLightingPass {
             // Texels no triangle covers keep the clear: 0 passes the blur's test, 1 fails it.
             Some((t.depth, Load::ClearDepth(if gutter_runs_blur { 0.0 } else { 1.0 }), true)),
         );
-        cmd.bind_pipeline(&self.pipeline);
-        cmd.push_bindings(&self.pipeline, &[Bind::Uniform(frame), Bind::Sampled(shadow_map, &samplers.shadow)]);
+        cmd.bind_pipeline(&pipeline);
+        cmd.push_bindings(
+            &pipeline,
+            &[
+                Bind::Uniform(frame),
+                Bind::Sampled(shadow_map, &samplers.shadow),
+                Bind::Sampled(translucent_shadow, &samplers.linear),
+                Bind::Sampled(shadow_map, &samplers.nearest),
+            ],
+        );
         cmd.bind_mesh(&mesh.vertices, &mesh.indices);
         cmd.draw_indexed(mesh.index_count);
         cmd.end_rendering();
@@ -111,5 +149,6 @@ impl TextureLightingPass {
             Transition { image: t.depth, from: Access::DepthAttachment, to: Access::DepthTestReadOnly },
         ]);
         cmd.end_label();
+        Ok(())
     }
 }

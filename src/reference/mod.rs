@@ -2,4 +2,5 @@
 pub mod blur;
 pub mod final_pass;
 pub mod irradiance;
+pub mod profile;
 pub mod raster;

@@ -27,9 +27,10 @@ fn light_to_rgb(data: &[f32], white: f32) -> Vec<u8> {
 }
 
 impl Renderer {
-    /// Renders `scene` and writes `shadow_map.png`, `light_map.png`, `kernel_size_map.png`,
-    /// `blurred_light_map.png`, `stretch_map.png`, `cull_mask.png` and `final.png` into
-    /// `dir`. With two or more blur passes the unblurred map does not survive the frame, so
+    /// Renders `scene` and writes `shadow_map.png`, `translucent_shadow_map.png` (with
+    /// translucent casters), `light_map.png`, `kernel_size_map.png`,
+    /// `blurred_light_map.png`, `stretch_map.png`, `cull_mask.png`, `specular.png` and
+    /// `final.png` into `dir`. With two or more blur passes the unblurred map does not survive the frame, so
     /// a frame without blur is rendered first for `light_map.png`.
     pub fn dump(&mut self, scene: &Scene, opts: &super::FrameOptions, dir: &Path) -> Result<Vec<String>> {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io { path: dir.to_path_buf(), source: e })?;
@@ -47,6 +48,12 @@ impl Renderer {
         let px: Vec<u8> =
             d.iter().map(|v| if *v >= 1.0 { 255 } else { to_u8(0.1 + 0.8 * (v - lo) / (hi - lo)) }).collect();
         save("shadow_map.png", w, h, image::ColorType::L8, &px)?;
+        if !scene.translucent.is_empty() {
+            // What the casters let through (1 − absorbance), as the lighting pass applies it.
+            let (w, h, _, d) = self.read(Target::TranslucentShadow)?;
+            let px: Vec<u8> = d.chunks_exact(4).flat_map(|t| [t[0], t[1], t[2]].map(|a| to_u8(1.0 - a))).collect();
+            save("translucent_shadow_map.png", w, h, image::ColorType::Rgb8, &px)?;
+        }
 
         let white = scene.lights.iter().map(|l| l.radiance.max_element()).sum::<f32>().max(1e-6);
         let mut unblurred = scene.clone();
@@ -67,6 +74,13 @@ impl Renderer {
         // White: the blur runs here (z < 0.5); black: culled or outside.
         let px: Vec<u8> = d.iter().map(|v| if *v < 0.5 { 255 } else { 0 }).collect();
         save("cull_mask.png", w, h, image::ColorType::L8, &px)?;
+        let mut spec = *opts;
+        spec.variant.specular_only = true;
+        spec.variant.specular = true;
+        self.render(scene, &spec)?;
+        let (w, h, px) = self.read_final_rgba8()?;
+        save("specular.png", w, h, image::ColorType::Rgba8, &px)?;
+        self.render(scene, opts)?;
         let (w, h, px) = self.read_final_rgba8()?;
         save("final.png", w, h, image::ColorType::Rgba8, &px)?;
         Ok(written)

@@ -13,7 +13,8 @@ use crate::error::{Error, Result};
 use crate::gpu::{self, Access, Buffer, Cmd, Context, Image, ImageKind, MemoryLocation, TimestampPool, Transition};
 use crate::passes::blur::{BlurPass, BlurPush, BlurSettings, BlurTargets};
 use crate::passes::final_pass::{FinalPass, FinalVariant, MaterialImages};
-use crate::passes::shadow::ShadowPass;
+use crate::passes::shadow::{ShadowPass, TranslucentCaster, TRANSLUCENT_CLEAR, TRANSLUCENT_SHADOW_FORMAT};
+use crate::passes::texture_lighting::LightingVariant;
 use crate::passes::texture_lighting::{LightMapTargets, TextureLightingPass};
 use crate::passes::{GpuMesh, Samplers, COLOR_FORMAT, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT};
 use crate::scene::{Scene, TexelFormat, TextureData};
@@ -67,6 +68,8 @@ impl FrameTimings {
 pub enum Target {
     /// The key light's shadow map (depth).
     ShadowMap,
+    /// The translucent shadow buffer (RGB absorbance, A opaque depth).
+    TranslucentShadow,
     /// Ping-pong light map A (the unblurred light map until a second blur pass).
     LightMapA,
     /// Ping-pong light map B.
@@ -83,6 +86,7 @@ pub enum Target {
 
 struct Targets {
     shadow: Image,
+    translucent_shadow: Image,
     light_a: Image,
     light_b: Image,
     stretch: Image,
@@ -117,6 +121,7 @@ pub struct Renderer {
     blur: BlurPass,
     final_pass: FinalPass,
     mesh: GpuMesh,
+    casters: Vec<TranslucentCaster>,
     material: GpuMaterial,
     targets: Targets,
     frame: Buffer,
@@ -162,6 +167,17 @@ impl Renderer {
             lighting: TextureLightingPass::new(ctx)?,
             blur: BlurPass::new(ctx)?,
             final_pass: FinalPass::new(ctx)?,
+            casters: scene
+                .translucent
+                .iter()
+                .enumerate()
+                .map(|(i, t)| {
+                    Ok(TranslucentCaster {
+                        mesh: upload_geometry(ctx, &format!("dermis.translucent.{i}"), &t.mesh, 0.0)?,
+                        absorbance: t.absorbance().into(),
+                    })
+                })
+                .collect::<Result<Vec<_>>>()?,
             mesh,
             material,
             targets,
@@ -228,17 +244,33 @@ impl Renderer {
             cmd.timestamp(ts, names.len() as u32, vk::PipelineStageFlags2::ALL_COMMANDS);
         };
         let key = scene.key_light().is_some();
-        self.shadow.record(cmd, &t.shadow, &self.mesh, &self.frame, key, scene.quality.pcf_radius);
+        let casters: &[TranslucentCaster] = if key { &self.casters } else { &[] };
+        self.shadow.record(
+            cmd,
+            &t.shadow,
+            &t.translucent_shadow,
+            &self.mesh,
+            casters,
+            &self.frame,
+            key,
+            scene.quality.pcf_radius,
+        );
+        let variant = LightingVariant {
+            translucent_shadow: !casters.is_empty(),
+            transmittance: key && scene.material.transmittance > 0.0,
+        };
         mark("shadow", names);
         self.lighting.record(
             cmd,
             &LightMapTargets { light_a: &t.light_a, light_b: &t.light_b, stretch: &t.stretch, depth: &t.cull_depth },
             &t.shadow,
+            &t.translucent_shadow,
             &self.samplers,
             &self.mesh,
             &self.frame,
             scene.quality.dilate.blurs_gutter(),
-        );
+            variant,
+        )?;
         mark("texture_lighting", names);
         let targets = BlurTargets {
             light_a: &t.light_a,
@@ -336,6 +368,7 @@ impl Renderer {
         let t = &self.targets;
         let (img, access) = match target {
             Target::ShadowMap => (&t.shadow, Access::FragmentSampled),
+            Target::TranslucentShadow => (&t.translucent_shadow, Access::FragmentSampled),
             Target::LightMapA => (&t.light_a, Access::FragmentSampled),
             Target::LightMapB => (&t.light_b, Access::FragmentSampled),
             Target::Blurred => (if self.result_in_b { &t.light_b } else { &t.light_a }, Access::FragmentSampled),
@@ -402,26 +435,29 @@ fn cull_reach(scene: &Scene) -> f32 {
 }
 
 fn upload_mesh(ctx: &Context, scene: &Scene) -> Result<GpuMesh> {
-    let m = &scene.mesh;
+    upload_geometry(ctx, "dermis.mesh", &scene.mesh, cull_reach(scene))
+}
+
+/// Uploads a mesh; its normal cones are grown by `reach` (the back-face test's margin).
+fn upload_geometry(ctx: &Context, name: &str, m: &crate::scene::Mesh, reach: f32) -> Result<GpuMesh> {
     if m.indices.is_empty() {
-        return Err(Error::invalid("mesh", "no triangles"));
+        return Err(Error::invalid("mesh", format!("{name}: no triangles")));
     }
-    // Normal cones grown by the blur's reach: the culling margin of the back-face test.
     let mut vertices = m.vertices.clone();
-    for (v, c) in vertices.iter_mut().zip(m.normal_cones(cull_reach(scene))) {
+    for (v, c) in vertices.iter_mut().zip(m.normal_cones(reach)) {
         v.cone = c;
     }
     Ok(GpuMesh {
-        reach: cull_reach(scene),
+        reach,
         vertices: Buffer::with_data(
             ctx,
-            "dermis.mesh.vertices",
+            &format!("{name}.vertices"),
             vk::BufferUsageFlags::VERTEX_BUFFER,
             bytemuck::cast_slice(&vertices),
         )?,
         indices: Buffer::with_data(
             ctx,
-            "dermis.mesh.indices",
+            &format!("{name}.indices"),
             vk::BufferUsageFlags::INDEX_BUFFER,
             bytemuck::cast_slice(&m.indices),
         )?,
@@ -435,6 +471,13 @@ fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
     let [w, h] = scene.output;
     Ok(Targets {
         shadow: Image::new(ctx, "dermis.shadow_map", ImageKind::Depth, DEPTH_FORMAT, s, s)?,
+        translucent_shadow: {
+            let img =
+                Image::new(ctx, "dermis.translucent_shadow", ImageKind::ColorTarget, TRANSLUCENT_SHADOW_FORMAT, s, s)?;
+            // Valid (nothing absorbed) for frames without translucent casters.
+            gpu::fill(ctx, &img, TRANSLUCENT_CLEAR, Access::FragmentSampled)?;
+            img
+        },
         light_a: Image::new(ctx, "dermis.light_map.a", ImageKind::ColorTarget, LIGHT_MAP_FORMAT, l, l)?,
         light_b: Image::new(ctx, "dermis.light_map.b", ImageKind::ColorTarget, LIGHT_MAP_FORMAT, l, l)?,
         stretch: Image::new(ctx, "dermis.stretch_map", ImageKind::ColorTarget, STRETCH_FORMAT, l, l)?,

@@ -40,6 +40,8 @@ pub struct FrameUniforms {
     pub exponent_range: [f32; 4],
     /// x: light-map size, y: its inverse.
     pub light_map: [f32; 4],
+    /// x: shadow near, y: far, z: orthographic, w: transmittance scale.
+    pub shadow_depth: [f32; 4],
     /// x: light count.
     pub counts: [i32; 4],
     /// Lights.
@@ -81,30 +83,49 @@ pub fn cull_margins(scene: &Scene) -> (f32, f32, f32) {
     (facing, frustum, m * r_world)
 }
 
-/// The key light's shadow camera: fitted to the bounding sphere (centre `c`, radius `r`).
+/// The key light's shadow camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowCamera {
+    /// Projection × view.
+    pub view_proj: Mat4,
+    /// Near plane distance.
+    pub near: f32,
+    /// Far plane distance.
+    pub far: f32,
+    /// Orthographic (directional light) or perspective (spot light).
+    pub ortho: bool,
+}
+
+/// The key light's shadow camera, fitted to the bounding sphere (centre `c`, radius `r`).
 /// Directional lights get an orthographic box around the sphere; spot lights a
 /// perspective frustum that just contains it (or a wide one from inside it).
-pub fn shadow_matrix(light: &Light, c: Vec3, r: f32) -> Mat4 {
+pub fn shadow_camera(light: &Light, c: Vec3, r: f32) -> ShadowCamera {
     // Guard: a zero-radius sphere (a point mesh) still gets a valid projection.
     let r = r.max(1e-4 * c.length().max(1.0));
     match light.kind {
         LightKind::Directional { to_light } => {
             let eye = c + to_light * (2.0 * r);
             let view = stable_look_at(eye, c, Vec3::Y);
-            Mat4::orthographic_rh(-r, r, -r, r, r * 0.99, 3.0 * r * 1.01) * view
+            let (near, far) = (r * 0.99, 3.0 * r * 1.01);
+            ShadowCamera { view_proj: Mat4::orthographic_rh(-r, r, -r, r, near, far) * view, near, far, ortho: true }
         }
         LightKind::Spot { position, .. } => {
             let d = (position - c).length();
             let view = stable_look_at(position, c, Vec3::Y);
-            if d > r * 1.05 {
-                let half = (r / d).asin();
-                Mat4::perspective_rh(2.0 * half * 1.02, 1.0, (d - r) * 0.99, (d + r) * 1.01) * view
+            let (fov, near, far) = if d > r * 1.05 {
+                (2.0 * (r / d).asin() * 1.02, (d - r) * 0.99, (d + r) * 1.01)
             } else {
                 // The light is inside the bounding sphere: a wide frustum, near plane close.
-                Mat4::perspective_rh(150f32.to_radians(), 1.0, r * 1e-3, d + r * 1.01) * view
-            }
+                (150f32.to_radians(), r * 1e-3, d + r * 1.01)
+            };
+            ShadowCamera { view_proj: Mat4::perspective_rh(fov, 1.0, near, far) * view, near, far, ortho: false }
         }
     }
+}
+
+/// Shadow matrix only (see [`shadow_camera`]).
+pub fn shadow_matrix(light: &Light, c: Vec3, r: f32) -> Mat4 {
+    shadow_camera(light, c, r).view_proj
 }
 
 impl FrameUniforms {
@@ -113,7 +134,8 @@ impl FrameUniforms {
         let aspect = scene.output[0] as f32 / scene.output[1] as f32;
         let (c, r) = scene.mesh.bounding_sphere();
         let key = scene.key_light();
-        let shadow_view_proj = key.map(|k| shadow_matrix(&scene.lights[k], c, r)).unwrap_or(Mat4::IDENTITY);
+        let shadow = key.map(|k| shadow_camera(&scene.lights[k], c, r));
+        let shadow_view_proj = shadow.map(|s| s.view_proj).unwrap_or(Mat4::IDENTITY);
         let texel_world = 2.0 * r / shadow_size as f32;
         let mut lights = [GpuLight::default(); MAX_LIGHTS];
         for (i, l) in scene.lights.iter().take(MAX_LIGHTS).enumerate() {
@@ -148,6 +170,10 @@ impl FrameUniforms {
             final_params: [scene.exposure, m.specular_scale, m.rim, m.f0],
             exponent_range: Vec4::new(m.exponent_range[0], m.exponent_range[1], 0.0, 0.0).into(),
             light_map: [scene.quality.light_map as f32, 1.0 / scene.quality.light_map as f32, 0.0, 0.0],
+            shadow_depth: match shadow {
+                Some(s) => [s.near, s.far, if s.ortho { 1.0 } else { 0.0 }, m.transmittance],
+                None => [0.0, 1.0, 1.0, 0.0],
+            },
             counts: [scene.lights.len().min(MAX_LIGHTS) as i32, 0, 0, 0],
             lights,
         }

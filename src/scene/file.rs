@@ -29,6 +29,9 @@ pub struct SceneFile {
     /// Lights.
     #[serde(rename = "light", default)]
     pub lights: Vec<LightFile>,
+    /// Translucent shadow casters.
+    #[serde(rename = "translucent", default)]
+    pub translucent: Vec<TranslucentFile>,
     /// Camera; framed automatically when absent.
     pub camera: Option<CameraFile>,
     /// Quality knobs.
@@ -116,6 +119,8 @@ pub struct MaterialFile {
     pub f0: f32,
     /// Size of maps dermis bakes.
     pub bake_size: u32,
+    /// Scale of the light transmitted through thin parts (0: off).
+    pub transmittance: f32,
 }
 
 impl Default for MaterialFile {
@@ -132,6 +137,7 @@ impl Default for MaterialFile {
             rim: 0.5,
             f0: 0.028,
             bake_size: 512,
+            transmittance: 0.0,
         }
     }
 }
@@ -167,6 +173,34 @@ fn default_angle() -> f32 {
 }
 fn white() -> [f32; 3] {
     [1.0; 3]
+}
+
+/// A `[[translucent]]` caster: a pane, or an OBJ.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TranslucentFile {
+    /// An OBJ (relative to the scene); without it, a pane from `center`, `normal`, `size`.
+    pub mesh: Option<String>,
+    /// Pane centre (mesh units).
+    #[serde(default)]
+    pub center: [f32; 3],
+    /// Pane normal.
+    #[serde(default = "plus_z")]
+    pub normal: [f32; 3],
+    /// Pane width and height (mesh units).
+    #[serde(default = "unit2")]
+    pub size: [f32; 2],
+    /// Linear colour it lets through.
+    pub color: [f32; 3],
+    /// 0..1.
+    pub opacity: f32,
+}
+
+fn plus_z() -> [f32; 3] {
+    [0.0, 0.0, 1.0]
+}
+fn unit2() -> [f32; 2] {
+    [1.0, 1.0]
 }
 
 /// The `[camera]` table.
@@ -427,7 +461,30 @@ impl SceneFile {
             specular_scale: m.specular_scale,
             rim: m.rim,
             f0: m.f0,
+            transmittance: m.transmittance.max(0.0),
         };
+        let mut translucent = vec![];
+        for (i, t) in self.translucent.iter().enumerate() {
+            if !(0.0..=1.0).contains(&t.opacity) || t.color.iter().any(|c| !c.is_finite() || *c < 0.0) {
+                return Err(bad(format!("translucent {i}: opacity must be in 0..=1 and colour finite, >= 0")));
+            }
+            let color = Vec3::from(t.color);
+            let caster = match &t.mesh {
+                Some(file) => {
+                    let mut m = Mesh::load_obj(&base.join(file))?;
+                    m.scale(self.scale);
+                    super::Translucent { mesh: m, color, opacity: t.opacity }
+                }
+                None => super::Translucent::pane(
+                    unscaled(t.center),
+                    Vec3::from(t.normal),
+                    [t.size[0] * self.scale, t.size[1] * self.scale],
+                    color,
+                    t.opacity,
+                ),
+            };
+            translucent.push(caster);
+        }
 
         let mut lights = Vec::new();
         for (i, l) in self.lights.iter().enumerate() {
@@ -477,6 +534,7 @@ impl SceneFile {
             mm_per_unit: self.mm_per_unit / self.scale,
             material,
             lights,
+            translucent,
             camera,
             quality: self.quality,
             output: [self.output.width, self.output.height],

@@ -133,6 +133,42 @@ pub struct Material {
     pub rim: f32,
     /// Fresnel reflectance at normal incidence (skin: about 0.028).
     pub f0: f32,
+    /// Scale of the light transmitted through thin parts (0: off).
+    pub transmittance: f32,
+}
+
+/// A translucent shadow caster (a tinted visor, a coloured glass pane).
+#[derive(Clone, Debug)]
+pub struct Translucent {
+    /// Its geometry.
+    pub mesh: Mesh,
+    /// Linear colour it lets through.
+    pub color: Vec3,
+    /// 0: clear, 1: only `color` passes.
+    pub opacity: f32,
+}
+
+impl Translucent {
+    /// Absorbance added into the translucent shadow buffer: opacity × (1 − colour).
+    pub fn absorbance(&self) -> Vec3 {
+        (Vec3::ONE - self.color.clamp(Vec3::ZERO, Vec3::ONE)) * self.opacity.clamp(0.0, 1.0)
+    }
+
+    /// A rectangular pane centred at `center`, facing `normal`, `size` wide and high.
+    pub fn pane(center: Vec3, normal: Vec3, size: [f32; 2], color: Vec3, opacity: f32) -> Translucent {
+        let n = normal.try_normalize().unwrap_or(Vec3::Z);
+        let up = if n.y.abs() > 0.9 { Vec3::Z } else { Vec3::Y };
+        let t = up.cross(n).normalize();
+        let b = n.cross(t);
+        let mut mesh = Mesh::default();
+        for (x, y) in [(-1.0f32, -1.0f32), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            let p = center + t * (x * size[0] * 0.5) + b * (y * size[1] * 0.5);
+            mesh.vertices.push(Vertex::new(p.into(), n.into(), [(x + 1.0) * 0.5, (y + 1.0) * 0.5]));
+        }
+        mesh.indices = vec![0, 1, 2, 0, 2, 3];
+        mesh.compute_tangents();
+        Translucent { mesh, color, opacity }
+    }
 }
 
 /// A scene ready to render.
@@ -146,6 +182,8 @@ pub struct Scene {
     pub material: Material,
     /// Lights (at most [`MAX_LIGHTS`]).
     pub lights: Vec<Light>,
+    /// Translucent shadow casters (they cast coloured shadows; they are not drawn).
+    pub translucent: Vec<Translucent>,
     /// Camera.
     pub camera: Camera,
     /// Quality knobs.
@@ -183,7 +221,9 @@ impl Scene {
                 specular_scale: 1.0,
                 rim: 0.5,
                 f0: 0.028,
+                transmittance: 0.0,
             },
+            translucent: vec![],
             mesh,
             mm_per_unit,
             lights,
