@@ -52,7 +52,9 @@ void main() {
                 float d_near = shadow_linear_depth(textureLod(shadow_depth_map, sc.xy, 0.0).r);
                 float d_here = shadow_linear_depth(sc.z);
                 float thickness_mm = max(d_here - d_near, 0.0) * frame.camera_pos.w;
-                float wrap = clamp(0.3 - dot(N, L), 0.0, 1.0);
+                // Only surfaces facing away from the light receive it through the body; no
+                // wrap past the terminator, where shadow-map aliasing would show.
+                float wrap = clamp(-dot(N, L), 0.0, 1.0);
                 E += frame.lights[i].radiance.rgb * transmittance(thickness_mm) * (wrap * atten * frame.shadow_depth.w);
             }
         }

@@ -347,7 +347,7 @@ fn transmittance_through_a_thin_slab_not_a_thick_block() {
     }
     let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len().max(1) as f32;
     let (t_thin, t_thick) = (mean(&thin), mean(&thick));
-    // Front faces face away from the light: the wrap term is clamp(0.3 + 1) = 1.
+    // Front faces face away from the light: the wrap term is clamp(-N·L) = 1.
     let want = radiance.x * expect[0] as f32;
     println!("transmittance: thin slab red {t_thin:.4} (reference {want:.4}), thick block red {t_thick:.2e}; {} and {} texels", thin.len(), thick.len());
     assert!(thin.len() > 500 && thick.len() > 500);

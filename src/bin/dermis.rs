@@ -39,6 +39,21 @@ enum Command {
         /// Camera: scene, front, profile, back, close or far.
         #[arg(long, default_value = "scene")]
         view: String,
+        /// Turn off the specular term.
+        #[arg(long)]
+        no_specular: bool,
+        /// Turn off the rim light.
+        #[arg(long)]
+        no_rim: bool,
+        /// Turn off light transmitted through thin parts.
+        #[arg(long)]
+        no_transmittance: bool,
+        /// Turn off the blur (the final pass reads the unblurred light map).
+        #[arg(long)]
+        no_blur: bool,
+        /// Early-Z culling of the blur: on or off (default: the scene's).
+        #[arg(long)]
+        culling: Option<String>,
     },
 }
 
@@ -90,7 +105,20 @@ fn run(cli: Cli) -> dermis::Result<()> {
             );
             Ok(())
         }
-        Command::Render { scene, output, mesh, mm_per_unit, dump, timings, view } => {
+        Command::Render {
+            scene,
+            output,
+            mesh,
+            mm_per_unit,
+            dump,
+            timings,
+            view,
+            no_specular,
+            no_rim,
+            no_transmittance,
+            no_blur,
+            culling,
+        } => {
             let view = dermis::scene::View::parse(&view).ok_or_else(|| {
                 dermis::Error::invalid("--view", format!("'{view}' (scene, front, profile, back, close, far)"))
             })?;
@@ -100,9 +128,24 @@ fn run(cli: Cli) -> dermis::Result<()> {
                 (None, None) => Scene::builtin_default()?,
             };
             scene.set_view(view);
+            if no_transmittance {
+                scene.material.transmittance = 0.0;
+            }
+            if no_blur {
+                scene.quality.blur_passes = 0;
+            }
+            match culling.as_deref() {
+                None => {}
+                Some("on") => scene.quality.culling = true,
+                Some("off") => scene.quality.culling = false,
+                Some(other) => return Err(dermis::Error::invalid("--culling", format!("'{other}' (on or off)"))),
+            }
+            let mut opts = FrameOptions::default();
+            opts.variant.specular = !no_specular;
+            opts.variant.rim = !no_rim;
             let ctx = Context::new(&ContextDesc::default())?;
             let mut r = Renderer::new(&ctx, &scene)?;
-            let t = r.render(&scene, &FrameOptions::default())?;
+            let t = r.render(&scene, &opts)?;
             if timings {
                 for (name, ms) in &t.passes {
                     println!("{name:>18}: {ms:9.3} ms");
@@ -112,7 +155,7 @@ fn run(cli: Cli) -> dermis::Result<()> {
             r.save_final_png(&output)?;
             println!("wrote {}", output.display());
             if let Some(dir) = dump {
-                for f in r.dump(&scene, &FrameOptions::default(), &dir)? {
+                for f in r.dump(&scene, &opts, &dir)? {
                     println!("wrote {}", dir.join(f).display());
                 }
             }
