@@ -2,14 +2,18 @@
 #ifndef DERMIS_SHADOW_LOOKUP_GLSL
 #define DERMIS_SHADOW_LOOKUP_GLSL
 
-// 1 = lit, 0 = shadowed. `N` offsets the lookup along the normal against acne.
-float shadow_pcf(sampler2DShadow map, vec3 p, vec3 N, vec3 L) {
-    if (frame.shadow_params.w < 0.5) return 1.0;
-    // Normal offset: a constant part against acne where triangles meet at concave edges,
-    // growing toward grazing light where the receiver's slope is steep.
+// The lookup point: `p` offset along the normal against acne, by a constant part (for
+// concave edges where triangles meet) growing toward grazing light (steep receivers).
+vec3 shadow_lookup_point(vec3 p, vec3 N, vec3 L) {
     float cos_t = clamp(dot(N, L), 0.0, 1.0);
     float sin_t = sqrt(1.0 - cos_t * cos_t);
-    vec3 q = p + N * frame.shadow_params.y * (1.0 + 2.0 * sin_t);
+    return p + N * frame.shadow_params.y * (1.0 + 2.0 * sin_t);
+}
+
+// 1 = lit, 0 = shadowed.
+float shadow_pcf(sampler2DShadow map, vec3 p, vec3 N, vec3 L) {
+    if (frame.shadow_params.w < 0.5) return 1.0;
+    vec3 q = shadow_lookup_point(p, N, L);
     vec4 c = frame.shadow_view_proj * vec4(q, 1.0);
     // Guard: a point on the shadow camera's plane would divide by zero.
     if (abs(c.w) < 1e-20) return 1.0;

@@ -36,7 +36,10 @@ void main() {
         vec3 lit = vec3(ndl * atten * vis);
         if (TRANSLUCENT_SHADOW && key && ndl > 0.0) {
             // Non-shadowed light is multiplied by what the translucent casters let through.
-            vec4 sc = shadow_coord(v_pos);
+            // Nearest texel at the offset lookup point: filtering would bleed the casters'
+            // colour across the mesh's own silhouette (seen from the light), where the
+            // depth test kept them out.
+            vec4 sc = shadow_coord(shadow_lookup_point(v_pos, N, L));
             vec3 absorbed = sc.w > 0.0 ? texture(translucent_shadow, sc.xy).rgb : vec3(0.0);
             lit *= clamp(vec3(1.0) - absorbed, 0.0, 1.0);
         }

@@ -36,6 +36,12 @@ enum Command {
         /// Print per-pass GPU times.
         #[arg(long)]
         timings: bool,
+        /// Print the frame plan: which passes and shader variants run, and why.
+        #[arg(long)]
+        plan: bool,
+        /// Run every pass and variant, whatever the plan would skip.
+        #[arg(long)]
+        full: bool,
         /// Camera: scene, front, profile, back, close or far.
         #[arg(long, default_value = "scene")]
         view: String,
@@ -112,6 +118,8 @@ fn run(cli: Cli) -> dermis::Result<()> {
             mm_per_unit,
             dump,
             timings,
+            plan,
+            full,
             view,
             no_specular,
             no_rim,
@@ -143,9 +151,13 @@ fn run(cli: Cli) -> dermis::Result<()> {
             let mut opts = FrameOptions::default();
             opts.variant.specular = !no_specular;
             opts.variant.rim = !no_rim;
+            opts.force_full = full;
             let ctx = Context::new(&ContextDesc::default())?;
             let mut r = Renderer::new(&ctx, &scene)?;
             let t = r.render(&scene, &opts)?;
+            if plan {
+                print!("{}", t.plan);
+            }
             if timings {
                 for (name, ms) in &t.passes {
                     println!("{name:>18}: {ms:9.3} ms");

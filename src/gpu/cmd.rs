@@ -328,6 +328,20 @@ impl<'a> Cmd<'a> {
         };
     }
 
+    /// Clears a depth image in `TRANSFER_DST_OPTIMAL`.
+    pub fn clear_depth(&self, img: &Image, depth: f32) {
+        let c = vk::ClearDepthStencilValue { depth, stencil: 0 };
+        unsafe {
+            self.d().cmd_clear_depth_stencil_image(
+                self.raw,
+                img.raw(),
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &c,
+                &[super::resources::subresource(img.aspect)],
+            )
+        };
+    }
+
     /// Resets a range of timestamp queries.
     pub fn reset_queries(&self, pool: &TimestampPool, first: u32, count: u32) {
         unsafe { self.d().cmd_reset_query_pool(self.raw, pool.raw, first, count) };

@@ -160,6 +160,16 @@ pub fn poison(ctx: &Context, img: &Image, value: f32, then: Access) -> Result<()
     fill(ctx, img, [value; 4], then)
 }
 
+/// Fills a depth image with `depth` and leaves it in `then`.
+pub fn fill_depth(ctx: &Context, img: &Image, depth: f32, then: Access) -> Result<()> {
+    ctx.one_shot(|cmd| {
+        cmd.barriers(&[Transition { image: img, from: Access::Undefined, to: Access::TransferDst }]);
+        cmd.clear_depth(img, depth);
+        cmd.barriers(&[Transition { image: img, from: Access::TransferDst, to: then }]);
+        Ok(())
+    })
+}
+
 /// Fills a colour image with one colour and leaves it in `then`.
 pub fn fill(ctx: &Context, img: &Image, value: [f32; 4], then: Access) -> Result<()> {
     ctx.one_shot(|cmd| {

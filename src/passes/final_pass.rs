@@ -92,7 +92,8 @@ impl FinalPass {
     }
 
     /// Records the pass into colour and depth views already in attachment layouts
-    /// (`COLOR_ATTACHMENT_OPTIMAL`, `DEPTH_ATTACHMENT_OPTIMAL`). `clear` clears them first.
+    /// (`COLOR_ATTACHMENT_OPTIMAL`, `DEPTH_ATTACHMENT_OPTIMAL`). `clear` clears them first;
+    /// `draw` false records only that.
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
@@ -107,6 +108,7 @@ impl FinalPass {
         mesh: &GpuMesh,
         frame: &Buffer,
         variant: FinalVariant,
+        draw: bool,
     ) -> Result<()> {
         let pipeline = self.pipeline(variant)?;
         cmd.begin_label("final");
@@ -115,6 +117,11 @@ impl FinalPass {
             None => (Load::Load, Load::Load),
         };
         cmd.begin_rendering_views(extent, &[(color, cl)], Some((depth, dl, true)));
+        if !draw {
+            cmd.end_rendering();
+            cmd.end_label();
+            return Ok(());
+        }
         cmd.bind_pipeline(&pipeline);
         cmd.push_bindings(
             &pipeline,

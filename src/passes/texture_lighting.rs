@@ -136,7 +136,7 @@ impl TextureLightingPass {
             &[
                 Bind::Uniform(frame),
                 Bind::Sampled(shadow_map, &samplers.shadow),
-                Bind::Sampled(translucent_shadow, &samplers.linear),
+                Bind::Sampled(translucent_shadow, &samplers.nearest),
                 Bind::Sampled(shadow_map, &samplers.nearest),
             ],
         );

@@ -2,6 +2,7 @@
 //! records a whole frame. Above `passes`, below the scene loader and the CLI.
 
 mod dump;
+pub mod plan;
 pub mod taps;
 pub mod uniforms;
 
@@ -14,11 +15,14 @@ use crate::gpu::{self, Access, Buffer, Cmd, Context, Image, ImageKind, MemoryLoc
 use crate::passes::blur::{BlurPass, BlurPush, BlurSettings, BlurTargets};
 use crate::passes::final_pass::{FinalPass, FinalVariant, MaterialImages};
 use crate::passes::shadow::{ShadowPass, TranslucentCaster, TRANSLUCENT_CLEAR, TRANSLUCENT_SHADOW_FORMAT};
-use crate::passes::texture_lighting::LightingVariant;
 use crate::passes::texture_lighting::{LightMapTargets, TextureLightingPass};
 use crate::passes::{GpuMesh, Samplers, COLOR_FORMAT, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT};
 use crate::scene::{Scene, TexelFormat, TextureData};
+pub use plan::{FramePlan, PlanState};
 pub use uniforms::{CullTests, FrameUniforms};
+
+/// Background of the final image.
+pub const CLEAR_COLOR: [f32; 4] = [0.02, 0.02, 0.025, 1.0];
 
 /// Blur radius at texels outside the mesh: far enough for the taps to reach a covered
 /// neighbour, so that each pass grows the dilated border by about this much.
@@ -32,8 +36,10 @@ pub const MAX_TAPS: usize = 64;
 pub struct FrameOptions {
     /// Early-Z tests used when the scene's `quality.culling` is on.
     pub cull: CullTests,
-    /// Final-pass variant.
+    /// Final-pass variant (effects the caller asks for; the plan may still turn the rim off).
     pub variant: FinalVariant,
+    /// Run every pass and variant, whatever the plan would skip (for comparisons).
+    pub force_full: bool,
 }
 
 impl Default for FrameOptions {
@@ -41,15 +47,19 @@ impl Default for FrameOptions {
         FrameOptions {
             cull: CullTests::default(),
             variant: FinalVariant { specular: true, rim: true, specular_only: false },
+            force_full: false,
         }
     }
 }
 
-/// GPU time of each pass of one frame, in milliseconds, from timestamp queries.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// GPU time of each pass of one frame, in milliseconds, from timestamp queries, and the
+/// plan that decided which passes ran. Skipped passes are absent.
+#[derive(Clone, Debug, PartialEq)]
 pub struct FrameTimings {
     /// (pass name, milliseconds), in execution order.
     pub passes: Vec<(String, f64)>,
+    /// Why each pass ran or not.
+    pub plan: FramePlan,
 }
 
 impl FrameTimings {
@@ -128,6 +138,11 @@ pub struct Renderer {
     taps: Buffer,
     timestamps: TimestampPool,
     result_in_b: bool,
+    plan_state: PlanState,
+    /// The mesh's bounding sphere.
+    bound: (glam::Vec3, f32),
+    /// Whether the kernel-size map has any non-zero texel.
+    kernel_nonzero: bool,
     /// Quality the targets were made for.
     sizes: (u32, u32, [u32; 2]),
 }
@@ -185,6 +200,9 @@ impl Renderer {
             taps,
             timestamps: TimestampPool::new(ctx, "dermis.timestamps", TIMESTAMPS)?,
             result_in_b: false,
+            plan_state: PlanState::default(),
+            bound: scene.mesh.bounding_sphere(),
+            kernel_nonzero: m.kernel_size_map.bytes.iter().any(|b| *b > 0),
             sizes: (scene.quality.light_map, scene.quality.shadow_map, scene.output),
             ctx: ctx.clone(),
         })
@@ -202,21 +220,28 @@ impl Renderer {
         if self.mesh.reach != cull_reach(scene) {
             // The culling margin changed: the normal cones (vertex data) depend on it.
             self.mesh = upload_mesh(&self.ctx, scene)?;
+            self.plan_state = PlanState::default();
         }
         if self.sizes != (q.light_map, q.shadow_map, scene.output) {
             // Resizing: the previous frame has completed (render waits), so the old
             // targets can go now.
             self.targets = make_targets(&self.ctx, scene)?;
             self.sizes = (q.light_map, q.shadow_map, scene.output);
+            self.plan_state = PlanState::default();
         }
+        let plan = plan::plan(scene, &self.plan_state, opts.variant, self.bound, self.kernel_nonzero, opts.force_full);
         let uniforms = FrameUniforms::new(scene, &opts.cull, q.shadow_map);
         self.frame.write(0, bytemuck::bytes_of(&uniforms))?;
         let table = taps::poisson_disc(q.blur_taps as usize, q.seed);
         self.taps.write(0, bytemuck::cast_slice(&taps::pack(&table, MAX_TAPS)))?;
-        let settings = blur_settings(scene);
+        let mut settings = blur_settings(scene);
+        settings.passes = plan.blur_passes;
         let mut names: Vec<String> = vec![];
-        let result_in_b = self.ctx.one_shot(|cmd| self.record(cmd, scene, &settings, opts, &mut names))?;
-        self.result_in_b = result_in_b;
+        let result_in_b = self.ctx.one_shot(|cmd| self.record(cmd, scene, &settings, &plan, &mut names))?;
+        if plan.lighting {
+            self.result_in_b = result_in_b;
+            self.plan_state.last = Some((plan::LightMapKey::new(scene, plan.lighting_variant), scene.camera));
+        }
         let stamps = self.timestamps.read(0, names.len() as u32 + 1)?;
         let period = self.timestamps.period_ns;
         let passes = names
@@ -224,15 +249,22 @@ impl Renderer {
             .enumerate()
             .map(|(i, n)| (n, stamps[i + 1].saturating_sub(stamps[i]) as f64 * period * 1e-6))
             .collect();
-        Ok(FrameTimings { passes })
+        Ok(FrameTimings { passes, plan })
     }
 
+    /// The plan the next [`Renderer::render`] of `scene` would follow.
+    pub fn plan(&self, scene: &Scene, opts: &FrameOptions) -> FramePlan {
+        plan::plan(scene, &self.plan_state, opts.variant, self.bound, self.kernel_nonzero, opts.force_full)
+    }
+
+    /// Records the passes `plan` asks for; each writes a timestamp after it, so a skipped
+    /// pass is absent from the timings. Returns whether the blurred map is in B.
     fn record(
         &self,
         cmd: &Cmd<'_>,
         scene: &Scene,
         blur: &BlurSettings,
-        opts: &FrameOptions,
+        plan: &FramePlan,
         names: &mut Vec<String>,
     ) -> Result<bool> {
         let t = &self.targets;
@@ -243,45 +275,51 @@ impl Renderer {
             names.push(name.to_string());
             cmd.timestamp(ts, names.len() as u32, vk::PipelineStageFlags2::ALL_COMMANDS);
         };
-        let key = scene.key_light().is_some();
-        let casters: &[TranslucentCaster] = if key { &self.casters } else { &[] };
-        self.shadow.record(
-            cmd,
-            &t.shadow,
-            &t.translucent_shadow,
-            &self.mesh,
-            casters,
-            &self.frame,
-            key,
-            scene.quality.pcf_radius,
-        );
-        let variant = LightingVariant {
-            translucent_shadow: !casters.is_empty(),
-            transmittance: key && scene.material.transmittance > 0.0,
-        };
-        mark("shadow", names);
-        self.lighting.record(
-            cmd,
-            &LightMapTargets { light_a: &t.light_a, light_b: &t.light_b, stretch: &t.stretch, depth: &t.cull_depth },
-            &t.shadow,
-            &t.translucent_shadow,
-            &self.samplers,
-            &self.mesh,
-            &self.frame,
-            scene.quality.dilate.blurs_gutter(),
-            variant,
-        )?;
-        mark("texture_lighting", names);
-        let targets = BlurTargets {
-            light_a: &t.light_a,
-            light_b: &t.light_b,
-            light_b_state: Access::ColorAttachment,
-            stretch: &t.stretch,
-            kernel_size_map: &self.material.kernel_size_map,
-            depth: &t.cull_depth,
-            taps: &self.taps,
-        };
-        let in_b = self.blur.record(cmd, &targets, &self.samplers, blur, |p| mark(&format!("blur.{p}"), names))?;
+        if plan.shadow {
+            let casters: &[TranslucentCaster] = if plan.translucent_shadow { &self.casters } else { &[] };
+            self.shadow.record(
+                cmd,
+                &t.shadow,
+                &t.translucent_shadow,
+                &self.mesh,
+                casters,
+                &self.frame,
+                true,
+                scene.quality.pcf_radius,
+            );
+            mark("shadow", names);
+        }
+        let mut in_b = self.result_in_b;
+        if plan.lighting {
+            self.lighting.record(
+                cmd,
+                &LightMapTargets {
+                    light_a: &t.light_a,
+                    light_b: &t.light_b,
+                    stretch: &t.stretch,
+                    depth: &t.cull_depth,
+                },
+                &t.shadow,
+                &t.translucent_shadow,
+                &self.samplers,
+                &self.mesh,
+                &self.frame,
+                scene.quality.dilate.blurs_gutter(),
+                plan.lighting_variant,
+            )?;
+            mark("texture_lighting", names);
+            let targets = BlurTargets {
+                light_a: &t.light_a,
+                light_b: &t.light_b,
+                light_b_state: Access::ColorAttachment,
+                stretch: &t.stretch,
+                kernel_size_map: &self.material.kernel_size_map,
+                depth: &t.cull_depth,
+                taps: &self.taps,
+            };
+            // With 0 passes this records only the transitions that leave both maps sampled.
+            in_b = self.blur.record(cmd, &targets, &self.samplers, blur, |p| mark(&format!("blur.{p}"), names))?;
+        }
         let light = if in_b { &t.light_b } else { &t.light_a };
         cmd.barriers(&[
             Transition { image: &t.color, from: Access::Discard, to: Access::ColorAttachment },
@@ -292,7 +330,7 @@ impl Renderer {
             t.color.extent,
             t.color.view(),
             t.depth.view(),
-            Some([0.02, 0.02, 0.025, 1.0]),
+            Some(CLEAR_COLOR),
             light,
             &MaterialImages {
                 albedo: &self.material.albedo,
@@ -303,7 +341,8 @@ impl Renderer {
             &self.samplers,
             &self.mesh,
             &self.frame,
-            opts.variant,
+            plan.final_variant,
+            plan.draw,
         )?;
         cmd.barriers(&[
             Transition { image: &t.color, from: Access::ColorAttachment, to: Access::FragmentSampled },
@@ -338,6 +377,8 @@ impl Renderer {
             Ok(r)
         })?;
         self.result_in_b = in_b;
+        // The blurred map now is this blur's, not the last frame's.
+        self.plan_state = PlanState::default();
         let s = self.timestamps.read(0, 2)?;
         Ok(s[1].saturating_sub(s[0]) as f64 * self.timestamps.period_ns * 1e-6)
     }
@@ -355,11 +396,12 @@ impl Renderer {
     }
 
     /// Fills every colour target with NaN (tests: whatever a pass fails to write shows).
-    pub fn poison_targets(&self) -> Result<()> {
+    pub fn poison_targets(&mut self) -> Result<()> {
         let t = &self.targets;
         for img in [&t.light_a, &t.light_b, &t.stretch, &t.color] {
             gpu::poison(&self.ctx, img, f32::NAN, Access::FragmentSampled)?;
         }
+        self.plan_state = PlanState::default();
         Ok(())
     }
 
@@ -470,7 +512,12 @@ fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
     let (l, s) = (q.light_map, q.shadow_map);
     let [w, h] = scene.output;
     Ok(Targets {
-        shadow: Image::new(ctx, "dermis.shadow_map", ImageKind::Depth, DEPTH_FORMAT, s, s)?,
+        shadow: {
+            let img = Image::new(ctx, "dermis.shadow_map", ImageKind::Depth, DEPTH_FORMAT, s, s)?;
+            // Valid (unshadowed) for frames that skip the shadow pass.
+            gpu::fill_depth(ctx, &img, 1.0, Access::FragmentSampled)?;
+            img
+        },
         translucent_shadow: {
             let img =
                 Image::new(ctx, "dermis.translucent_shadow", ImageKind::ColorTarget, TRANSLUCENT_SHADOW_FORMAT, s, s)?;

@@ -99,14 +99,17 @@ pub struct ShadowCamera {
 /// The key light's shadow camera, fitted to the bounding sphere (centre `c`, radius `r`).
 /// Directional lights get an orthographic box around the sphere; spot lights a
 /// perspective frustum that just contains it (or a wide one from inside it).
-pub fn shadow_camera(light: &Light, c: Vec3, r: f32) -> ShadowCamera {
+/// `toward_light` extends a directional light's depth range that far beyond the sphere
+/// toward the light, so translucent casters between the light and the mesh are kept.
+pub fn shadow_camera(light: &Light, c: Vec3, r: f32, toward_light: f32) -> ShadowCamera {
     // Guard: a zero-radius sphere (a point mesh) still gets a valid projection.
     let r = r.max(1e-4 * c.length().max(1.0));
+    let extra = toward_light.max(0.0);
     match light.kind {
         LightKind::Directional { to_light } => {
-            let eye = c + to_light * (2.0 * r);
+            let eye = c + to_light * (2.0 * r + extra);
             let view = stable_look_at(eye, c, Vec3::Y);
-            let (near, far) = (r * 0.99, 3.0 * r * 1.01);
+            let (near, far) = (r * 0.99, (3.0 * r + extra) * 1.01);
             ShadowCamera { view_proj: Mat4::orthographic_rh(-r, r, -r, r, near, far) * view, near, far, ortho: true }
         }
         LightKind::Spot { position, .. } => {
@@ -125,7 +128,21 @@ pub fn shadow_camera(light: &Light, c: Vec3, r: f32) -> ShadowCamera {
 
 /// Shadow matrix only (see [`shadow_camera`]).
 pub fn shadow_matrix(light: &Light, c: Vec3, r: f32) -> Mat4 {
-    shadow_camera(light, c, r).view_proj
+    shadow_camera(light, c, r, 0.0).view_proj
+}
+
+/// How far the scene's translucent casters reach beyond the mesh's bounding sphere toward
+/// a directional light.
+pub fn casters_beyond(scene: &Scene, light: &Light, c: Vec3, r: f32) -> f32 {
+    let LightKind::Directional { to_light } = light.kind else { return 0.0 };
+    scene
+        .translucent
+        .iter()
+        .map(|t| {
+            let (ct, rt) = t.mesh.bounding_sphere();
+            (ct - c).dot(to_light) + rt - r
+        })
+        .fold(0.0, f32::max)
 }
 
 impl FrameUniforms {
@@ -134,7 +151,7 @@ impl FrameUniforms {
         let aspect = scene.output[0] as f32 / scene.output[1] as f32;
         let (c, r) = scene.mesh.bounding_sphere();
         let key = scene.key_light();
-        let shadow = key.map(|k| shadow_camera(&scene.lights[k], c, r));
+        let shadow = key.map(|k| shadow_camera(&scene.lights[k], c, r, casters_beyond(scene, &scene.lights[k], c, r)));
         let shadow_view_proj = shadow.map(|s| s.view_proj).unwrap_or(Mat4::IDENTITY);
         let texel_world = 2.0 * r / shadow_size as f32;
         let mut lights = [GpuLight::default(); MAX_LIGHTS];

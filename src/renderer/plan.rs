@@ -1,0 +1,262 @@
+//! The frame plan: which passes and shader variants a frame needs, decided from the scene
+//! and the camera before recording. What the plan skips changes nothing in the image
+//! (tests/plan.rs proves each rule against a forced full pipeline).
+
+use glam::{Mat4, Vec3, Vec4};
+
+use crate::passes::final_pass::FinalVariant;
+use crate::passes::texture_lighting::LightingVariant;
+use crate::scene::{Camera, Light, LightKind, Scene};
+
+/// What one frame runs, and why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FramePlan {
+    /// Render the key light's shadow map.
+    pub shadow: bool,
+    /// Add translucent casters into the translucent shadow buffer.
+    pub translucent_shadow: bool,
+    /// Re-render the texture-space light map (and the culling depth).
+    pub lighting: bool,
+    /// Blur passes to run (0: the final pass reads the light map as it is).
+    pub blur_passes: u32,
+    /// Draw the mesh in the final pass (false: the mesh is out of view; only the clear).
+    pub draw: bool,
+    /// Lighting-pass shader variant.
+    pub lighting_variant: LightingVariant,
+    /// Final-pass shader variant.
+    pub final_variant: FinalVariant,
+    /// One line per decision, for `dermis render --plan` and engines' overlays.
+    pub reasons: Vec<String>,
+}
+
+impl std::fmt::Display for FramePlan {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let on = |b: bool| if b { "run" } else { "skip" };
+        writeln!(f, "shadow pass:             {}", on(self.shadow))?;
+        writeln!(f, "translucent shadow pass: {}", on(self.translucent_shadow))?;
+        writeln!(f, "texture lighting pass:   {}", on(self.lighting))?;
+        writeln!(f, "blur passes:             {}", self.blur_passes)?;
+        writeln!(f, "final pass:              {}", if self.draw { "draw" } else { "clear only" })?;
+        writeln!(
+            f,
+            "variants:                lighting(translucent_shadow={}, transmittance={}) final(specular={}, rim={})",
+            self.lighting_variant.translucent_shadow,
+            self.lighting_variant.transmittance,
+            self.final_variant.specular,
+            self.final_variant.rim
+        )?;
+        for r in &self.reasons {
+            writeln!(f, "  - {r}")?;
+        }
+        Ok(())
+    }
+}
+
+/// What the light map depends on: when it is unchanged since the last frame, the light
+/// map is reused. The camera is kept apart: it matters only through early-Z culling.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightMapKey {
+    lights: Vec<Light>,
+    quality: crate::scene::Quality,
+    material: [f32; 3],
+    translucent: Vec<(Vec3, f32, usize)>,
+    variant: LightingVariant,
+    mm_per_unit: f32,
+}
+
+impl LightMapKey {
+    /// The key of `scene`'s light map under `variant`.
+    pub fn new(scene: &Scene, variant: LightingVariant) -> Self {
+        LightMapKey {
+            lights: scene.lights.clone(),
+            quality: scene.quality,
+            material: [scene.material.max_radius_mm, scene.material.transmittance, scene.material.rim],
+            translucent: scene.translucent.iter().map(|t| (t.color, t.opacity, t.mesh.vertices.len())).collect(),
+            variant,
+            mm_per_unit: scene.mm_per_unit,
+        }
+    }
+}
+
+/// What the renderer remembers of the previous frame for the plan.
+#[derive(Clone, Debug, Default)]
+pub struct PlanState {
+    /// The light map's key and the camera of the last frame that rendered it, if its
+    /// result is still in the targets.
+    pub last: Option<(LightMapKey, Camera)>,
+}
+
+/// The six planes (normal · p + d >= 0 inside) of a projection × view matrix, Vulkan depth.
+fn frustum_planes(m: Mat4) -> [Vec4; 6] {
+    let r = [m.row(0), m.row(1), m.row(2), m.row(3)];
+    [r[3] + r[0], r[3] - r[0], r[3] + r[1], r[3] - r[1], r[2], r[3] - r[2]]
+}
+
+/// True when the sphere (c, radius) is entirely outside the frustum of `view_proj`.
+pub fn sphere_outside(view_proj: Mat4, c: Vec3, radius: f32) -> bool {
+    frustum_planes(view_proj).iter().any(|p| {
+        let n = p.truncate();
+        let len = n.length().max(1e-30);
+        (n.dot(c) + p.w) / len < -radius
+    })
+}
+
+/// True when no point of the sphere (c, r) can see light `l` from behind relative to the
+/// eye, i.e. dot(−L, V) <= 0 everywhere on it: no rim light can appear.
+pub fn never_backlit(l: &Light, eye: Vec3, c: Vec3, r: f32) -> bool {
+    match l.kind {
+        // dot(L, eye − p) >= 0 for all p = c + r·u  ⟺  dot(L, eye − c) >= r.
+        LightKind::Directional { to_light } => to_light.dot(eye - c) >= r,
+        // (a − r·u)·(b − r·u) >= a·b − r|a + b| + r² >= 0 with a = light − c, b = eye − c.
+        LightKind::Spot { position, .. } => {
+            let (a, b) = (position - c, eye - c);
+            a.dot(b) - r * (a + b).length() + r * r >= 0.0
+        }
+    }
+}
+
+/// True when the caster sphere (ct, rt) can shadow some point of the mesh sphere (c, r)
+/// from light `l`: it lies, at least partly, between the light and the mesh.
+pub fn caster_between(l: &Light, ct: Vec3, rt: f32, c: Vec3, r: f32) -> bool {
+    let (dir, along_limit) = match l.kind {
+        LightKind::Directional { to_light } => (to_light, f32::INFINITY),
+        LightKind::Spot { position, .. } => ((position - c).normalize_or(Vec3::Y), (position - c).length() + rt),
+    };
+    let d = ct - c;
+    let along = d.dot(dir);
+    let perp = (d - dir * along).length();
+    // Toward the light from the far side of the mesh, not beyond the light, and
+    // overlapping the mesh's shadow cylinder (for a spot the shadow volume is a cone that
+    // narrows toward the light, so the cylinder is conservative).
+    along + rt > -r && along - rt < along_limit && perp < r + rt
+}
+
+/// Plans a frame of `scene`. `force_full` runs every pass and variant the renderer has.
+#[allow(clippy::too_many_arguments)]
+pub fn plan(
+    scene: &Scene,
+    state: &PlanState,
+    requested: FinalVariant,
+    bound: (Vec3, f32),
+    kernel_nonzero: bool,
+    force_full: bool,
+) -> FramePlan {
+    let (c, r) = bound;
+    let key = scene.key_light();
+    let mut reasons = vec![];
+    if force_full {
+        return FramePlan {
+            shadow: true,
+            translucent_shadow: !scene.translucent.is_empty(),
+            lighting: true,
+            blur_passes: scene.quality.blur_passes,
+            draw: true,
+            lighting_variant: LightingVariant {
+                translucent_shadow: !scene.translucent.is_empty(),
+                transmittance: true,
+            },
+            final_variant: FinalVariant { rim: requested.rim, ..requested },
+            reasons: vec!["forced: every pass and variant".into()],
+        };
+    }
+    let aspect = scene.output[0] as f32 / scene.output[1].max(1) as f32;
+    let draw = !sphere_outside(scene.camera.view_proj(aspect), c, r);
+    if !draw {
+        reasons.push("the mesh is outside the view frustum (or behind the camera): nothing but the clear".into());
+        return FramePlan {
+            shadow: false,
+            translucent_shadow: false,
+            lighting: false,
+            blur_passes: 0,
+            draw: false,
+            lighting_variant: LightingVariant::default(),
+            final_variant: requested,
+            reasons,
+        };
+    }
+    let eye = scene.camera.position;
+    let backlit = scene.lights.iter().any(|l| !never_backlit(l, eye, c, r));
+    let rim = requested.rim && scene.material.rim > 0.0 && backlit;
+    if requested.rim && !rim {
+        reasons.push(
+            if scene.material.rim <= 0.0 {
+                "rim light off: rim scale is 0"
+            } else {
+                "rim light off: no light is behind the object"
+            }
+            .into(),
+        );
+    }
+    let key_light = key.map(|k| scene.lights[k]);
+    let shadow = key_light.is_some();
+    if !shadow {
+        reasons.push("no shadow-casting light: no shadow pass".into());
+    }
+    let translucent = match key_light {
+        Some(l) => scene.translucent.iter().any(|t| {
+            let (ct, rt) = t.mesh.bounding_sphere();
+            caster_between(&l, ct, rt, c, r)
+        }),
+        None => false,
+    };
+    if !scene.translucent.is_empty() && !translucent {
+        reasons
+            .push("no translucent caster lies between the key light and the mesh: no translucent shadow pass".into());
+    } else if scene.translucent.is_empty() {
+        reasons.push("no translucent casters: no translucent shadow pass or lookup".into());
+    }
+    // Transmittance cannot be ruled out by where the light is: a light from the side lights
+    // the far side of an ear through it, and the camera sees that side. It is off only when
+    // the scene turns it off or there is no key light (it reads the key light's shadow map).
+    let transmittance = shadow && scene.material.transmittance > 0.0;
+    if !transmittance {
+        reasons.push(
+            if shadow {
+                "transmittance off: the scene's transmittance is 0"
+            } else {
+                "transmittance off: no key light"
+            }
+            .into(),
+        );
+    }
+    let blur_passes = if scene.quality.blur_passes == 0 {
+        reasons.push("blur disabled: the final pass reads the light map".into());
+        0
+    } else if !kernel_nonzero || scene.material.max_radius_mm <= 0.0 {
+        reasons.push("the kernel-size map is zero everywhere: no blur passes".into());
+        0
+    } else {
+        scene.quality.blur_passes
+    };
+    let lighting_variant = LightingVariant { translucent_shadow: translucent, transmittance };
+    let key_now = LightMapKey::new(scene, lighting_variant);
+    let (mut lighting, mut shadow_run, mut blur) = (true, shadow, blur_passes);
+    if let Some((last_key, last_cam)) = &state.last {
+        if *last_key == key_now {
+            if *last_cam == scene.camera || !scene.quality.culling {
+                reasons.push(if *last_cam == scene.camera {
+                    "nothing the light map depends on changed: reuse last frame's blurred light map".into()
+                } else {
+                    "only the camera moved and culling is off: reuse last frame's blurred light map".into()
+                });
+                lighting = false;
+                shadow_run = false;
+                blur = 0;
+            } else {
+                reasons
+                    .push("only the camera moved: reuse the shadow map; redo lighting (culling depth) and blur".into());
+                shadow_run = false;
+            }
+        }
+    }
+    FramePlan {
+        shadow: shadow_run,
+        translucent_shadow: shadow_run && translucent,
+        lighting,
+        blur_passes: blur,
+        draw: true,
+        lighting_variant,
+        final_variant: FinalVariant { rim, ..requested },
+        reasons,
+    }
+}

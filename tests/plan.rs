@@ -1,0 +1,200 @@
+//! The frame plan: for each rule, a scene where the effect is absent (the plan omits the
+//! pass, and the image equals a forced full pipeline's — bit for bit unless a tolerance is
+//! stated at the rule) and one where it is present (the plan runs it and the image differs).
+//! Skipped passes are absent from the timestamps. Validation clean.
+
+mod common;
+
+use dermis::scene::{Light, Scene, TexelFormat, TextureData, Translucent};
+use dermis::{Context, FrameOptions, FrameTimings, Renderer};
+use glam::Vec3;
+
+fn base() -> Scene {
+    let mut s = Scene::builtin_default().unwrap();
+    s.quality.light_map = 256;
+    s.quality.shadow_map = 256;
+    s.output = [128, 128];
+    s
+}
+
+/// Renders `s` planned and forced-full in fresh renderers; returns both images, timings.
+fn planned_vs_full(ctx: &Context, s: &Scene) -> (Vec<u8>, Vec<u8>, FrameTimings, FrameTimings) {
+    let mut r = Renderer::new(ctx, s).unwrap();
+    let tp = r.render(s, &FrameOptions::default()).unwrap();
+    let (_, _, a) = r.read_final_rgba8().unwrap();
+    let mut r = Renderer::new(ctx, s).unwrap();
+    let tf = r.render(s, &FrameOptions { force_full: true, ..FrameOptions::default() }).unwrap();
+    let (_, _, b) = r.read_final_rgba8().unwrap();
+    (a, b, tp, tf)
+}
+
+fn max_diff(a: &[u8], b: &[u8]) -> i32 {
+    a.iter().zip(b).map(|(x, y)| (*x as i32 - *y as i32).abs()).max().unwrap_or(0)
+}
+
+fn ran(t: &FrameTimings, pass: &str) -> bool {
+    t.passes.iter().any(|p| p.0.starts_with(pass))
+}
+
+fn not_black(img: &[u8]) {
+    let lit = img.chunks_exact(4).filter(|p| p[0] > 40).count();
+    assert!(lit > 500, "image is (nearly) black: {lit} lit pixels");
+}
+
+#[test]
+fn no_shadow_casting_light_no_shadow_pass() {
+    let ctx = common::ctx();
+    let mut s = base();
+    for l in &mut s.lights {
+        l.shadows = false;
+    }
+    let (a, b, tp, tf) = planned_vs_full(&ctx, &s);
+    assert!(!tp.plan.shadow && !ran(&tp, "shadow"), "{}", tp.plan);
+    assert!(ran(&tf, "shadow"));
+    not_black(&a);
+    assert_eq!(max_diff(&a, &b), 0, "skipping the shadow pass changed the image");
+    // Present: the default key light casts shadows, and they show.
+    let (c, _, tc, _) = planned_vs_full(&ctx, &base());
+    assert!(tc.plan.shadow && ran(&tc, "shadow"));
+    assert!(max_diff(&a, &c) > 20, "shadows should change the image");
+    common::assert_clean(&ctx);
+}
+
+#[test]
+fn translucent_caster_only_when_between_light_and_mesh() {
+    let ctx = common::ctx();
+    let key = match base().lights[0].kind {
+        dermis::scene::LightKind::Directional { to_light } => to_light,
+        _ => unreachable!(),
+    };
+    let red = |centre: Vec3| Translucent::pane(centre, key, [2.0, 2.0], Vec3::new(1.0, 0.1, 0.1), 0.9);
+    // Behind the head, seen from the light: it cannot shadow the head.
+    let mut s = base();
+    s.translucent.push(red(-key * 6.0));
+    let (a, b, tp, _) = planned_vs_full(&ctx, &s);
+    assert!(!tp.plan.translucent_shadow && !tp.plan.lighting_variant.translucent_shadow, "{}", tp.plan);
+    not_black(&a);
+    assert_eq!(max_diff(&a, &b), 0, "skipping a caster behind the mesh changed the image");
+    // None at all: the same plan and the same image as the full pipeline.
+    let (a0, _, t0, _) = planned_vs_full(&ctx, &base());
+    assert!(!t0.plan.translucent_shadow);
+    // Present: between the key light and the head, it tints it.
+    let mut s = base();
+    s.translucent.push(red(key * 4.0));
+    let (c, d, tc, _) = planned_vs_full(&ctx, &s);
+    assert!(tc.plan.translucent_shadow && tc.plan.lighting_variant.translucent_shadow, "{}", tc.plan);
+    assert_eq!(max_diff(&c, &d), 0);
+    assert!(max_diff(&a0, &c) > 20, "the red pane should tint the head");
+    common::assert_clean(&ctx);
+}
+
+#[test]
+fn rim_only_when_backlit() {
+    let ctx = common::ctx();
+    let mut s = base();
+    let to_cam = (s.camera.position - s.camera.target).normalize();
+    s.lights = vec![Light::directional(to_cam + Vec3::Y * 0.3, Vec3::splat(1.5), true)];
+    let (a, b, tp, _) = planned_vs_full(&ctx, &s);
+    assert!(!tp.plan.final_variant.rim, "{}", tp.plan);
+    not_black(&a);
+    assert_eq!(max_diff(&a, &b), 0, "dropping the rim light changed a front-lit image");
+    s.lights = vec![Light::directional(-to_cam + Vec3::Y * 0.3, Vec3::splat(1.5), true)];
+    let (c, d, tc, _) = planned_vs_full(&ctx, &s);
+    assert!(tc.plan.final_variant.rim, "{}", tc.plan);
+    assert_eq!(max_diff(&c, &d), 0);
+    common::assert_clean(&ctx);
+}
+
+#[test]
+fn transmittance_only_when_the_scene_asks() {
+    let ctx = common::ctx();
+    let mut s = base();
+    s.material.transmittance = 0.0;
+    let (a, b, tp, _) = planned_vs_full(&ctx, &s);
+    assert!(!tp.plan.lighting_variant.transmittance, "{}", tp.plan);
+    assert_eq!(max_diff(&a, &b), 0, "dropping transmittance at scale 0 changed the image");
+    s.material.transmittance = 1.0;
+    let (c, _, tc, _) = planned_vs_full(&ctx, &s);
+    assert!(tc.plan.lighting_variant.transmittance);
+    assert!(max_diff(&a, &c) > 3, "transmittance should light the thin parts");
+    common::assert_clean(&ctx);
+}
+
+/// Tolerance: 1/255 (a zero-radius blur multiplies each texel by the sum of the tap
+/// weights, which is 1 up to rounding in fp16).
+#[test]
+fn zero_kernel_or_no_blur_no_blur_passes() {
+    let ctx = common::ctx();
+    let mut s = base();
+    s.material.kernel_size_map = TextureData::constant(TexelFormat::R8, [0.0; 4]);
+    let (a, b, tp, tf) = planned_vs_full(&ctx, &s);
+    assert_eq!(tp.plan.blur_passes, 0, "{}", tp.plan);
+    assert!(!ran(&tp, "blur") && ran(&tf, "blur"));
+    not_black(&a);
+    let d = max_diff(&a, &b);
+    println!("zero kernel: planned vs full differ by at most {d}/255");
+    assert!(d <= 1);
+    let mut s = base();
+    s.quality.blur_passes = 0;
+    let (_, _, tp, _) = planned_vs_full(&ctx, &s);
+    assert!(!ran(&tp, "blur"));
+    let (c, _, tc, _) = planned_vs_full(&ctx, &base());
+    assert_eq!(tc.plan.blur_passes, 2);
+    assert!(max_diff(&a, &c) > 5, "the blur should change the image");
+    common::assert_clean(&ctx);
+}
+
+#[test]
+fn mesh_out_of_view_only_the_clear() {
+    let ctx = common::ctx();
+    for (name, pos, target) in [
+        ("beside", Vec3::new(40.0, 0.0, 10.0), Vec3::new(40.0, 0.0, 0.0)),
+        ("behind the camera", Vec3::new(0.0, 0.0, 15.0), Vec3::new(0.0, 0.0, 30.0)),
+    ] {
+        let mut s = base();
+        s.camera.position = pos;
+        s.camera.target = target;
+        let (a, b, tp, _) = planned_vs_full(&ctx, &s);
+        assert!(!tp.plan.draw && tp.passes.len() == 1 && tp.passes[0].0 == "final", "{name}: {}", tp.plan);
+        assert_eq!(max_diff(&a, &b), 0, "{name}");
+        let bg = (dermis::renderer::CLEAR_COLOR[0] * 255.0).round() as u8;
+        assert!(a.chunks_exact(4).all(|p| p[0] == bg), "{name}: not just the clear");
+    }
+    let (_, _, tp, _) = planned_vs_full(&ctx, &base());
+    assert!(tp.plan.draw && ran(&tp, "texture_lighting"));
+    common::assert_clean(&ctx);
+}
+
+#[test]
+fn static_scene_reuses_the_light_map_and_camera_moves_redo_only_the_camera_part() {
+    let ctx = common::ctx();
+    for culling in [false, true] {
+        let mut s = base();
+        s.quality.culling = culling;
+        let mut r = Renderer::new(&ctx, &s).unwrap();
+        let t1 = r.render(&s, &FrameOptions::default()).unwrap();
+        let (_, _, first) = r.read_final_rgba8().unwrap();
+        let t2 = r.render(&s, &FrameOptions::default()).unwrap();
+        let (_, _, second) = r.read_final_rgba8().unwrap();
+        assert!(ran(&t1, "texture_lighting"));
+        assert!(!ran(&t2, "shadow") && !ran(&t2, "texture_lighting") && !ran(&t2, "blur"), "{}", t2.plan);
+        assert_eq!(max_diff(&first, &second), 0, "reusing the light map changed the image");
+        // The camera moves; the lights do not.
+        let mut moved = s.clone();
+        moved.camera.position += Vec3::new(-2.0, 0.5, 0.0);
+        let t3 = r.render(&moved, &FrameOptions::default()).unwrap();
+        let (_, _, third) = r.read_final_rgba8().unwrap();
+        assert!(!ran(&t3, "shadow"), "culling {culling}: {}", t3.plan);
+        assert_eq!(ran(&t3, "texture_lighting"), culling, "culling {culling}: {}", t3.plan);
+        let mut fresh = Renderer::new(&ctx, &moved).unwrap();
+        fresh.render(&moved, &FrameOptions { force_full: true, ..FrameOptions::default() }).unwrap();
+        let (_, _, full) = fresh.read_final_rgba8().unwrap();
+        assert_eq!(max_diff(&third, &full), 0, "culling {culling}: the moved camera's image differs from a full frame");
+        // A light moves: everything runs again.
+        let mut lit = moved.clone();
+        lit.lights[0].radiance *= 0.5;
+        let t4 = r.render(&lit, &FrameOptions::default()).unwrap();
+        assert!(ran(&t4, "shadow") && ran(&t4, "texture_lighting") && ran(&t4, "blur"));
+    }
+    common::assert_clean(&ctx);
+}
