@@ -161,8 +161,10 @@ fn bench(c: &mut Criterion) {
     let scene = Scene::builtin_default().unwrap();
     let mut r = Renderer::new(&ctx, &scene).unwrap();
     let mut frames = vec![];
+    // Forced full: with the plan, frames after the first reuse the static scene's light map.
+    let full = FrameOptions { force_full: true, ..FrameOptions::default() };
     for _ in 0..repeats + 1 {
-        frames.push(r.render(&scene, &FrameOptions::default()).unwrap());
+        frames.push(r.render(&scene, &full).unwrap());
     }
     frames.remove(0); // the first frame warms caches
     writeln!(table, "\nWhole frame, built-in head, default scene (light map {}², {} blur passes, culling {}), medians of {} frames:\n", scene.quality.light_map, scene.quality.blur_passes, if scene.quality.culling { "on" } else { "off" }, frames.len()).unwrap();
@@ -171,6 +173,34 @@ fn bench(c: &mut Criterion) {
         writeln!(table, "| {name} | {:.2} |", median(frames.iter().map(|f| f.passes[i].1).collect())).unwrap();
     }
     writeln!(table, "| **frame** | **{:.2}** |", median(frames.iter().map(|f| f.total_ms()).collect())).unwrap();
+
+    // The frame plan against a forced full pipeline, per scene, in this one run.
+    writeln!(table, "\nFrame plan vs forced full pipeline (whole-frame GPU time, medians of {repeats}):\n").unwrap();
+    writeln!(table, "| scene | full ms | planned ms | planned/full | static 2nd frame ms | static/full | plan |")
+        .unwrap();
+    writeln!(table, "|---|---:|---:|---:|---:|---:|---|").unwrap();
+    let mut scenes: Vec<(String, Scene)> = cases().into_iter().map(|c| (c.head.to_string(), c.scene)).collect();
+    let backlit = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/lee-perry-smith-backlit.toml");
+    if let Ok(s) = Scene::load(&backlit) {
+        scenes.push(("real, backlit".into(), s));
+    }
+    for (name, scene) in scenes {
+        let mut r = Renderer::new(&ctx, &scene).unwrap();
+        let full_opts = FrameOptions { force_full: true, ..FrameOptions::default() };
+        r.render(&scene, &full_opts).unwrap(); // warm the pipelines of both
+        let (mut full, mut planned, mut stat) = (vec![], vec![], vec![]);
+        let mut plan_line = String::new();
+        for _ in 0..repeats {
+            full.push(r.render(&scene, &full_opts).unwrap().total_ms());
+            r.poison_targets().unwrap(); // forget the last light map: a first frame
+            let t = r.render(&scene, &FrameOptions::default()).unwrap();
+            planned.push(t.total_ms());
+            plan_line = t.passes.iter().map(|p| p.0.clone()).collect::<Vec<_>>().join(" ");
+            stat.push(r.render(&scene, &FrameOptions::default()).unwrap().total_ms());
+        }
+        let (f, p, st) = (median(full), median(planned), median(stat));
+        writeln!(table, "| {name} | {f:.1} | {p:.1} | {:.3} | {st:.1} | {:.3} | {plan_line} |", p / f, st / f).unwrap();
+    }
 
     println!("\n{table}");
     let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench");

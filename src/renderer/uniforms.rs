@@ -156,7 +156,7 @@ impl FrameUniforms {
         let texel_world = 2.0 * r / shadow_size as f32;
         let mut lights = [GpuLight::default(); MAX_LIGHTS];
         for (i, l) in scene.lights.iter().take(MAX_LIGHTS).enumerate() {
-            let rad = l.radiance.min(Vec3::splat(65504.0));
+            let rad = l.radiance;
             let shadowed = if Some(i) == key { 1.0 } else { 0.0 };
             lights[i] = match l.kind {
                 LightKind::Directional { to_light } => GpuLight {
