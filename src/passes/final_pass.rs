@@ -40,20 +40,20 @@ pub struct MaterialImages<'a> {
 /// The final pass.
 pub struct FinalPass {
     ctx: Context,
-    pipelines: Mutex<HashMap<FinalVariant, Arc<Pipeline>>>,
+    pipelines: Mutex<HashMap<(FinalVariant, vk::Format, vk::Format), Arc<Pipeline>>>,
 }
 
 impl FinalPass {
     /// Creates the pass; variants are built on first use and cached.
     pub fn new(ctx: &Context) -> Result<Self> {
         let p = FinalPass { ctx: ctx.clone(), pipelines: Mutex::new(HashMap::new()) };
-        p.pipeline(FinalVariant { specular: true, rim: true, specular_only: false })?;
+        p.pipeline(FinalVariant { specular: true, rim: true, specular_only: false }, COLOR_FORMAT, DEPTH_FORMAT)?;
         Ok(p)
     }
 
-    fn pipeline(&self, v: FinalVariant) -> Result<Arc<Pipeline>> {
+    fn pipeline(&self, v: FinalVariant, color: vk::Format, depth: vk::Format) -> Result<Arc<Pipeline>> {
         let mut map = self.pipelines.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(p) = map.get(&v) {
+        if let Some(p) = map.get(&(v, color, depth)) {
             return Ok(p.clone());
         }
         let name = format!("dermis.final.s{}r{}o{}", v.specular as u8, v.rim as u8, v.specular_only as u8);
@@ -64,11 +64,11 @@ impl FinalPass {
                 vertex: shaders::FINAL_VERT,
                 fragment: Some(shaders::FINAL_FRAG),
                 vertex_input: VertexInput::Mesh(&[0, 1, 2, 3]),
-                color_formats: &[COLOR_FORMAT],
+                color_formats: &[color],
                 color_write_masks: &[],
                 blend: Blend::None,
                 depth: Some(DepthState {
-                    format: DEPTH_FORMAT,
+                    format: depth,
                     test: true,
                     write: true,
                     compare: vk::CompareOp::LESS,
@@ -87,7 +87,7 @@ impl FinalPass {
                 specialization: &[(0, v.specular as u32), (1, v.rim as u32), (2, v.specular_only as u32)],
             },
         )?);
-        map.insert(v, p.clone());
+        map.insert((v, color, depth), p.clone());
         Ok(p)
     }
 
@@ -99,8 +99,8 @@ impl FinalPass {
         &self,
         cmd: &Cmd<'_>,
         extent: vk::Extent2D,
-        color: vk::ImageView,
-        depth: vk::ImageView,
+        color: (vk::ImageView, vk::Format),
+        depth: (vk::ImageView, vk::Format),
         clear: Option<[f32; 4]>,
         light_map: &Image,
         material: &MaterialImages<'_>,
@@ -110,7 +110,8 @@ impl FinalPass {
         variant: FinalVariant,
         draw: bool,
     ) -> Result<()> {
-        let pipeline = self.pipeline(variant)?;
+        let pipeline = self.pipeline(variant, color.1, depth.1)?;
+        let (color, depth) = (color.0, depth.0);
         cmd.begin_label("final");
         let (cl, dl) = match clear {
             Some(c) => (Load::Clear(c), Load::ClearDepth(1.0)),

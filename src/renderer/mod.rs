@@ -134,9 +134,13 @@ pub struct Renderer {
     casters: Vec<TranslucentCaster>,
     material: GpuMaterial,
     targets: Targets,
-    frame: Buffer,
-    taps: Buffer,
+    slots: Vec<FrameSlot>,
     timestamps: TimestampPool,
+    /// Frames recorded so far (for deferred deletion).
+    frame_counter: u64,
+    /// Resources replaced while frames in flight may still use them, with the frame
+    /// counter at which they were replaced.
+    retired: Vec<(u64, Retired)>,
     result_in_b: bool,
     plan_state: PlanState,
     /// The mesh's bounding sphere.
@@ -147,11 +151,91 @@ pub struct Renderer {
     sizes: (u32, u32, [u32; 2]),
 }
 
+/// Timestamp queries per frame slot.
 const TIMESTAMPS: u32 = 32;
 
+/// What one frame in flight owns: the host writes these while other frames still run.
+struct FrameSlot {
+    frame: Buffer,
+    taps: Buffer,
+    /// Names of the passes whose timestamps the last frame in this slot wrote.
+    names: Vec<String>,
+    plan: Option<FramePlan>,
+}
+
+/// A resource whose deletion waits until no frame in flight can use it.
+#[allow(dead_code)]
+enum Retired {
+    Targets(Box<Targets>),
+    Mesh(GpuMesh),
+    Material(Box<GpuMaterial>),
+}
+
+/// Where a frame's final pass renders.
+enum Output<'a> {
+    /// The renderer's own colour and depth images.
+    Own,
+    /// The host's.
+    Host(&'a HostTarget),
+}
+
+/// A host's render target for [`Renderer::record`]: its colour and depth images, the
+/// layouts (as accesses) they are in before and must be in after, and whether dermis
+/// clears them. dermis records the transitions; it never creates, owns or destroys them.
+#[derive(Clone, Copy, Debug)]
+pub struct HostTarget {
+    /// Colour image.
+    pub color: vk::Image,
+    /// A 2-D view of it.
+    pub color_view: vk::ImageView,
+    /// Its format (any colour-attachment format; the final pass writes sRGB-encoded values,
+    /// so use a UNORM format).
+    pub color_format: vk::Format,
+    /// Depth image (the host's geometry and the head share it).
+    pub depth: vk::Image,
+    /// A 2-D view of it.
+    pub depth_view: vk::ImageView,
+    /// Its format (a depth-only format such as D32_SFLOAT).
+    pub depth_format: vk::Format,
+    /// Size of both.
+    pub extent: vk::Extent2D,
+    /// The colour image's use before this frame (its layout then) ...
+    pub color_before: Access,
+    /// ... and the use it is left ready for.
+    pub color_after: Access,
+    /// The depth image's use before ...
+    pub depth_before: Access,
+    /// ... and after.
+    pub depth_after: Access,
+    /// Clear both first (Some) or draw over what the host drew (None).
+    pub clear: Option<[f32; 4]>,
+}
+
+/// One frame for [`Renderer::record`].
+pub struct HostFrame<'a> {
+    /// The scene as it is this frame (camera, lights, quality may change every frame).
+    pub scene: &'a Scene,
+    /// Effects and culling tests.
+    pub options: FrameOptions,
+    /// The frame-in-flight slot, `< Renderer::slots()`. The host must have waited for the
+    /// fence of the last frame recorded in this slot.
+    pub slot: usize,
+    /// Where to draw.
+    pub target: HostTarget,
+}
+
 impl Renderer {
-    /// Uploads the scene and creates the passes and targets.
+    /// Uploads the scene and creates the passes and targets, with one frame slot (for
+    /// [`Renderer::render`], which waits for each frame).
     pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
+        Self::with_slots(ctx, scene, 1)
+    }
+
+    /// As [`Renderer::new`], with `slots` frames in flight for [`Renderer::record`].
+    pub fn with_slots(ctx: &Context, scene: &Scene, slots: usize) -> Result<Self> {
+        if slots == 0 || slots > 8 {
+            return Err(Error::invalid("frame slots", format!("{slots} (1..=8)")));
+        }
         let mesh = upload_mesh(ctx, scene)?;
         let m = &scene.material;
         let material = GpuMaterial {
@@ -162,20 +246,29 @@ impl Renderer {
             kernel_size_map: upload(ctx, "dermis.material.kernel_size_map", &m.kernel_size_map)?,
         };
         let targets = make_targets(ctx, scene)?;
-        let frame = Buffer::new(
-            ctx,
-            "dermis.frame_uniforms",
-            std::mem::size_of::<FrameUniforms>() as u64,
-            vk::BufferUsageFlags::UNIFORM_BUFFER,
-            MemoryLocation::CpuToGpu,
-        )?;
-        let taps = Buffer::new(
-            ctx,
-            "dermis.blur_taps",
-            (MAX_TAPS * 16) as u64,
-            vk::BufferUsageFlags::UNIFORM_BUFFER,
-            MemoryLocation::CpuToGpu,
-        )?;
+        let slots = (0..slots)
+            .map(|i| {
+                Ok(FrameSlot {
+                    frame: Buffer::new(
+                        ctx,
+                        &format!("dermis.slot{i}.frame_uniforms"),
+                        std::mem::size_of::<FrameUniforms>() as u64,
+                        vk::BufferUsageFlags::UNIFORM_BUFFER,
+                        MemoryLocation::CpuToGpu,
+                    )?,
+                    taps: Buffer::new(
+                        ctx,
+                        &format!("dermis.slot{i}.blur_taps"),
+                        (MAX_TAPS * 16) as u64,
+                        vk::BufferUsageFlags::UNIFORM_BUFFER,
+                        MemoryLocation::CpuToGpu,
+                    )?,
+                    names: vec![],
+                    plan: None,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let n_slots = slots.len() as u32;
         Ok(Renderer {
             samplers: Samplers::new(ctx)?,
             shadow: ShadowPass::new(ctx)?,
@@ -196,9 +289,10 @@ impl Renderer {
             mesh,
             material,
             targets,
-            frame,
-            taps,
-            timestamps: TimestampPool::new(ctx, "dermis.timestamps", TIMESTAMPS)?,
+            slots,
+            timestamps: TimestampPool::new(ctx, "dermis.timestamps", TIMESTAMPS * n_slots)?,
+            frame_counter: 0,
+            retired: vec![],
             result_in_b: false,
             plan_state: PlanState::default(),
             bound: scene.mesh.bounding_sphere(),
@@ -216,64 +310,163 @@ impl Renderer {
     /// Renders one frame of `scene` (same mesh and material as at creation; lights,
     /// camera, quality and output size may change), waits for it and returns its timings.
     pub fn render(&mut self, scene: &Scene, opts: &FrameOptions) -> Result<FrameTimings> {
-        let q = &scene.quality;
-        if self.mesh.reach != cull_reach(scene) {
-            // The culling margin changed: the normal cones (vertex data) depend on it.
-            self.mesh = upload_mesh(&self.ctx, scene)?;
-            self.plan_state = PlanState::default();
+        self.prepare(scene, 0, scene.output[0] as f32 / scene.output[1].max(1) as f32, opts)?;
+        let plan = self.slots[0].plan.clone().expect("prepared");
+        let settings = self.blur_settings_for(scene, &plan);
+        let ctx = self.ctx.clone();
+        let in_b = ctx.one_shot(|cmd| self.record_frame(cmd, scene, &settings, &plan, 0, Output::Own))?;
+        self.finish(scene, &plan, in_b);
+        self.timings(0)
+    }
+
+    /// Records a whole frame into the host's command buffer, rendering the head into the
+    /// host's colour and depth images (see [`HostTarget`] for the layouts). Nothing is
+    /// submitted and nothing waits. The host must have waited for the fence of the frame
+    /// last recorded in `frame.slot`; resources dermis replaced (after a resize, say) are
+    /// freed only once every slot has come round since. Returns the frame's plan.
+    pub fn record(&mut self, cmd: &Cmd<'_>, frame: &HostFrame<'_>) -> Result<FramePlan> {
+        if frame.slot >= self.slots.len() {
+            return Err(Error::invalid("frame slot", format!("{} of {}", frame.slot, self.slots.len())));
         }
-        if self.sizes != (q.light_map, q.shadow_map, scene.output) {
-            // Resizing: the previous frame has completed (render waits), so the old
-            // targets can go now.
-            self.targets = make_targets(&self.ctx, scene)?;
-            self.sizes = (q.light_map, q.shadow_map, scene.output);
-            self.plan_state = PlanState::default();
-        }
-        let plan = plan::plan(scene, &self.plan_state, opts.variant, self.bound, self.kernel_nonzero, opts.force_full);
-        let uniforms = FrameUniforms::new(scene, &opts.cull, q.shadow_map);
-        self.frame.write(0, bytemuck::bytes_of(&uniforms))?;
-        let table = taps::poisson_disc(q.blur_taps as usize, q.seed);
-        self.taps.write(0, bytemuck::cast_slice(&taps::pack(&table, MAX_TAPS)))?;
-        let mut settings = blur_settings(scene);
-        settings.passes = plan.blur_passes;
-        let mut names: Vec<String> = vec![];
-        let result_in_b = self.ctx.one_shot(|cmd| self.record(cmd, scene, &settings, &plan, &mut names))?;
-        if plan.lighting {
-            self.result_in_b = result_in_b;
-            self.plan_state.last = Some((plan::LightMapKey::new(scene, plan.lighting_variant), scene.camera));
-        }
-        let stamps = self.timestamps.read(0, names.len() as u32 + 1)?;
+        let e = frame.target.extent;
+        self.prepare(frame.scene, frame.slot, e.width as f32 / e.height.max(1) as f32, &frame.options)?;
+        let plan = self.slots[frame.slot].plan.clone().expect("prepared");
+        let settings = self.blur_settings_for(frame.scene, &plan);
+        let in_b = self.record_frame(cmd, frame.scene, &settings, &plan, frame.slot, Output::Host(&frame.target))?;
+        self.finish(frame.scene, &plan, in_b);
+        Ok(plan)
+    }
+
+    /// Number of frame slots.
+    pub fn slots(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// GPU timings of the last frame recorded in `slot`. Call after its fence signalled.
+    pub fn timings(&self, slot: usize) -> Result<FrameTimings> {
+        let s = &self.slots[slot];
+        let plan =
+            s.plan.clone().ok_or_else(|| Error::invalid("timings", format!("slot {slot} has recorded no frame")))?;
+        let first = slot as u32 * TIMESTAMPS;
+        let stamps = self.timestamps.read(first, s.names.len() as u32 + 1)?;
         let period = self.timestamps.period_ns;
-        let passes = names
-            .into_iter()
+        let passes = s
+            .names
+            .iter()
             .enumerate()
-            .map(|(i, n)| (n, stamps[i + 1].saturating_sub(stamps[i]) as f64 * period * 1e-6))
+            .map(|(i, n)| (n.clone(), stamps[i + 1].saturating_sub(stamps[i]) as f64 * period * 1e-6))
             .collect();
         Ok(FrameTimings { passes, plan })
     }
 
+    /// Replaces the material maps (same mesh). The old images are retired, not destroyed,
+    /// until no frame in flight can read them.
+    pub fn set_material(&mut self, material: &crate::scene::Material) -> Result<()> {
+        let ctx = &self.ctx;
+        let new = GpuMaterial {
+            albedo: upload(ctx, "dermis.material.albedo", &material.albedo)?,
+            normal: upload(ctx, "dermis.material.normal", &material.normal)?,
+            specular: upload(ctx, "dermis.material.specular", &material.specular)?,
+            exponent: upload(ctx, "dermis.material.exponent", &material.exponent)?,
+            kernel_size_map: upload(ctx, "dermis.material.kernel_size_map", &material.kernel_size_map)?,
+        };
+        let old = std::mem::replace(&mut self.material, new);
+        self.retired.push((self.frame_counter, Retired::Material(Box::new(old))));
+        self.kernel_nonzero = material.kernel_size_map.bytes.iter().any(|b| *b > 0);
+        self.plan_state = PlanState::default();
+        Ok(())
+    }
+
+    /// Updates sizes and per-slot data and plans the frame.
+    fn prepare(&mut self, scene: &Scene, slot: usize, aspect: f32, opts: &FrameOptions) -> Result<()> {
+        // Free what no frame in flight can still use: anything retired at least one full
+        // round of slots ago (the host waited for each slot's fence before reusing it).
+        let n = self.slots.len() as u64;
+        let now = self.frame_counter;
+        self.retired.retain(|(at, _)| now < at + n);
+        let q = &scene.quality;
+        if self.mesh.reach != cull_reach(scene) {
+            // The culling margin changed: the normal cones (vertex data) depend on it.
+            let old = std::mem::replace(&mut self.mesh, upload_mesh(&self.ctx, scene)?);
+            self.retired.push((now, Retired::Mesh(old)));
+            self.plan_state = PlanState::default();
+        }
+        if self.sizes != (q.light_map, q.shadow_map, scene.output) {
+            let old = std::mem::replace(&mut self.targets, make_targets(&self.ctx, scene)?);
+            self.retired.push((now, Retired::Targets(Box::new(old))));
+            self.sizes = (q.light_map, q.shadow_map, scene.output);
+            self.plan_state = PlanState::default();
+        }
+        let plan =
+            plan::plan(scene, &self.plan_state, opts.variant, self.bound, self.kernel_nonzero, opts.force_full, aspect);
+        let uniforms = FrameUniforms::new(scene, &opts.cull, q.shadow_map, aspect);
+        let s = &mut self.slots[slot];
+        s.frame.write(0, bytemuck::bytes_of(&uniforms))?;
+        let table = taps::poisson_disc(q.blur_taps as usize, q.seed);
+        s.taps.write(0, bytemuck::cast_slice(&taps::pack(&table, MAX_TAPS)))?;
+        s.plan = Some(plan);
+        s.names.clear();
+        Ok(())
+    }
+
+    fn blur_settings_for(&self, scene: &Scene, plan: &FramePlan) -> BlurSettings {
+        let mut settings = blur_settings(scene);
+        settings.passes = plan.blur_passes;
+        settings
+    }
+
+    fn finish(&mut self, scene: &Scene, plan: &FramePlan, in_b: bool) {
+        if plan.lighting {
+            self.result_in_b = in_b;
+            self.plan_state.last = Some((plan::LightMapKey::new(scene, plan.lighting_variant), scene.camera));
+        }
+        self.frame_counter += 1;
+    }
+
     /// The plan the next [`Renderer::render`] of `scene` would follow.
     pub fn plan(&self, scene: &Scene, opts: &FrameOptions) -> FramePlan {
-        plan::plan(scene, &self.plan_state, opts.variant, self.bound, self.kernel_nonzero, opts.force_full)
+        let aspect = scene.output[0] as f32 / scene.output[1].max(1) as f32;
+        plan::plan(scene, &self.plan_state, opts.variant, self.bound, self.kernel_nonzero, opts.force_full, aspect)
     }
 
     /// Records the passes `plan` asks for; each writes a timestamp after it, so a skipped
     /// pass is absent from the timings. Returns whether the blurred map is in B.
-    fn record(
+    fn record_frame(
+        &mut self,
+        cmd: &Cmd<'_>,
+        scene: &Scene,
+        blur: &BlurSettings,
+        plan: &FramePlan,
+        slot: usize,
+        output: Output<'_>,
+    ) -> Result<bool> {
+        let mut names = std::mem::take(&mut self.slots[slot].names);
+        let r = self.record_passes(cmd, scene, blur, plan, slot, output, &mut names);
+        self.slots[slot].names = names;
+        r
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn record_passes(
         &self,
         cmd: &Cmd<'_>,
         scene: &Scene,
         blur: &BlurSettings,
         plan: &FramePlan,
+        slot: usize,
+        output: Output<'_>,
         names: &mut Vec<String>,
     ) -> Result<bool> {
         let t = &self.targets;
         let ts = &self.timestamps;
-        cmd.reset_queries(ts, 0, TIMESTAMPS);
-        cmd.timestamp(ts, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
+        let frame_ubo = &self.slots[slot].frame;
+        let taps_ubo = &self.slots[slot].taps;
+        let base = slot as u32 * TIMESTAMPS;
+        cmd.reset_queries(ts, base, TIMESTAMPS);
+        cmd.timestamp(ts, base, vk::PipelineStageFlags2::TOP_OF_PIPE);
         let mark = |name: &str, names: &mut Vec<String>| {
             names.push(name.to_string());
-            cmd.timestamp(ts, names.len() as u32, vk::PipelineStageFlags2::ALL_COMMANDS);
+            cmd.timestamp(ts, base + names.len() as u32, vk::PipelineStageFlags2::ALL_COMMANDS);
         };
         if plan.shadow {
             let casters: &[TranslucentCaster] = if plan.translucent_shadow { &self.casters } else { &[] };
@@ -283,7 +476,7 @@ impl Renderer {
                 &t.translucent_shadow,
                 &self.mesh,
                 casters,
-                &self.frame,
+                frame_ubo,
                 true,
                 scene.quality.pcf_radius,
             );
@@ -303,7 +496,7 @@ impl Renderer {
                 &t.translucent_shadow,
                 &self.samplers,
                 &self.mesh,
-                &self.frame,
+                frame_ubo,
                 scene.quality.dilate.blurs_gutter(),
                 plan.lighting_variant,
             )?;
@@ -315,39 +508,65 @@ impl Renderer {
                 stretch: &t.stretch,
                 kernel_size_map: &self.material.kernel_size_map,
                 depth: &t.cull_depth,
-                taps: &self.taps,
+                taps: taps_ubo,
             };
             // With 0 passes this records only the transitions that leave both maps sampled.
             in_b = self.blur.record(cmd, &targets, &self.samplers, blur, |p| mark(&format!("blur.{p}"), names))?;
         }
         let light = if in_b { &t.light_b } else { &t.light_a };
-        cmd.barriers(&[
-            Transition { image: &t.color, from: Access::Discard, to: Access::ColorAttachment },
-            Transition { image: &t.depth, from: Access::Discard, to: Access::DepthAttachment },
-        ]);
-        self.final_pass.record(
-            cmd,
-            t.color.extent,
-            t.color.view(),
-            t.depth.view(),
-            Some(CLEAR_COLOR),
-            light,
-            &MaterialImages {
-                albedo: &self.material.albedo,
-                normal: &self.material.normal,
-                specular: &self.material.specular,
-                exponent: &self.material.exponent,
-            },
-            &self.samplers,
-            &self.mesh,
-            &self.frame,
-            plan.final_variant,
-            plan.draw,
-        )?;
-        cmd.barriers(&[
-            Transition { image: &t.color, from: Access::ColorAttachment, to: Access::FragmentSampled },
-            Transition { image: &t.depth, from: Access::DepthAttachment, to: Access::FragmentSampled },
-        ]);
+        let material = MaterialImages {
+            albedo: &self.material.albedo,
+            normal: &self.material.normal,
+            specular: &self.material.specular,
+            exponent: &self.material.exponent,
+        };
+        match output {
+            Output::Own => {
+                cmd.barriers(&[
+                    Transition { image: &t.color, from: Access::Discard, to: Access::ColorAttachment },
+                    Transition { image: &t.depth, from: Access::Discard, to: Access::DepthAttachment },
+                ]);
+                self.final_pass.record(
+                    cmd,
+                    t.color.extent,
+                    (t.color.view(), COLOR_FORMAT),
+                    (t.depth.view(), DEPTH_FORMAT),
+                    Some(CLEAR_COLOR),
+                    light,
+                    &material,
+                    &self.samplers,
+                    &self.mesh,
+                    frame_ubo,
+                    plan.final_variant,
+                    plan.draw,
+                )?;
+                cmd.barriers(&[
+                    Transition { image: &t.color, from: Access::ColorAttachment, to: Access::FragmentSampled },
+                    Transition { image: &t.depth, from: Access::DepthAttachment, to: Access::FragmentSampled },
+                ]);
+            }
+            Output::Host(h) => {
+                let (color_aspect, depth_aspect) = (vk::ImageAspectFlags::COLOR, vk::ImageAspectFlags::DEPTH);
+                cmd.host_image_barrier(h.color, color_aspect, h.color_before, Access::ColorAttachment);
+                cmd.host_image_barrier(h.depth, depth_aspect, h.depth_before, Access::DepthAttachment);
+                self.final_pass.record(
+                    cmd,
+                    h.extent,
+                    (h.color_view, h.color_format),
+                    (h.depth_view, h.depth_format),
+                    h.clear,
+                    light,
+                    &material,
+                    &self.samplers,
+                    &self.mesh,
+                    frame_ubo,
+                    plan.final_variant,
+                    plan.draw,
+                )?;
+                cmd.host_image_barrier(h.color, color_aspect, Access::ColorAttachment, h.color_after);
+                cmd.host_image_barrier(h.depth, depth_aspect, Access::DepthAttachment, h.depth_after);
+            }
+        }
         mark("final", names);
         Ok(in_b)
     }
@@ -357,9 +576,10 @@ impl Renderer {
     /// last frame's too.
     pub fn time_blur(&mut self, settings: &BlurSettings, taps: u32, seed: u64) -> Result<f64> {
         let table = taps::poisson_disc(taps as usize, seed);
-        self.taps.write(0, bytemuck::cast_slice(&taps::pack(&table, MAX_TAPS)))?;
+        self.slots[0].taps.write(0, bytemuck::cast_slice(&taps::pack(&table, MAX_TAPS)))?;
         let t = &self.targets;
         let ts = &self.timestamps;
+        let taps_ubo = &self.slots[0].taps;
         let in_b = self.ctx.one_shot(|cmd| {
             cmd.reset_queries(ts, 0, 2);
             cmd.timestamp(ts, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
@@ -370,7 +590,7 @@ impl Renderer {
                 stretch: &t.stretch,
                 kernel_size_map: &self.material.kernel_size_map,
                 depth: &t.cull_depth,
-                taps: &self.taps,
+                taps: taps_ubo,
             };
             let r = self.blur.record(cmd, &targets, &self.samplers, settings, |_| {})?;
             cmd.timestamp(ts, 1, vk::PipelineStageFlags2::ALL_COMMANDS);

@@ -140,6 +140,7 @@ pub fn plan(
     bound: (Vec3, f32),
     kernel_nonzero: bool,
     force_full: bool,
+    aspect: f32,
 ) -> FramePlan {
     let (c, r) = bound;
     let key = scene.key_light();
@@ -159,7 +160,6 @@ pub fn plan(
             reasons: vec!["forced: every pass and variant".into()],
         };
     }
-    let aspect = scene.output[0] as f32 / scene.output[1].max(1) as f32;
     let draw = !sphere_outside(scene.camera.view_proj(aspect), c, r);
     if !draw {
         reasons.push("the mesh is outside the view frustum (or behind the camera): nothing but the clear".into());

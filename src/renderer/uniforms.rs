@@ -147,8 +147,8 @@ pub fn casters_beyond(scene: &Scene, light: &Light, c: Vec3, r: f32) -> f32 {
 
 impl FrameUniforms {
     /// Fills the uniforms for `scene`.
-    pub fn new(scene: &Scene, cull: &CullTests, shadow_size: u32) -> Self {
-        let aspect = scene.output[0] as f32 / scene.output[1] as f32;
+    /// `aspect` is the final target's width / height.
+    pub fn new(scene: &Scene, cull: &CullTests, shadow_size: u32, aspect: f32) -> Self {
         let (c, r) = scene.mesh.bounding_sphere();
         let key = scene.key_light();
         let shadow = key.map(|k| shadow_camera(&scene.lights[k], c, r, casters_beyond(scene, &scene.lights[k], c, r)));
