@@ -4,7 +4,7 @@
 //! buffers and target. The host's device outlives the renderer, dropping the renderer
 //! destroys only dermis's objects, and the host draws once more afterwards.
 
-#[path = "../examples/embed_host.rs"]
+#[path = "../examples/embed/host.rs"]
 mod embed_host;
 
 fn run(share_allocator: bool, culling: bool) -> embed_host::Report {

@@ -50,17 +50,26 @@ impl TextureData {
     /// reduced to luma for single-channel formats, and 16-bit images to 8 bits.
     pub fn load(path: &Path, format: TexelFormat) -> Result<Self> {
         let bytes = std::fs::read(path).map_err(|e| Error::asset(path, e))?;
-        let img =
-            image::load_from_memory(&bytes).map_err(|e| Error::asset(path, format!("cannot decode image: {e}")))?;
-        let (w, h) = (img.width(), img.height());
+        Self::decode(&bytes, path, format)
+    }
+
+    /// Decodes an image file's bytes; `path` names it in errors. Images whose header
+    /// claims more than [`MAX_TEXTURE_SIDE`] texels a side are refused before decoding.
+    pub fn decode(bytes: &[u8], path: &Path, format: TexelFormat) -> Result<Self> {
+        let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| Error::asset(path, format!("cannot read image: {e}")))?;
+        let (w, h) = reader.into_dimensions().map_err(|e| Error::asset(path, format!("cannot decode image: {e}")))?;
         if w == 0 || h == 0 || w > MAX_TEXTURE_SIDE || h > MAX_TEXTURE_SIDE {
             return Err(Error::asset(path, format!("{w}x{h} is outside 1..={MAX_TEXTURE_SIDE} texels")));
         }
+        let img =
+            image::load_from_memory(bytes).map_err(|e| Error::asset(path, format!("cannot decode image: {e}")))?;
         let bytes = match format {
             TexelFormat::R8 => img.to_luma8().into_raw(),
             _ => img.to_rgba8().into_raw(),
         };
-        Ok(TextureData { width: w, height: h, format, bytes })
+        Ok(TextureData { width: img.width(), height: img.height(), format, bytes })
     }
 
     /// From a baked float map (1 or 3 channels).

@@ -1,4 +1,4 @@
-//! A small "host engine" that embeds dermis (shared by `examples/embed.rs` and
+//! A small "host engine" that embeds dermis (shared by `examples/embed/main.rs` and
 //! `tests/embed.rs`). It is not dermis's own context: it creates its instance, device,
 //! queue, allocator, images, command buffers and fences its own way, runs its own frame
 //! loop with 2 frames in flight, draws its own background and floor into its colour and

@@ -1,9 +1,10 @@
-//! Embedding dermis in an existing Vulkan engine: see `embed_host.rs`.
+//! Embedding dermis in an existing Vulkan engine: see `host.rs`.
 //!
 //! `cargo run --release --example embed [out_dir]` renders 12 frames with 2 in flight and
 //! writes frames 0, 5 and 11 as PNGs (default folder: `target/embed`).
 
-mod embed_host;
+mod host;
+use host as embed_host;
 
 fn main() {
     let out = std::env::args().nth(1).map(std::path::PathBuf::from).unwrap_or_else(|| "target/embed".into());
