@@ -91,7 +91,7 @@ fn reference_converges_and_conserves_energy() {
     // Energy: a constant map stays constant everywhere (the blur is normalised).
     let (flat, s) = map(|_, _| 0.7);
     for v in run(&flat, &s, 1, &[0, 95, 48 * 96 + 48]) {
-        assert!(v.iter().all(|c| (c - 0.7).abs() < 1e-9), "{v:?}");
+        assert!(v.iter().all(|c| (c - 0.7f32 as f64).abs() < 1e-9), "{v:?}");
     }
 }
 
