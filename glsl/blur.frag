@@ -15,7 +15,8 @@ layout(set = 0, binding = 0) uniform sampler2D src;
 layout(set = 0, binding = 1) uniform sampler2D kernel_size_map;
 layout(set = 0, binding = 2) uniform sampler2D stretch_map;
 layout(std140, set = 0, binding = 3) uniform Taps {
-    vec4 taps[MAX_TAPS];  // xy: offset in the unit disc, z: weight
+    // [2i]: xy offset (unit disc, or mm for the profile-matched kernel); [2i+1]: rgb weight.
+    vec4 taps[2 * MAX_TAPS];
 };
 layout(push_constant) uniform Push {
     vec2 inv_size;        // 1 / light-map size
@@ -39,24 +40,25 @@ void main() {
     r = clamp(r, 0.0, pc.max_radius_texels);
 
     vec3 sum = vec3(0.0);
-    float wsum = 0.0;
-    float cov = 0.0;
+    vec3 wsum = vec3(0.0);
+    vec3 cov = vec3(0.0);
     bool outside = false;
     vec4 lowest = vec4(0.0, 0.0, 0.0, 2.0);
     for (int i = 0; i < pc.tap_count; ++i) {
-        vec4 t = taps[i];
-        vec4 s = textureLod(src, uv + t.xy * (r * pc.inv_size), 0.0);
-        sum += s.rgb * t.z;
-        wsum += t.z;
-        cov += (1.0 - s.a) * t.z;
+        vec2 offset = taps[2 * i].xy;
+        vec3 w = taps[2 * i + 1].rgb;
+        vec4 s = textureLod(src, uv + offset * (r * pc.inv_size), 0.0);
+        sum += s.rgb * w;
+        wsum += w;
+        cov += (1.0 - s.a) * w;
         outside = outside || s.a >= 1.0;
         if (s.a < lowest.a) lowest = s;
     }
     if (DILATE_MODE == 1) {
-        out_color = outside ? lowest : vec4(sum / max(wsum, 1e-30), c.a);
+        out_color = outside ? lowest : vec4(sum / max(wsum, vec3(1e-30)), c.a);
     } else if (DILATE_MODE == 2) {
-        out_color = c.a < 1.0 && cov > 1e-4 * wsum ? vec4(sum / cov * (1.0 - c.a), c.a) : c;
+        out_color = c.a < 1.0 && all(greaterThan(cov, 1e-4 * wsum)) ? vec4(sum / cov * (1.0 - c.a), c.a) : c;
     } else {
-        out_color = vec4(sum / max(wsum, 1e-30), c.a);
+        out_color = vec4(sum / max(wsum, vec3(1e-30)), c.a);
     }
 }

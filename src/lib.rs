@@ -8,6 +8,7 @@ pub mod reference;
 pub mod renderer;
 pub mod scene;
 pub mod shaders;
+pub mod study;
 
 pub use error::{Error, Result};
 pub use gpu::{required_device_extensions, Context, ContextDesc};

@@ -5,7 +5,7 @@
 
 use dermis::reference::convolution::{convolve, ConvolutionInput};
 use dermis::reference::profile::{profile, transmittance, DEON_GAUSSIANS};
-use dermis::renderer::taps::poisson_disc;
+use dermis::renderer::taps::{poisson_disc, profile_kernel};
 
 #[test]
 fn profile_integrates_to_one_per_channel() {
@@ -32,10 +32,23 @@ fn tap_tables_are_normalised() {
     for n in [1, 8, 12, 16, 24, 32, 64] {
         let t = poisson_disc(n, 7);
         assert_eq!(t.len(), n);
-        let w: f32 = t.iter().map(|t| t.weight).sum();
-        assert!((w - 1.0).abs() < 1e-5, "{n} taps: weights sum to {w}");
+        for c in 0..3 {
+            let w: f32 = t.iter().map(|t| t.weight[c]).sum();
+            assert!((w - 1.0).abs() < 1e-5, "uniform, {n} taps: channel {c} weights sum to {w}");
+        }
         assert!(t.iter().all(|t| (t.offset[0].powi(2) + t.offset[1].powi(2)).sqrt() <= 1.0 + 1e-6));
         assert_eq!(t[0].offset, [0.0, 0.0], "the centre tap comes first");
+        let p = profile_kernel(n);
+        for c in 0..3 {
+            let w: f32 = p.iter().map(|t| t.weight[c]).sum();
+            assert!((w - 1.0).abs() < 1e-5, "profile, {n} taps: channel {c} weights sum to {w}");
+            assert!(p.iter().all(|t| t.weight[c] >= 0.0 && t.weight[c].is_finite()));
+        }
+        if n >= 8 {
+            // Red reaches farther than blue: its weighted mean radius is larger.
+            let mean_r = |c: usize| p.iter().map(|t| t.weight[c] * (t.offset[0].hypot(t.offset[1]))).sum::<f32>();
+            assert!(mean_r(0) > 2.0 * mean_r(2), "profile, {n} taps: red {} vs blue {}", mean_r(0), mean_r(2));
+        }
     }
 }
 
@@ -113,5 +126,89 @@ fn impulse_response_is_the_profile() {
                 assert!(rel < 0.05, "r = {r} mm, channel {c}: {} vs {expect} ({rel:.3})", g[c]);
             }
         }
+    }
+}
+
+mod gpu {
+    //! The GPU blur against the reference, on the GPU's own light maps.
+    use dermis::scene::{Light, Mesh, Scene, TexelFormat, TextureData, Vertex};
+    use dermis::study::{run, Setting};
+    use dermis::{Context, ContextDesc};
+    use glam::Vec3;
+
+    /// A 40 mm plane (1 unit = 1 mm) under a square occluder lit from straight above: a
+    /// hard shadow edge, i.e. a step in the light map. Kernel size 1 (the profile itself).
+    fn step_scene() -> Scene {
+        let mut m = Mesh::default();
+        for (x, z, u, v) in [
+            (-20.0f32, 20.0f32, 0.02f32, 0.02f32),
+            (20.0, 20.0, 0.98, 0.02),
+            (20.0, -20.0, 0.98, 0.98),
+            (-20.0, -20.0, 0.02, 0.98),
+        ] {
+            m.vertices.push(Vertex::new([x, 0.0, z], [0.0, 1.0, 0.0], [u, v]));
+        }
+        let b = 4;
+        for (x, z, u, v) in [
+            (-30.0f32, 30.0f32, 0.0f32, 0.0f32),
+            (0.0, 30.0, 0.01, 0.0),
+            (0.0, -30.0, 0.01, 0.01),
+            (-30.0, -30.0, 0.0, 0.01),
+        ] {
+            m.vertices.push(Vertex::new([x, 5.0, z], [0.0, 1.0, 0.0], [u, v]));
+        }
+        m.indices = vec![0, 1, 2, 0, 2, 3, b, b + 1, b + 2, b, b + 2, b + 3];
+        m.compute_tangents();
+        let mut s = Scene::with_mesh(m, 1.0, vec![Light::directional(Vec3::Y, Vec3::ONE, true)]);
+        s.material.kernel_size_map = TextureData::constant(TexelFormat::R8, [1.0; 4]);
+        s.quality.light_map = 128;
+        s.quality.shadow_map = 1024;
+        s.quality.pcf_radius = 0.0;
+        s.output = [32, 32];
+        s
+    }
+
+    /// Tolerance: with 64 profile-matched taps the blur of a step edge is within 3 %
+    /// (relative L2 over sampled texels, per channel) of the reference; and the error
+    /// falls as the taps grow.
+    #[test]
+    fn blur_of_a_step_edge_converges_to_the_reference() {
+        let ctx = Context::new(&ContextDesc { validation: true, ..Default::default() }).unwrap();
+        let s = step_scene();
+        let grid: Vec<Setting> = [4u32, 8, 16, 32, 64]
+            .iter()
+            .map(|&t| Setting { light_map: 128, taps: t, passes: 1, kernel: dermis::scene::KernelKind::Profile })
+            .collect();
+        let ms = run(&ctx, &s, &grid, 2500, 1, |_, _| {}).unwrap();
+        let errs: Vec<f64> = ms.iter().map(|m| m.error()).collect();
+        println!("step edge, profile kernel, taps 4..64: errors {errs:?}");
+        for w in errs.windows(2) {
+            assert!(w[1] < w[0] * 1.05, "error grew with taps: {errs:?}");
+        }
+        assert!(errs[0] > 1.5 * errs[4], "more taps should help: {errs:?}");
+        for c in 0..3 {
+            assert!(ms[4].rel_l2[c] < 0.03, "64 taps, channel {c}: {}", ms[4].rel_l2[c]);
+        }
+        let msgs = ctx.validation_log().take();
+        assert!(msgs.is_empty(), "{msgs:?}");
+    }
+
+    /// The same over a small grid on the built-in head at 128²: for both kernels, 32 taps
+    /// are no worse than 8.
+    #[test]
+    fn error_falls_as_taps_grow_on_the_head() {
+        let ctx = Context::new(&ContextDesc { validation: true, ..Default::default() }).unwrap();
+        let mut s = Scene::builtin_default().unwrap();
+        s.quality.shadow_map = 256;
+        s.output = [32, 32];
+        for kernel in [dermis::scene::KernelKind::Uniform, dermis::scene::KernelKind::Profile] {
+            let grid: Vec<Setting> =
+                [8u32, 32].iter().map(|&t| Setting { light_map: 128, taps: t, passes: 1, kernel }).collect();
+            let ms = run(&ctx, &s, &grid, 1500, 1, |_, _| {}).unwrap();
+            println!("{kernel:?}: 8 taps {:.4}, 32 taps {:.4}", ms[0].error(), ms[1].error());
+            assert!(ms[1].error() <= ms[0].error() * 1.02, "{kernel:?}: {} -> {}", ms[0].error(), ms[1].error());
+        }
+        let msgs = ctx.validation_log().take();
+        assert!(msgs.is_empty(), "{msgs:?}");
     }
 }

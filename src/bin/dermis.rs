@@ -15,6 +15,25 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The accuracy study: run a grid of blur settings, measure each against the float64
+    /// reference convolution with d'Eon's profile, and write sweep.csv, sweep.md, the
+    /// error-vs-time plot sweep.png (Pareto front marked) and heat_map.png.
+    Sweep {
+        /// Scene file (TOML). Default: the built-in head.
+        scene: Option<PathBuf>,
+        /// Output folder.
+        #[arg(short, long, default_value = "sweep")]
+        output: PathBuf,
+        /// A smaller grid (for a quick look).
+        #[arg(long)]
+        quick: bool,
+        /// Covered texels sampled for the error.
+        #[arg(long, default_value_t = 3000)]
+        samples: usize,
+        /// Frames per setting for the median time.
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+    },
     /// Print the Vulkan devices, the one dermis picks, its driver and the limits dermis uses.
     Info,
     /// Render a scene (the built-in default when none is given) to a PNG.
@@ -79,6 +98,55 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> dermis::Result<()> {
     match cli.cmd {
+        Command::Sweep { scene, output, quick, samples, repeats } => {
+            let scene = match scene {
+                Some(s) => Scene::load(&s)?,
+                None => Scene::builtin_default()?,
+            };
+            let ctx = Context::new(&ContextDesc::default())?;
+            let grid = dermis::study::default_grid(&scene, quick);
+            let bar = indicatif::ProgressBar::new(grid.len() as u64);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            let ms = dermis::study::run(&ctx, &scene, &grid, samples, repeats, |_, m| {
+                bar.set_message(format!(
+                    "{:?} {} taps x{}: err {:.3}",
+                    m.setting.kernel,
+                    m.setting.taps,
+                    m.setting.passes,
+                    m.error()
+                ));
+                bar.inc(1);
+            })?;
+            bar.finish();
+            std::fs::create_dir_all(&output).map_err(|e| dermis::Error::Io { path: output.clone(), source: e })?;
+            let (_, driver) = ctx.driver_info();
+            let machine = format!("{} ({driver})", ctx.device_name());
+            let write = |name: &str, text: String| -> dermis::Result<()> {
+                let p = output.join(name);
+                std::fs::write(&p, text).map_err(|e| dermis::Error::Io { path: p.clone(), source: e })?;
+                println!("wrote {}", p.display());
+                Ok(())
+            };
+            write("sweep.csv", dermis::study::csv(&ms))?;
+            write("sweep.md", dermis::study::markdown(&ms, &machine))?;
+            match dermis::study::plot(&ms, &output.join("sweep.png"), "dermis: blur error against GPU time") {
+                Ok(()) => println!("wrote {}", output.join("sweep.png").display()),
+                Err(e) => eprintln!("dermis: no plot: {e}"),
+            }
+            let q = &scene.quality;
+            let default = dermis::study::Setting {
+                light_map: q.light_map,
+                taps: q.blur_taps,
+                passes: q.blur_passes,
+                kernel: q.kernel,
+            };
+            let p = dermis::study::heat_map(&ctx, &scene, default, samples * 4, &output.join("heat_map.png"))?;
+            println!("wrote {}", p.display());
+            Ok(())
+        }
         Command::Info => {
             for d in dermis::gpu::list_devices()? {
                 let status = if d.rejected.is_empty() {

@@ -63,31 +63,31 @@ pub fn blur_pass(b: &BlurInput<'_>) -> Vec<f64> {
             let st = b.stretch[i] as f64;
             let r = if st > 1e-30 { k[0] * b.radius_mm / (st * b.mm_per_unit) } else { b.gutter_radius_texels };
             let r = r.clamp(0.0, b.max_radius_texels);
-            let (mut sum, mut wsum, mut cov) = ([0.0; 3], 0.0, 0.0);
+            let (mut sum, mut wsum, mut cov) = ([0.0; 3], [0.0; 3], [0.0; 3]);
             let mut outside = false;
             let mut lowest = [0.0, 0.0, 0.0, 2.0];
             for t in b.taps {
                 let (tu, tv) = (u + t.offset[0] as f64 * r * inv, v + t.offset[1] as f64 * r * inv);
                 bilinear(&src, b.size, b.size, 4, tu, tv, &mut s);
-                let w = t.weight as f64;
                 for ch in 0..3 {
+                    let w = t.weight[ch] as f64;
                     sum[ch] += s[ch] * w;
+                    wsum[ch] += w;
+                    cov[ch] += (1.0 - s[3]) * w;
                 }
-                wsum += w;
-                cov += (1.0 - s[3]) * w;
                 outside |= s[3] >= 1.0;
                 if s[3] < lowest[3] {
                     lowest = s;
                 }
             }
             let o = &mut out[i * 4..i * 4 + 4];
-            let mean = |ch: usize| sum[ch] / wsum.max(1e-30);
+            let mean = |ch: usize| sum[ch] / wsum[ch].max(1e-30);
             match b.dilate {
                 DilateMode::Slides if outside => o.copy_from_slice(&lowest),
                 DilateMode::Coverage => {
-                    if c[3] < 1.0 && cov > 1e-4 * wsum {
+                    if c[3] < 1.0 && (0..3).all(|ch| cov[ch] > 1e-4 * wsum[ch]) {
                         for ch in 0..3 {
-                            o[ch] = sum[ch] / cov * (1.0 - c[3]);
+                            o[ch] = sum[ch] / cov[ch] * (1.0 - c[3]);
                         }
                         o[3] = c[3];
                     } else {

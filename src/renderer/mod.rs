@@ -259,7 +259,7 @@ impl Renderer {
                     taps: Buffer::new(
                         ctx,
                         &format!("dermis.slot{i}.blur_taps"),
-                        (MAX_TAPS * 16) as u64,
+                        (MAX_TAPS * 32) as u64,
                         vk::BufferUsageFlags::UNIFORM_BUFFER,
                         MemoryLocation::CpuToGpu,
                     )?,
@@ -402,7 +402,7 @@ impl Renderer {
         let uniforms = FrameUniforms::new(scene, &opts.cull, q.shadow_map, aspect);
         let s = &mut self.slots[slot];
         s.frame.write(0, bytemuck::bytes_of(&uniforms))?;
-        let table = taps::poisson_disc(q.blur_taps as usize, q.seed);
+        let table = taps::table(q);
         s.taps.write(0, bytemuck::cast_slice(&taps::pack(&table, MAX_TAPS)))?;
         s.plan = Some(plan);
         s.names.clear();
@@ -576,7 +576,12 @@ impl Renderer {
     /// last frame's too.
     pub fn time_blur(&mut self, settings: &BlurSettings, taps: u32, seed: u64) -> Result<f64> {
         let table = taps::poisson_disc(taps as usize, seed);
-        self.slots[0].taps.write(0, bytemuck::cast_slice(&taps::pack(&table, MAX_TAPS)))?;
+        self.time_blur_with(settings, &table)
+    }
+
+    /// As [`Renderer::time_blur`], with a given tap table.
+    pub fn time_blur_with(&mut self, settings: &BlurSettings, table: &[taps::Tap]) -> Result<f64> {
+        self.slots[0].taps.write(0, bytemuck::cast_slice(&taps::pack(table, MAX_TAPS)))?;
         let t = &self.targets;
         let ts = &self.timestamps;
         let taps_ubo = &self.slots[0].taps;
@@ -662,7 +667,12 @@ pub fn blur_settings(scene: &Scene) -> BlurSettings {
     let passes = q.blur_passes;
     // Variances add over passes: each pass uses radius / sqrt(passes) so the total blur
     // radius does not depend on the pass count.
-    let per_pass = if passes > 0 { scene.material.max_radius_mm / (passes as f32).sqrt() } else { 0.0 };
+    // The profile-matched kernel's offsets are in mm already (its scale is the kernel size).
+    let radius = match q.kernel {
+        crate::scene::KernelKind::Uniform => scene.material.max_radius_mm,
+        crate::scene::KernelKind::Profile => 1.0,
+    };
+    let per_pass = if passes > 0 { radius / (passes as f32).sqrt() } else { 0.0 };
     BlurSettings {
         passes,
         dilate: q.dilate,

@@ -19,13 +19,14 @@ impl SplitMix64 {
     }
 }
 
-/// One tap: offset in the unit disc and weight.
+/// One tap: offset and per-channel weight.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tap {
-    /// Offset, |offset| <= 1.
+    /// Offset: in the unit disc for the uniform kernel, in millimetres (at kernel size 1)
+    /// for the profile-matched kernel.
     pub offset: [f32; 2],
-    /// Weight; the table's weights sum to 1.
-    pub weight: f32,
+    /// Weight per channel; each channel's weights sum to 1 over the table.
+    pub weight: [f32; 3],
 }
 
 /// A Poisson-disc table of `n` taps: the centre, then `n - 1` dart-thrown points whose
@@ -52,14 +53,69 @@ pub fn poisson_disc(n: usize, seed: u64) -> Vec<Tap> {
         }
     }
     let w = 1.0 / n as f32;
-    pts.into_iter().map(|p| Tap { offset: [p[0] as f32, p[1] as f32], weight: w }).collect()
+    pts.into_iter().map(|p| Tap { offset: [p[0] as f32, p[1] as f32], weight: [w; 3] }).collect()
 }
 
-/// Packs taps as the shader's `vec4 taps[MAX_TAPS]` (xy offset, z weight).
+/// A profile-matched kernel (Mertens et al. 2003 style): `n` taps importance-sampled from
+/// d'Eon's profile. Radii are stratified through the inverse CDF of the radial mixture
+/// pdf p(r) ∝ Σ w̄ᵢ Gᵢ(r) (w̄ᵢ the channel mean of each Gaussian's weight), angles follow
+/// the golden angle, and each channel's weight is R_c(r) / p(r), normalised to sum to 1.
+/// Offsets are in millimetres at kernel size 1.
+pub fn profile_kernel(n: usize) -> Vec<Tap> {
+    use crate::reference::profile::DEON_GAUSSIANS;
+    let n = n.max(1);
+    let wbar: Vec<f64> = DEON_GAUSSIANS.iter().map(|g| (g.1[0] + g.1[1] + g.1[2]) / 3.0).collect();
+    // Radial CDF of the mixture: Σ w̄ᵢ (1 − exp(−r²/2vᵢ)).
+    let cdf = |r: f64| -> f64 {
+        DEON_GAUSSIANS.iter().zip(&wbar).map(|(g, w)| w * (1.0 - (-r * r / (2.0 * g.0)).exp())).sum()
+    };
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let mut taps: Vec<Tap> = (0..n)
+        .map(|k| {
+            let u = (k as f64 + 0.5) / n as f64;
+            let (mut lo, mut hi) = (0.0f64, 50.0f64);
+            for _ in 0..80 {
+                let mid = 0.5 * (lo + hi);
+                if cdf(mid) < u {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            let r = 0.5 * (lo + hi);
+            // Radial pdf (per unit r) of the mixture and of each channel's profile.
+            let radial = |w: &dyn Fn(usize) -> f64| -> f64 {
+                DEON_GAUSSIANS.iter().enumerate().map(|(i, g)| w(i) * r / g.0 * (-r * r / (2.0 * g.0)).exp()).sum()
+            };
+            let p = radial(&|i| wbar[i]).max(1e-300);
+            let wc = [0, 1, 2].map(|c| radial(&|i| DEON_GAUSSIANS[i].1[c]) / p);
+            let a = k as f64 * golden;
+            Tap { offset: [(r * a.cos()) as f32, (r * a.sin()) as f32], weight: wc.map(|w| w as f32) }
+        })
+        .collect();
+    for c in 0..3 {
+        let s: f32 = taps.iter().map(|t| t.weight[c]).sum();
+        for t in &mut taps {
+            t.weight[c] /= s.max(1e-30);
+        }
+    }
+    taps
+}
+
+/// Packs taps as the shader's `vec4 taps[2 * MAX_TAPS]`: (offset.xy, 0, 0), (weight.rgb, 0).
 pub fn pack(taps: &[Tap], max: usize) -> Vec<[f32; 4]> {
-    let mut out = vec![[0.0f32; 4]; max];
-    for (o, t) in out.iter_mut().zip(taps) {
-        *o = [t.offset[0], t.offset[1], t.weight, 0.0];
+    let mut out = vec![[0.0f32; 4]; 2 * max];
+    for (i, t) in taps.iter().take(max).enumerate() {
+        out[2 * i] = [t.offset[0], t.offset[1], 0.0, 0.0];
+        out[2 * i + 1] = [t.weight[0], t.weight[1], t.weight[2], 0.0];
     }
     out
+}
+
+/// The tap table a scene's quality asks for.
+pub fn table(q: &crate::scene::Quality) -> Vec<Tap> {
+    match q.kernel {
+        crate::scene::KernelKind::Uniform => poisson_disc(q.blur_taps as usize, q.seed),
+        crate::scene::KernelKind::Profile => profile_kernel(q.blur_taps as usize),
+    }
 }

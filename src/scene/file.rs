@@ -34,6 +34,9 @@ pub struct SceneFile {
     pub translucent: Vec<TranslucentFile>,
     /// Camera; framed automatically when absent.
     pub camera: Option<CameraFile>,
+    /// A named preset (`fast`, `default`, `high`): sets the light-map size, taps, passes and
+    /// kernel, overriding those four `[quality]` keys. Chosen from the sweep's Pareto front.
+    pub preset: Option<String>,
     /// Quality knobs.
     #[serde(default)]
     pub quality: Quality,
@@ -261,9 +264,12 @@ impl DilateMode {
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum KernelKind {
-    /// The seed's uniform Poisson disc.
+    /// The seed's uniform Poisson disc, radius = kernel size × `max_radius_mm`.
     #[default]
     Uniform,
+    /// Taps and weights importance-sampled from d'Eon's profile (per channel), scaled by
+    /// the kernel size (1 = the profile itself); `max_radius_mm` does not apply.
+    Profile,
 }
 
 /// The `[quality]` table.
@@ -291,6 +297,25 @@ pub struct Quality {
     pub cull_margin: f32,
     /// Seed of the Poisson tap table.
     pub seed: u64,
+}
+
+impl Quality {
+    /// Applies a named preset: `fast`, `default` or `high`, picked from the Pareto front
+    /// of `dermis sweep` on both heads (bench/RESULTS.md): the profile-matched kernel, one
+    /// pass, 8 / 16 / 32 taps, light map 512 / 512 / 1024.
+    pub fn preset(mut self, name: &str) -> Option<Quality> {
+        let (light_map, taps) = match name {
+            "fast" => (512, 8),
+            "default" => (512, 16),
+            "high" => (1024, 32),
+            _ => return None,
+        };
+        self.light_map = light_map;
+        self.blur_taps = taps;
+        self.blur_passes = 1;
+        self.kernel = KernelKind::Profile;
+        Some(self)
+    }
 }
 
 impl Default for Quality {
@@ -347,7 +372,11 @@ impl SceneFile {
     /// relative paths start from; `path` names the file in errors.
     pub fn resolve(&self, base: &Path, path: &Path) -> Result<Scene> {
         let bad = |msg: String| Error::asset(path, msg);
-        let q = &self.quality;
+        let quality = match &self.preset {
+            Some(p) => self.quality.preset(p).ok_or_else(|| bad(format!("preset '{p}' (fast, default or high)")))?,
+            None => self.quality,
+        };
+        let q = &quality;
         for (name, v) in [
             ("quality.light_map", q.light_map),
             ("quality.shadow_map", q.shadow_map),
@@ -536,7 +565,7 @@ impl SceneFile {
             lights,
             translucent,
             camera,
-            quality: self.quality,
+            quality,
             output: [self.output.width, self.output.height],
             exposure: self.output.exposure,
         })
