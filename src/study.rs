@@ -77,6 +77,11 @@ pub fn default_grid(scene: &Scene, quick: bool) -> Vec<Setting> {
                 }
             }
         }
+        // The peer: taps per 1-D pass (it always runs its 18 passes).
+        let sog_taps: &[u32] = if quick { &[5, 9] } else { &[5, 7, 9, 13] };
+        for &t in sog_taps {
+            v.push(Setting { light_map: light_map.max(16), taps: t, passes: 1, kernel: KernelKind::Sog });
+        }
     }
     v
 }
@@ -194,6 +199,7 @@ fn kernel_name(k: KernelKind) -> &'static str {
     match k {
         KernelKind::Uniform => "uniform",
         KernelKind::Profile => "profile",
+        KernelKind::Sog => "sog (peer)",
     }
 }
 
@@ -292,7 +298,7 @@ pub fn plot(ms: &[Measurement], path: &Path, title: &str) -> Result<()> {
             .label_style(("sans-serif", 15))
             .draw()
             .map_err(err)?;
-        for (kernel, color) in [(KernelKind::Uniform, BLUE), (KernelKind::Profile, RED)] {
+        for (kernel, color) in [(KernelKind::Uniform, BLUE), (KernelKind::Profile, RED), (KernelKind::Sog, GREEN)] {
             chart
                 .draw_series(
                     ms.iter()

@@ -193,6 +193,22 @@ mod gpu {
         assert!(msgs.is_empty(), "{msgs:?}");
     }
 
+    /// The peer (d'Eon's separable sum of Gaussians) in the same harness: on the step edge
+    /// it is within 3 % of the reference too, validation clean.
+    #[test]
+    fn sum_of_gaussians_peer_matches_the_reference() {
+        let ctx = Context::new(&ContextDesc { validation: true, ..Default::default() }).unwrap();
+        let s = step_scene();
+        let grid = [Setting { light_map: 128, taps: 7, passes: 1, kernel: dermis::scene::KernelKind::Sog }];
+        let ms = run(&ctx, &s, &grid, 2500, 1, |_, _| {}).unwrap();
+        println!("step edge, sum of Gaussians, 7 taps: rel. L2 {:?}", ms[0].rel_l2);
+        for c in 0..3 {
+            assert!(ms[0].rel_l2[c] < 0.03, "channel {c}: {}", ms[0].rel_l2[c]);
+        }
+        let msgs = ctx.validation_log().take();
+        assert!(msgs.is_empty(), "{msgs:?}");
+    }
+
     /// The same over a small grid on the built-in head at 128²: for both kernels, 32 taps
     /// are no worse than 8.
     #[test]

@@ -37,6 +37,8 @@ pub enum Blend {
     None,
     /// dst += src for RGB, alpha kept by the write mask.
     AdditiveRgb,
+    /// dst += src for RGB, alpha replaced by src.
+    AccumulateRgb,
 }
 
 /// Depth state.
@@ -251,6 +253,14 @@ impl Pipeline {
                         .color_blend_op(vk::BlendOp::ADD)
                         .src_alpha_blend_factor(vk::BlendFactor::ZERO)
                         .dst_alpha_blend_factor(vk::BlendFactor::ONE)
+                        .alpha_blend_op(vk::BlendOp::ADD),
+                    Blend::AccumulateRgb => a
+                        .blend_enable(true)
+                        .src_color_blend_factor(vk::BlendFactor::ONE)
+                        .dst_color_blend_factor(vk::BlendFactor::ONE)
+                        .color_blend_op(vk::BlendOp::ADD)
+                        .src_alpha_blend_factor(vk::BlendFactor::ONE)
+                        .dst_alpha_blend_factor(vk::BlendFactor::ZERO)
                         .alpha_blend_op(vk::BlendOp::ADD),
                 }
             })

@@ -5,6 +5,7 @@
 pub mod blur;
 pub mod final_pass;
 pub mod shadow;
+pub mod sum_of_gaussians;
 pub mod texture_lighting;
 
 use crate::error::Result;

@@ -15,6 +15,7 @@ use crate::gpu::{self, Access, Buffer, Cmd, Context, Image, ImageKind, MemoryLoc
 use crate::passes::blur::{BlurPass, BlurPush, BlurSettings, BlurTargets};
 use crate::passes::final_pass::{FinalPass, FinalVariant, MaterialImages};
 use crate::passes::shadow::{ShadowPass, TranslucentCaster, TRANSLUCENT_CLEAR, TRANSLUCENT_SHADOW_FORMAT};
+use crate::passes::sum_of_gaussians::{SogTargets, SumOfGaussiansPass};
 use crate::passes::texture_lighting::{LightMapTargets, TextureLightingPass};
 use crate::passes::{GpuMesh, Samplers, COLOR_FORMAT, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT};
 use crate::scene::{Scene, TexelFormat, TextureData};
@@ -94,7 +95,18 @@ pub enum Target {
     Final,
 }
 
+/// Which image holds the blurred light map.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Blurred {
+    A,
+    B,
+    /// The sum-of-Gaussians peer's output.
+    Sog,
+}
+
 struct Targets {
+    /// The peer's scratch, current Gaussian and output (only with `kernel = "sog"`).
+    sog: Option<Box<[Image; 3]>>,
     shadow: Image,
     translucent_shadow: Image,
     light_a: Image,
@@ -141,14 +153,15 @@ pub struct Renderer {
     /// Resources replaced while frames in flight may still use them, with the frame
     /// counter at which they were replaced.
     retired: Vec<(u64, Retired)>,
-    result_in_b: bool,
+    result: Blurred,
+    sog: SumOfGaussiansPass,
     plan_state: PlanState,
     /// The mesh's bounding sphere.
     bound: (glam::Vec3, f32),
     /// Whether the kernel-size map has any non-zero texel.
     kernel_nonzero: bool,
     /// Quality the targets were made for.
-    sizes: (u32, u32, [u32; 2]),
+    sizes: (u32, u32, [u32; 2], bool),
 }
 
 /// Timestamp queries per frame slot.
@@ -293,11 +306,12 @@ impl Renderer {
             timestamps: TimestampPool::new(ctx, "dermis.timestamps", TIMESTAMPS * n_slots)?,
             frame_counter: 0,
             retired: vec![],
-            result_in_b: false,
+            result: Blurred::A,
+            sog: SumOfGaussiansPass::new(ctx)?,
             plan_state: PlanState::default(),
             bound: scene.mesh.bounding_sphere(),
             kernel_nonzero: m.kernel_size_map.bytes.iter().any(|b| *b > 0),
-            sizes: (scene.quality.light_map, scene.quality.shadow_map, scene.output),
+            sizes: sizes_of(scene),
             ctx: ctx.clone(),
         })
     }
@@ -391,10 +405,10 @@ impl Renderer {
             self.retired.push((now, Retired::Mesh(old)));
             self.plan_state = PlanState::default();
         }
-        if self.sizes != (q.light_map, q.shadow_map, scene.output) {
+        if self.sizes != sizes_of(scene) {
             let old = std::mem::replace(&mut self.targets, make_targets(&self.ctx, scene)?);
             self.retired.push((now, Retired::Targets(Box::new(old))));
-            self.sizes = (q.light_map, q.shadow_map, scene.output);
+            self.sizes = sizes_of(scene);
             self.plan_state = PlanState::default();
         }
         let plan =
@@ -415,9 +429,9 @@ impl Renderer {
         settings
     }
 
-    fn finish(&mut self, scene: &Scene, plan: &FramePlan, in_b: bool) {
+    fn finish(&mut self, scene: &Scene, plan: &FramePlan, in_b: Blurred) {
         if plan.lighting {
-            self.result_in_b = in_b;
+            self.result = in_b;
             self.plan_state.last = Some((plan::LightMapKey::new(scene, plan.lighting_variant), scene.camera));
         }
         self.frame_counter += 1;
@@ -439,7 +453,7 @@ impl Renderer {
         plan: &FramePlan,
         slot: usize,
         output: Output<'_>,
-    ) -> Result<bool> {
+    ) -> Result<Blurred> {
         let mut names = std::mem::take(&mut self.slots[slot].names);
         let r = self.record_passes(cmd, scene, blur, plan, slot, output, &mut names);
         self.slots[slot].names = names;
@@ -456,7 +470,7 @@ impl Renderer {
         slot: usize,
         output: Output<'_>,
         names: &mut Vec<String>,
-    ) -> Result<bool> {
+    ) -> Result<Blurred> {
         let t = &self.targets;
         let ts = &self.timestamps;
         let frame_ubo = &self.slots[slot].frame;
@@ -482,7 +496,7 @@ impl Renderer {
             );
             mark("shadow", names);
         }
-        let mut in_b = self.result_in_b;
+        let mut in_b = self.result;
         if plan.lighting {
             self.lighting.record(
                 cmd,
@@ -510,10 +524,35 @@ impl Renderer {
                 depth: &t.cull_depth,
                 taps: taps_ubo,
             };
-            // With 0 passes this records only the transitions that leave both maps sampled.
-            in_b = self.blur.record(cmd, &targets, &self.samplers, blur, |p| mark(&format!("blur.{p}"), names))?;
+            let peer = scene.quality.kernel == crate::scene::KernelKind::Sog && blur.passes > 0;
+            if peer {
+                // With 0 passes this records only the transitions that leave both maps sampled.
+                let none = BlurSettings { passes: 0, ..*blur };
+                self.blur.record(cmd, &targets, &self.samplers, &none, |_| {})?;
+                let sog = t.sog.as_ref().expect("sog targets exist with kernel = sog");
+                self.sog.record(
+                    cmd,
+                    &SogTargets {
+                        light: &t.light_a,
+                        tmp: &sog[0],
+                        g: &sog[1],
+                        out: &sog[2],
+                        stretch: &t.stretch,
+                        kernel_size_map: &self.material.kernel_size_map,
+                    },
+                    &self.samplers,
+                    scene.quality.blur_taps,
+                    scene.mm_per_unit,
+                );
+                mark("blur.sog", names);
+                in_b = Blurred::Sog;
+            } else {
+                // With 0 passes this records only the transitions that leave both maps sampled.
+                let b = self.blur.record(cmd, &targets, &self.samplers, blur, |p| mark(&format!("blur.{p}"), names))?;
+                in_b = if b { Blurred::B } else { Blurred::A };
+            }
         }
-        let light = if in_b { &t.light_b } else { &t.light_a };
+        let light = self.blurred_image(in_b);
         let material = MaterialImages {
             albedo: &self.material.albedo,
             normal: &self.material.normal,
@@ -601,7 +640,7 @@ impl Renderer {
             cmd.timestamp(ts, 1, vk::PipelineStageFlags2::ALL_COMMANDS);
             Ok(r)
         })?;
-        self.result_in_b = in_b;
+        self.result = if in_b { Blurred::B } else { Blurred::A };
         // The blurred map now is this blur's, not the last frame's.
         self.plan_state = PlanState::default();
         let s = self.timestamps.read(0, 2)?;
@@ -638,7 +677,7 @@ impl Renderer {
             Target::TranslucentShadow => (&t.translucent_shadow, Access::FragmentSampled),
             Target::LightMapA => (&t.light_a, Access::FragmentSampled),
             Target::LightMapB => (&t.light_b, Access::FragmentSampled),
-            Target::Blurred => (if self.result_in_b { &t.light_b } else { &t.light_a }, Access::FragmentSampled),
+            Target::Blurred => (self.blurred_image(self.result), Access::FragmentSampled),
             Target::Stretch => (&t.stretch, Access::FragmentSampled),
             Target::CullDepth => (&t.cull_depth, Access::DepthTestReadOnly),
             Target::Final => (&t.color, Access::FragmentSampled),
@@ -670,7 +709,7 @@ pub fn blur_settings(scene: &Scene) -> BlurSettings {
     // The profile-matched kernel's offsets are in mm already (its scale is the kernel size).
     let radius = match q.kernel {
         crate::scene::KernelKind::Uniform => scene.material.max_radius_mm,
-        crate::scene::KernelKind::Profile => 1.0,
+        crate::scene::KernelKind::Profile | crate::scene::KernelKind::Sog => 1.0,
     };
     let per_pass = if passes > 0 { radius / (passes as f32).sqrt() } else { 0.0 };
     BlurSettings {
@@ -737,11 +776,34 @@ fn upload_geometry(ctx: &Context, name: &str, m: &crate::scene::Mesh, reach: f32
     })
 }
 
+fn sizes_of(scene: &Scene) -> (u32, u32, [u32; 2], bool) {
+    let q = &scene.quality;
+    (q.light_map, q.shadow_map, scene.output, q.kernel == crate::scene::KernelKind::Sog)
+}
+
+impl Renderer {
+    fn blurred_image(&self, b: Blurred) -> &Image {
+        let t = &self.targets;
+        match b {
+            Blurred::A => &t.light_a,
+            Blurred::B => &t.light_b,
+            Blurred::Sog => t.sog.as_ref().map(|s| &s[2]).unwrap_or(&t.light_a),
+        }
+    }
+}
+
 fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
     let q = &scene.quality;
     let (l, s) = (q.light_map, q.shadow_map);
     let [w, h] = scene.output;
+    let sog = if q.kernel == crate::scene::KernelKind::Sog {
+        let img = |n: &str| Image::new(ctx, n, ImageKind::ColorTarget, LIGHT_MAP_FORMAT, l, l);
+        Some(Box::new([img("dermis.sog.tmp")?, img("dermis.sog.gaussian")?, img("dermis.sog.out")?]))
+    } else {
+        None
+    };
     Ok(Targets {
+        sog,
         shadow: {
             let img = Image::new(ctx, "dermis.shadow_map", ImageKind::Depth, DEPTH_FORMAT, s, s)?;
             // Valid (unshadowed) for frames that skip the shadow pass.

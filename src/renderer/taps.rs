@@ -117,5 +117,7 @@ pub fn table(q: &crate::scene::Quality) -> Vec<Tap> {
     match q.kernel {
         crate::scene::KernelKind::Uniform => poisson_disc(q.blur_taps as usize, q.seed),
         crate::scene::KernelKind::Profile => profile_kernel(q.blur_taps as usize),
+        // The peer does not use the Poisson table.
+        crate::scene::KernelKind::Sog => poisson_disc(1, q.seed),
     }
 }

@@ -270,6 +270,9 @@ pub enum KernelKind {
     /// Taps and weights importance-sampled from d'Eon's profile (per channel), scaled by
     /// the kernel size (1 = the profile itself); `max_radius_mm` does not apply.
     Profile,
+    /// The peer: d'Eon's separable sum of six Gaussians (18 passes; `blur_taps` per 1-D
+    /// pass; `blur_passes` > 0 turns it on).
+    Sog,
 }
 
 /// The `[quality]` table.

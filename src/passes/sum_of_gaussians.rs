@@ -1,0 +1,175 @@
+//! The peer technique, in the same harness: d'Eon & Luebke's texture-space sum of
+//! Gaussians (GPU Gems 3, ch. 14) with separable passes. The light map is blurred by each of
+//! the profile's six Gaussians in turn, each step adding only the variance the previous one
+//! lacks (v_i − v_{i−1}), with a horizontal and a vertical pass; each result is added into
+//! the output with its per-channel weight. 6 × 3 = 18 passes, no early-Z culling.
+
+use ash::vk;
+
+use super::{Samplers, LIGHT_MAP_FORMAT};
+use crate::error::Result;
+use crate::gpu::{
+    Access, Bind, BindingKind, Blend, Cmd, Context, Image, Load, Pipeline, PipelineDesc, Transition, VertexInput,
+};
+use crate::reference::profile::DEON_GAUSSIANS;
+use crate::shaders;
+
+/// Push constants of `gauss.frag`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+struct GaussPush {
+    dir: [f32; 2],
+    inv_size: [f32; 2],
+    variance_mm2: f32,
+    mm_per_unit: f32,
+    taps: i32,
+    max_radius_texels: f32,
+}
+
+/// The images the peer reads and writes.
+pub struct SogTargets<'a> {
+    /// The unblurred light map ([`Access::FragmentSampled`]); kept.
+    pub light: &'a Image,
+    /// Scratch for the horizontal pass.
+    pub tmp: &'a Image,
+    /// The current Gaussian's result.
+    pub g: &'a Image,
+    /// The output; ends in [`Access::FragmentSampled`].
+    pub out: &'a Image,
+    /// UV stretch ([`Access::FragmentSampled`]).
+    pub stretch: &'a Image,
+    /// Kernel-size map ([`Access::FragmentSampled`]).
+    pub kernel_size_map: &'a Image,
+}
+
+/// The sum-of-Gaussians pass.
+pub struct SumOfGaussiansPass {
+    gauss: Pipeline,
+    accumulate: Pipeline,
+}
+
+impl SumOfGaussiansPass {
+    /// Builds the pipelines.
+    pub fn new(ctx: &Context) -> Result<Self> {
+        let desc = |name, fragment, blend, bindings: &'static [BindingKind], push| PipelineDesc {
+            name,
+            vertex: shaders::FULLSCREEN_VERT,
+            fragment: Some(fragment),
+            vertex_input: VertexInput::None,
+            color_formats: &[LIGHT_MAP_FORMAT],
+            color_write_masks: &[],
+            blend,
+            depth: None,
+            cull: vk::CullModeFlags::NONE,
+            bindings,
+            push_constant_size: push,
+            specialization: &[],
+        };
+        const THREE: &[BindingKind] =
+            &[BindingKind::SampledImage, BindingKind::SampledImage, BindingKind::SampledImage];
+        const TWO: &[BindingKind] = &[BindingKind::SampledImage, BindingKind::SampledImage];
+        Ok(SumOfGaussiansPass {
+            gauss: Pipeline::new(
+                ctx,
+                &desc(
+                    "dermis.sog.gauss",
+                    shaders::GAUSS_FRAG,
+                    Blend::None,
+                    THREE,
+                    std::mem::size_of::<GaussPush>() as u32,
+                ),
+            )?,
+            accumulate: Pipeline::new(
+                ctx,
+                &desc("dermis.sog.accumulate", shaders::GAUSS_ACCUMULATE_FRAG, Blend::AccumulateRgb, TWO, 16),
+            )?,
+        })
+    }
+
+    /// Records the 18 passes. `taps` per 1-D pass (odd; 3σ each side).
+    pub fn record(&self, cmd: &Cmd<'_>, t: &SogTargets<'_>, samplers: &Samplers, taps: u32, mm_per_unit: f32) {
+        cmd.begin_label("sum_of_gaussians");
+        let size = t.light.extent.width;
+        let base = GaussPush {
+            dir: [1.0, 0.0],
+            inv_size: [1.0 / size as f32; 2],
+            variance_mm2: 0.0,
+            mm_per_unit,
+            taps: (taps.max(1) | 1) as i32,
+            max_radius_texels: size as f32 * 0.125,
+        };
+        cmd.barriers(&[
+            Transition { image: t.out, from: Access::Discard, to: Access::ColorAttachment },
+            Transition { image: t.tmp, from: Access::Discard, to: Access::ColorAttachment },
+        ]);
+        cmd.begin_rendering(&[(t.out, Load::Clear([0.0, 0.0, 0.0, 1.0]))], None);
+        cmd.end_rendering();
+        let mut prev_v = 0.0f64;
+        let mut src = t.light;
+        let mut g_state = Access::Discard;
+        for (i, (v, w)) in DEON_GAUSSIANS.iter().enumerate() {
+            let dv = (v - prev_v).max(0.0) as f32;
+            prev_v = *v;
+            // Horizontal: src -> tmp.
+            if i > 0 {
+                cmd.barriers(&[Transition {
+                    image: t.tmp,
+                    from: Access::FragmentSampled,
+                    to: Access::ColorAttachment,
+                }]);
+            }
+            cmd.begin_rendering(&[(t.tmp, Load::Load)], None);
+            cmd.bind_pipeline(&self.gauss);
+            cmd.push_bindings(
+                &self.gauss,
+                &[
+                    Bind::Sampled(src, &samplers.linear),
+                    Bind::Sampled(t.kernel_size_map, &samplers.linear),
+                    Bind::Sampled(t.stretch, &samplers.nearest),
+                ],
+            );
+            cmd.push_constants(&self.gauss, bytemuck::bytes_of(&GaussPush { variance_mm2: dv, ..base }));
+            cmd.draw(3);
+            cmd.end_rendering();
+            // Vertical: tmp -> g.
+            cmd.barriers(&[
+                Transition { image: t.tmp, from: Access::ColorAttachment, to: Access::FragmentSampled },
+                Transition { image: t.g, from: g_state, to: Access::ColorAttachment },
+            ]);
+            cmd.begin_rendering(&[(t.g, Load::Load)], None);
+            cmd.push_bindings(
+                &self.gauss,
+                &[
+                    Bind::Sampled(t.tmp, &samplers.linear),
+                    Bind::Sampled(t.kernel_size_map, &samplers.linear),
+                    Bind::Sampled(t.stretch, &samplers.nearest),
+                ],
+            );
+            cmd.push_constants(
+                &self.gauss,
+                bytemuck::bytes_of(&GaussPush { dir: [0.0, 1.0], variance_mm2: dv, ..base }),
+            );
+            cmd.draw(3);
+            cmd.end_rendering();
+            // Accumulate weight_i x g into out.
+            cmd.barriers(&[
+                Transition { image: t.g, from: Access::ColorAttachment, to: Access::FragmentSampled },
+                Transition { image: t.out, from: Access::ColorAttachment, to: Access::ColorAttachment },
+            ]);
+            cmd.begin_rendering(&[(t.out, Load::Load)], None);
+            cmd.bind_pipeline(&self.accumulate);
+            cmd.push_bindings(
+                &self.accumulate,
+                &[Bind::Sampled(t.g, &samplers.nearest), Bind::Sampled(t.light, &samplers.nearest)],
+            );
+            let wv = [w[0] as f32, w[1] as f32, w[2] as f32, 0.0];
+            cmd.push_constants(&self.accumulate, bytemuck::bytes_of(&wv));
+            cmd.draw(3);
+            cmd.end_rendering();
+            g_state = Access::FragmentSampled;
+            src = t.g;
+        }
+        cmd.barriers(&[Transition { image: t.out, from: Access::ColorAttachment, to: Access::FragmentSampled }]);
+        cmd.end_label();
+    }
+}
