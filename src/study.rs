@@ -30,6 +30,8 @@ pub struct Setting {
     pub passes: u32,
     /// Kernel shape.
     pub kernel: KernelKind,
+    /// RGBA32F light maps instead of RGBA16F.
+    pub fp32: bool,
 }
 
 /// What one setting measured.
@@ -73,14 +75,18 @@ pub fn default_grid(scene: &Scene, quick: bool) -> Vec<Setting> {
         for kernel in [KernelKind::Uniform, KernelKind::Profile] {
             for &t in taps {
                 for &p in passes {
-                    v.push(Setting { light_map: light_map.max(16), taps: t, passes: p, kernel });
+                    v.push(Setting { light_map: light_map.max(16), taps: t, passes: p, kernel, fp32: false });
                 }
             }
         }
         // The peer: taps per 1-D pass (it always runs its 18 passes).
         let sog_taps: &[u32] = if quick { &[5, 9] } else { &[5, 7, 9, 13] };
         for &t in sog_taps {
-            v.push(Setting { light_map: light_map.max(16), taps: t, passes: 1, kernel: KernelKind::Sog });
+            v.push(Setting { light_map: light_map.max(16), taps: t, passes: 1, kernel: KernelKind::Sog, fp32: false });
+        }
+        // fp32 light maps, for the settings the presets and the paper use.
+        for (taps, passes, kernel) in [(16, 1, KernelKind::Profile), (16, 2, KernelKind::Uniform)] {
+            v.push(Setting { light_map: light_map.max(16), taps, passes, kernel, fp32: true });
         }
     }
     v
@@ -115,6 +121,7 @@ pub fn run(
         scene.quality.blur_taps = s.taps;
         scene.quality.blur_passes = s.passes;
         scene.quality.kernel = s.kernel;
+        scene.quality.fp32_light_map = s.fp32;
         scene.quality.culling = false;
         let mut r = Renderer::new(ctx, &scene)?;
         let memory = ctx.allocated_bytes().unwrap_or(0);
@@ -205,13 +212,14 @@ fn kernel_name(k: KernelKind) -> &'static str {
 
 /// CSV of every measurement.
 pub fn csv(ms: &[Measurement]) -> String {
-    let mut s = String::from("light_map,taps,passes,kernel,rel_l2_r,rel_l2_g,rel_l2_b,rel_l2_mean,max_err_r,max_err_g,max_err_b,blur_ms,frame_ms,memory_bytes,pareto\n");
+    let mut s = String::from("light_map,fp32,taps,passes,kernel,rel_l2_r,rel_l2_g,rel_l2_b,rel_l2_mean,max_err_r,max_err_g,max_err_b,blur_ms,frame_ms,memory_bytes,pareto\n");
     for m in ms {
         let st = &m.setting;
         writeln!(
             s,
-            "{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3},{:.3},{},{}",
+            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3},{:.3},{},{}",
             st.light_map,
+            st.fp32,
             st.taps,
             st.passes,
             kernel_name(st.kernel),
@@ -246,8 +254,9 @@ pub fn markdown(ms: &[Measurement], machine: &str) -> String {
         let b = if m.pareto { "**" } else { "" };
         writeln!(
             s,
-            "| {} | {} | {} | {} | {:.3}/{:.3}/{:.3} | {b}{:.4}{b} | {:.3} | {b}{:.1}{b} | {:.1} | {:.0} | {} |",
+            "| {}{} | {} | {} | {} | {:.3}/{:.3}/{:.3} | {b}{:.4}{b} | {:.3} | {b}{:.1}{b} | {:.1} | {:.0} | {} |",
             st.light_map,
+            if st.fp32 { " fp32" } else { "" },
             st.taps,
             st.passes,
             kernel_name(st.kernel),
@@ -336,6 +345,7 @@ pub fn heat_map(ctx: &Context, base: &Scene, setting: Setting, samples: usize, p
     scene.quality.blur_taps = setting.taps;
     scene.quality.blur_passes = setting.passes;
     scene.quality.kernel = setting.kernel;
+    scene.quality.fp32_light_map = setting.fp32;
     let mut r = Renderer::new(ctx, &scene)?;
     let mut plain = scene.clone();
     plain.quality.blur_passes = 0;

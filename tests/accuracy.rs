@@ -177,7 +177,13 @@ mod gpu {
         let s = step_scene();
         let grid: Vec<Setting> = [4u32, 8, 16, 32, 64]
             .iter()
-            .map(|&t| Setting { light_map: 128, taps: t, passes: 1, kernel: dermis::scene::KernelKind::Profile })
+            .map(|&t| Setting {
+                light_map: 128,
+                taps: t,
+                passes: 1,
+                kernel: dermis::scene::KernelKind::Profile,
+                fp32: false,
+            })
             .collect();
         let ms = run(&ctx, &s, &grid, 2500, 1, |_, _| {}).unwrap();
         let errs: Vec<f64> = ms.iter().map(|m| m.error()).collect();
@@ -199,7 +205,8 @@ mod gpu {
     fn sum_of_gaussians_peer_matches_the_reference() {
         let ctx = Context::new(&ContextDesc { validation: true, ..Default::default() }).unwrap();
         let s = step_scene();
-        let grid = [Setting { light_map: 128, taps: 7, passes: 1, kernel: dermis::scene::KernelKind::Sog }];
+        let grid =
+            [Setting { light_map: 128, taps: 7, passes: 1, kernel: dermis::scene::KernelKind::Sog, fp32: false }];
         let ms = run(&ctx, &s, &grid, 2500, 1, |_, _| {}).unwrap();
         println!("step edge, sum of Gaussians, 7 taps: rel. L2 {:?}", ms[0].rel_l2);
         for c in 0..3 {
@@ -218,8 +225,10 @@ mod gpu {
         s.quality.shadow_map = 256;
         s.output = [32, 32];
         for kernel in [dermis::scene::KernelKind::Uniform, dermis::scene::KernelKind::Profile] {
-            let grid: Vec<Setting> =
-                [8u32, 32].iter().map(|&t| Setting { light_map: 128, taps: t, passes: 1, kernel }).collect();
+            let grid: Vec<Setting> = [8u32, 32]
+                .iter()
+                .map(|&t| Setting { light_map: 128, taps: t, passes: 1, kernel, fp32: false })
+                .collect();
             let ms = run(&ctx, &s, &grid, 1500, 1, |_, _| {}).unwrap();
             println!("{kernel:?}: 8 taps {:.4}, 32 taps {:.4}", ms[0].error(), ms[1].error());
             assert!(ms[1].error() <= ms[0].error() * 1.02, "{kernel:?}: {} -> {}", ms[0].error(), ms[1].error());

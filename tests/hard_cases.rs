@@ -385,3 +385,18 @@ fn tangent_frames_survive_degenerate_uvs() {
     }
     assert_eq!(m.vertices[3].tangent[3], -1.0, "the mirrored triangle's handedness");
 }
+
+#[test]
+fn fp32_light_map_and_the_peer_stay_finite() {
+    let mut s = scene_of(head_mesh());
+    s.quality.fp32_light_map = true;
+    check("fp32 light map", &s);
+    s.lights[0].radiance = Vec3::splat(1e5);
+    check("fp32 light map, intensity 1e5", &s);
+    let mut s = scene_of(head_mesh());
+    s.quality.kernel = dermis::scene::KernelKind::Sog;
+    s.quality.blur_taps = 7;
+    check("sum-of-Gaussians peer", &s);
+    s.quality.kernel = dermis::scene::KernelKind::Profile;
+    check("profile-matched kernel", &s);
+}

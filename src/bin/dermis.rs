@@ -142,6 +142,7 @@ fn run(cli: Cli) -> dermis::Result<()> {
                 taps: q.blur_taps,
                 passes: q.blur_passes,
                 kernel: q.kernel,
+                fp32: q.fp32_light_map,
             };
             let p = dermis::study::heat_map(&ctx, &scene, default, samples * 4, &output.join("heat_map.png"))?;
             println!("wrote {}", p.display());

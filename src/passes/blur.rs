@@ -74,24 +74,24 @@ pub struct BlurTargets<'a> {
 /// The blur pass and its pipeline variants (dilation mode × culled), built on first use.
 pub struct BlurPass {
     ctx: Context,
-    pipelines: Mutex<HashMap<(u32, bool), std::sync::Arc<Pipeline>>>,
+    pipelines: Mutex<HashMap<(u32, bool, vk::Format), std::sync::Arc<Pipeline>>>,
 }
 
 impl BlurPass {
     /// Creates the pass; pipelines are built lazily per variant and cached.
     pub fn new(ctx: &Context) -> Result<Self> {
         let p = BlurPass { ctx: ctx.clone(), pipelines: Mutex::new(HashMap::new()) };
-        p.pipeline(DilateMode::Slides, false)?;
+        p.pipeline(DilateMode::Coverage, false, LIGHT_MAP_FORMAT)?;
         Ok(p)
     }
 
-    fn pipeline(&self, dilate: DilateMode, culled: bool) -> Result<std::sync::Arc<Pipeline>> {
-        let key = (dilate.shader_value(), culled);
+    fn pipeline(&self, dilate: DilateMode, culled: bool, format: vk::Format) -> Result<std::sync::Arc<Pipeline>> {
+        let key = (dilate.shader_value(), culled, format);
         let mut map = self.pipelines.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(p) = map.get(&key) {
             return Ok(p.clone());
         }
-        let name = format!("dermis.blur.dilate{}{}", key.0, if culled { ".culled" } else { "" });
+        let name = format!("dermis.blur.dilate{}{}.{:?}", key.0, if culled { ".culled" } else { "" }, format);
         let p = std::sync::Arc::new(Pipeline::new(
             &self.ctx,
             &PipelineDesc {
@@ -99,7 +99,7 @@ impl BlurPass {
                 vertex: shaders::FULLSCREEN_VERT,
                 fragment: Some(shaders::BLUR_FRAG),
                 vertex_input: VertexInput::None,
-                color_formats: &[LIGHT_MAP_FORMAT],
+                color_formats: &[format],
                 color_write_masks: &[],
                 blend: Blend::None,
                 depth: culled.then_some(DepthState {
@@ -136,7 +136,7 @@ impl BlurPass {
         s: &BlurSettings,
         mut on_pass: impl FnMut(u32),
     ) -> Result<bool> {
-        let pipeline = self.pipeline(s.dilate, s.culling)?;
+        let pipeline = self.pipeline(s.dilate, s.culling, t.light_a.format)?;
         // Track the two targets' last use.
         let mut state = [Access::FragmentSampled, t.light_b_state];
         let maps = [t.light_a, t.light_b];

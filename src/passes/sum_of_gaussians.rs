@@ -6,7 +6,7 @@
 
 use ash::vk;
 
-use super::{Samplers, LIGHT_MAP_FORMAT};
+use super::Samplers;
 use crate::error::Result;
 use crate::gpu::{
     Access, Bind, BindingKind, Blend, Cmd, Context, Image, Load, Pipeline, PipelineDesc, Transition, VertexInput,
@@ -42,21 +42,30 @@ pub struct SogTargets<'a> {
     pub kernel_size_map: &'a Image,
 }
 
-/// The sum-of-Gaussians pass.
+/// The sum-of-Gaussians pass; its two pipelines are built per light-map format on first use.
 pub struct SumOfGaussiansPass {
-    gauss: Pipeline,
-    accumulate: Pipeline,
+    ctx: Context,
+    pipelines: std::sync::Mutex<std::collections::HashMap<vk::Format, std::sync::Arc<(Pipeline, Pipeline)>>>,
 }
 
 impl SumOfGaussiansPass {
-    /// Builds the pipelines.
+    /// Creates the pass.
     pub fn new(ctx: &Context) -> Result<Self> {
+        Ok(SumOfGaussiansPass { ctx: ctx.clone(), pipelines: Default::default() })
+    }
+
+    fn pipelines(&self, format: vk::Format) -> Result<std::sync::Arc<(Pipeline, Pipeline)>> {
+        let mut map = self.pipelines.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(p) = map.get(&format) {
+            return Ok(p.clone());
+        }
+        let formats = [format];
         let desc = |name, fragment, blend, bindings: &'static [BindingKind], push| PipelineDesc {
             name,
             vertex: shaders::FULLSCREEN_VERT,
             fragment: Some(fragment),
             vertex_input: VertexInput::None,
-            color_formats: &[LIGHT_MAP_FORMAT],
+            color_formats: &formats,
             color_write_masks: &[],
             blend,
             depth: None,
@@ -68,8 +77,9 @@ impl SumOfGaussiansPass {
         const THREE: &[BindingKind] =
             &[BindingKind::SampledImage, BindingKind::SampledImage, BindingKind::SampledImage];
         const TWO: &[BindingKind] = &[BindingKind::SampledImage, BindingKind::SampledImage];
-        Ok(SumOfGaussiansPass {
-            gauss: Pipeline::new(
+        let ctx = &self.ctx;
+        let p = std::sync::Arc::new((
+            Pipeline::new(
                 ctx,
                 &desc(
                     "dermis.sog.gauss",
@@ -79,15 +89,26 @@ impl SumOfGaussiansPass {
                     std::mem::size_of::<GaussPush>() as u32,
                 ),
             )?,
-            accumulate: Pipeline::new(
+            Pipeline::new(
                 ctx,
                 &desc("dermis.sog.accumulate", shaders::GAUSS_ACCUMULATE_FRAG, Blend::AccumulateRgb, TWO, 16),
             )?,
-        })
+        ));
+        map.insert(format, p.clone());
+        Ok(p)
     }
 
     /// Records the 18 passes. `taps` per 1-D pass (odd; 3σ each side).
-    pub fn record(&self, cmd: &Cmd<'_>, t: &SogTargets<'_>, samplers: &Samplers, taps: u32, mm_per_unit: f32) {
+    pub fn record(
+        &self,
+        cmd: &Cmd<'_>,
+        t: &SogTargets<'_>,
+        samplers: &Samplers,
+        taps: u32,
+        mm_per_unit: f32,
+    ) -> Result<()> {
+        let pipes = self.pipelines(t.out.format)?;
+        let (gauss, accumulate) = (&pipes.0, &pipes.1);
         cmd.begin_label("sum_of_gaussians");
         let size = t.light.extent.width;
         let base = GaussPush {
@@ -119,16 +140,16 @@ impl SumOfGaussiansPass {
                 }]);
             }
             cmd.begin_rendering(&[(t.tmp, Load::Load)], None);
-            cmd.bind_pipeline(&self.gauss);
+            cmd.bind_pipeline(&gauss);
             cmd.push_bindings(
-                &self.gauss,
+                &gauss,
                 &[
                     Bind::Sampled(src, &samplers.linear),
                     Bind::Sampled(t.kernel_size_map, &samplers.linear),
                     Bind::Sampled(t.stretch, &samplers.nearest),
                 ],
             );
-            cmd.push_constants(&self.gauss, bytemuck::bytes_of(&GaussPush { variance_mm2: dv, ..base }));
+            cmd.push_constants(&gauss, bytemuck::bytes_of(&GaussPush { variance_mm2: dv, ..base }));
             cmd.draw(3);
             cmd.end_rendering();
             // Vertical: tmp -> g.
@@ -138,17 +159,14 @@ impl SumOfGaussiansPass {
             ]);
             cmd.begin_rendering(&[(t.g, Load::Load)], None);
             cmd.push_bindings(
-                &self.gauss,
+                &gauss,
                 &[
                     Bind::Sampled(t.tmp, &samplers.linear),
                     Bind::Sampled(t.kernel_size_map, &samplers.linear),
                     Bind::Sampled(t.stretch, &samplers.nearest),
                 ],
             );
-            cmd.push_constants(
-                &self.gauss,
-                bytemuck::bytes_of(&GaussPush { dir: [0.0, 1.0], variance_mm2: dv, ..base }),
-            );
+            cmd.push_constants(&gauss, bytemuck::bytes_of(&GaussPush { dir: [0.0, 1.0], variance_mm2: dv, ..base }));
             cmd.draw(3);
             cmd.end_rendering();
             // Accumulate weight_i x g into out.
@@ -157,13 +175,13 @@ impl SumOfGaussiansPass {
                 Transition { image: t.out, from: Access::ColorAttachment, to: Access::ColorAttachment },
             ]);
             cmd.begin_rendering(&[(t.out, Load::Load)], None);
-            cmd.bind_pipeline(&self.accumulate);
+            cmd.bind_pipeline(&accumulate);
             cmd.push_bindings(
-                &self.accumulate,
+                &accumulate,
                 &[Bind::Sampled(t.g, &samplers.nearest), Bind::Sampled(t.light, &samplers.nearest)],
             );
             let wv = [w[0] as f32, w[1] as f32, w[2] as f32, 0.0];
-            cmd.push_constants(&self.accumulate, bytemuck::bytes_of(&wv));
+            cmd.push_constants(&accumulate, bytemuck::bytes_of(&wv));
             cmd.draw(3);
             cmd.end_rendering();
             g_state = Access::FragmentSampled;
@@ -171,5 +189,6 @@ impl SumOfGaussiansPass {
         }
         cmd.barriers(&[Transition { image: t.out, from: Access::ColorAttachment, to: Access::FragmentSampled }]);
         cmd.end_label();
+        Ok(())
     }
 }

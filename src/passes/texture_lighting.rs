@@ -37,7 +37,7 @@ pub struct LightingVariant {
 /// The texture-space lighting pass and its variants, built on first use and cached.
 pub struct TextureLightingPass {
     ctx: Context,
-    pipelines: std::sync::Mutex<std::collections::HashMap<LightingVariant, std::sync::Arc<Pipeline>>>,
+    pipelines: std::sync::Mutex<std::collections::HashMap<(LightingVariant, vk::Format), std::sync::Arc<Pipeline>>>,
 }
 
 /// The images this pass writes.
@@ -56,16 +56,17 @@ impl TextureLightingPass {
     /// Creates the pass and its default variant.
     pub fn new(ctx: &Context) -> Result<Self> {
         let p = TextureLightingPass { ctx: ctx.clone(), pipelines: Default::default() };
-        p.pipeline(LightingVariant::default())?;
+        p.pipeline(LightingVariant::default(), LIGHT_MAP_FORMAT)?;
         Ok(p)
     }
 
-    fn pipeline(&self, v: LightingVariant) -> Result<std::sync::Arc<Pipeline>> {
+    fn pipeline(&self, v: LightingVariant, format: vk::Format) -> Result<std::sync::Arc<Pipeline>> {
         let mut map = self.pipelines.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(p) = map.get(&v) {
+        if let Some(p) = map.get(&(v, format)) {
             return Ok(p.clone());
         }
-        let name = format!("dermis.texture_lighting.t{}x{}", v.translucent_shadow as u8, v.transmittance as u8);
+        let name =
+            format!("dermis.texture_lighting.t{}x{}.{:?}", v.translucent_shadow as u8, v.transmittance as u8, format);
         let p = std::sync::Arc::new(Pipeline::new(
             &self.ctx,
             &PipelineDesc {
@@ -73,7 +74,7 @@ impl TextureLightingPass {
                 vertex: shaders::TEXLIGHT_VERT,
                 fragment: Some(shaders::TEXLIGHT_FRAG),
                 vertex_input: VertexInput::Mesh(&[0, 1, 2, 4, 5]),
-                color_formats: &[LIGHT_MAP_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT],
+                color_formats: &[format, format, STRETCH_FORMAT],
                 color_write_masks: &[],
                 blend: Blend::None,
                 depth: Some(DepthState {
@@ -94,7 +95,7 @@ impl TextureLightingPass {
                 specialization: &[(0, v.translucent_shadow as u32), (1, v.transmittance as u32)],
             },
         )?);
-        map.insert(v, p.clone());
+        map.insert((v, format), p.clone());
         Ok(p)
     }
 
@@ -117,7 +118,7 @@ impl TextureLightingPass {
         gutter_runs_blur: bool,
         variant: LightingVariant,
     ) -> Result<()> {
-        let pipeline = self.pipeline(variant)?;
+        let pipeline = self.pipeline(variant, t.light_a.format)?;
         cmd.begin_label("texture_lighting");
         cmd.barriers(&[
             Transition { image: t.light_a, from: Access::Discard, to: Access::ColorAttachment },

@@ -161,7 +161,7 @@ pub struct Renderer {
     /// Whether the kernel-size map has any non-zero texel.
     kernel_nonzero: bool,
     /// Quality the targets were made for.
-    sizes: (u32, u32, [u32; 2], bool),
+    sizes: (u32, u32, [u32; 2], bool, bool),
 }
 
 /// Timestamp queries per frame slot.
@@ -543,7 +543,7 @@ impl Renderer {
                     &self.samplers,
                     scene.quality.blur_taps,
                     scene.mm_per_unit,
-                );
+                )?;
                 mark("blur.sog", names);
                 in_b = Blurred::Sog;
             } else {
@@ -776,9 +776,9 @@ fn upload_geometry(ctx: &Context, name: &str, m: &crate::scene::Mesh, reach: f32
     })
 }
 
-fn sizes_of(scene: &Scene) -> (u32, u32, [u32; 2], bool) {
+fn sizes_of(scene: &Scene) -> (u32, u32, [u32; 2], bool, bool) {
     let q = &scene.quality;
-    (q.light_map, q.shadow_map, scene.output, q.kernel == crate::scene::KernelKind::Sog)
+    (q.light_map, q.shadow_map, scene.output, q.kernel == crate::scene::KernelKind::Sog, q.fp32_light_map)
 }
 
 impl Renderer {
@@ -796,8 +796,9 @@ fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
     let q = &scene.quality;
     let (l, s) = (q.light_map, q.shadow_map);
     let [w, h] = scene.output;
+    let light_format = if q.fp32_light_map { vk::Format::R32G32B32A32_SFLOAT } else { LIGHT_MAP_FORMAT };
     let sog = if q.kernel == crate::scene::KernelKind::Sog {
-        let img = |n: &str| Image::new(ctx, n, ImageKind::ColorTarget, LIGHT_MAP_FORMAT, l, l);
+        let img = |n: &str| Image::new(ctx, n, ImageKind::ColorTarget, light_format, l, l);
         Some(Box::new([img("dermis.sog.tmp")?, img("dermis.sog.gaussian")?, img("dermis.sog.out")?]))
     } else {
         None
@@ -817,8 +818,8 @@ fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
             gpu::fill(ctx, &img, TRANSLUCENT_CLEAR, Access::FragmentSampled)?;
             img
         },
-        light_a: Image::new(ctx, "dermis.light_map.a", ImageKind::ColorTarget, LIGHT_MAP_FORMAT, l, l)?,
-        light_b: Image::new(ctx, "dermis.light_map.b", ImageKind::ColorTarget, LIGHT_MAP_FORMAT, l, l)?,
+        light_a: Image::new(ctx, "dermis.light_map.a", ImageKind::ColorTarget, light_format, l, l)?,
+        light_b: Image::new(ctx, "dermis.light_map.b", ImageKind::ColorTarget, light_format, l, l)?,
         stretch: Image::new(ctx, "dermis.stretch_map", ImageKind::ColorTarget, STRETCH_FORMAT, l, l)?,
         cull_depth: Image::new(ctx, "dermis.cull_depth", ImageKind::Depth, DEPTH_FORMAT, l, l)?,
         color: Image::new(ctx, "dermis.final.color", ImageKind::ColorTarget, COLOR_FORMAT, w, h)?,

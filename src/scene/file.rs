@@ -300,6 +300,8 @@ pub struct Quality {
     pub cull_margin: f32,
     /// Seed of the Poisson tap table.
     pub seed: u64,
+    /// RGBA32F light maps instead of RGBA16F (twice the memory and bandwidth).
+    pub fp32_light_map: bool,
 }
 
 impl Quality {
@@ -334,6 +336,7 @@ impl Default for Quality {
             culling: false,
             cull_margin: 1.0,
             seed: 1,
+            fp32_light_map: false,
         }
     }
 }
