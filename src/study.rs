@@ -98,6 +98,45 @@ struct Reference {
     values: Vec<[f64; 3]>,
 }
 
+/// `base` with a setting's knobs (culling off: the error is the blur's alone).
+fn scene_for(base: &Scene, s: &Setting) -> Scene {
+    let mut scene = base.clone();
+    scene.quality.light_map = s.light_map;
+    scene.quality.blur_taps = s.taps;
+    scene.quality.blur_passes = s.passes;
+    scene.quality.kernel = s.kernel;
+    scene.quality.fp32_light_map = s.fp32;
+    scene.quality.culling = false;
+    scene
+}
+
+/// Renders `scene` unblurred and returns the reference at `samples` seeded covered texels.
+fn reference(r: &mut Renderer, scene: &Scene, samples: usize, seed: u64) -> Result<Reference> {
+    let mut plain = scene.clone();
+    plain.quality.blur_passes = 0;
+    r.render(&plain, &FrameOptions::default())?;
+    let (_, _, _, light) = r.read(Target::LightMapA)?;
+    let (_, _, _, stretch) = r.read(Target::Stretch)?;
+    let covered: Vec<usize> = (0..light.len() / 4).filter(|&t| light[t * 4 + 3] < 1.0 && stretch[t] > 0.0).collect();
+    if covered.is_empty() {
+        return Err(Error::invalid("sweep", "the light map covers no texel"));
+    }
+    let mut rng = SplitMix64(seed);
+    let texels: Vec<usize> =
+        (0..samples.min(covered.len())).map(|_| covered[(rng.next_u64() % covered.len() as u64) as usize]).collect();
+    let k = &scene.material.kernel_size_map;
+    let input = ConvolutionInput {
+        light: &light,
+        size: scene.quality.light_map,
+        stretch: &stretch,
+        kernel: (&k.bytes, k.width, k.height),
+        mm_per_unit: scene.mm_per_unit as f64,
+        sub: 1,
+    };
+    let values = convolve(&input, &texels);
+    Ok(Reference { texels, values })
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
     v[v.len() / 2]
@@ -116,43 +155,11 @@ pub fn run(
     let mut out = vec![];
     let mut refs: Vec<(u32, Reference)> = vec![];
     for (i, s) in grid.iter().enumerate() {
-        let mut scene = base.clone();
-        scene.quality.light_map = s.light_map;
-        scene.quality.blur_taps = s.taps;
-        scene.quality.blur_passes = s.passes;
-        scene.quality.kernel = s.kernel;
-        scene.quality.fp32_light_map = s.fp32;
-        scene.quality.culling = false;
+        let scene = scene_for(base, s);
         let mut r = Renderer::new(ctx, &scene)?;
         let memory = ctx.allocated_bytes().unwrap_or(0);
         if !refs.iter().any(|(size, _)| *size == s.light_map) {
-            let mut plain = scene.clone();
-            plain.quality.blur_passes = 0;
-            r.render(&plain, &FrameOptions::default())?;
-            let (_, _, _, light) = r.read(Target::LightMapA)?;
-            let (_, _, _, stretch) = r.read(Target::Stretch)?;
-            let covered: Vec<usize> =
-                (0..light.len() / 4).filter(|&t| light[t * 4 + 3] < 1.0 && stretch[t] > 0.0).collect();
-            if covered.is_empty() {
-                return Err(Error::invalid("sweep", "the light map covers no texel"));
-            }
-            let mut rng = SplitMix64(0x5eed);
-            let texels: Vec<usize> = (0..samples.min(covered.len()))
-                .map(|_| covered[(rng.next_u64() % covered.len() as u64) as usize])
-                .collect();
-            let k = &scene.material.kernel_size_map;
-            let values = convolve(
-                &ConvolutionInput {
-                    light: &light,
-                    size: s.light_map,
-                    stretch: &stretch,
-                    kernel: (&k.bytes, k.width, k.height),
-                    mm_per_unit: scene.mm_per_unit as f64,
-                    sub: 1,
-                },
-                &texels,
-            );
-            refs.push((s.light_map, Reference { texels, values }));
+            refs.push((s.light_map, reference(&mut r, &scene, samples, 0x5eed)?));
         }
         let reference = &refs.iter().find(|(size, _)| *size == s.light_map).expect("made above").1;
         let full = FrameOptions { force_full: true, ..FrameOptions::default() };
@@ -340,37 +347,12 @@ pub fn plot(ms: &[Measurement], path: &Path, title: &str) -> Result<()> {
 /// Error heat map of one setting: |gpu − reference| / reference at every sampled texel,
 /// splatted 3×3 onto the light map (black: not sampled), red channel.
 pub fn heat_map(ctx: &Context, base: &Scene, setting: Setting, samples: usize, path: &Path) -> Result<PathBuf> {
-    let mut scene = base.clone();
-    scene.quality.light_map = setting.light_map;
-    scene.quality.blur_taps = setting.taps;
-    scene.quality.blur_passes = setting.passes;
-    scene.quality.kernel = setting.kernel;
-    scene.quality.fp32_light_map = setting.fp32;
+    let scene = scene_for(base, &setting);
     let mut r = Renderer::new(ctx, &scene)?;
-    let mut plain = scene.clone();
-    plain.quality.blur_passes = 0;
-    r.render(&plain, &FrameOptions::default())?;
-    let (_, _, _, light) = r.read(Target::LightMapA)?;
-    let (_, _, _, stretch) = r.read(Target::Stretch)?;
+    let Reference { texels, values: want } = reference(&mut r, &scene, samples, 0x4ea7)?;
     r.render(&scene, &FrameOptions { force_full: true, ..FrameOptions::default() })?;
     let (_, _, _, blurred) = r.read(Target::Blurred)?;
     let n = setting.light_map as usize;
-    let covered: Vec<usize> = (0..n * n).filter(|&t| light[t * 4 + 3] < 1.0 && stretch[t] > 0.0).collect();
-    let mut rng = SplitMix64(0x4ea7);
-    let texels: Vec<usize> =
-        (0..samples.min(covered.len())).map(|_| covered[(rng.next_u64() % covered.len() as u64) as usize]).collect();
-    let k = &scene.material.kernel_size_map;
-    let want = convolve(
-        &ConvolutionInput {
-            light: &light,
-            size: setting.light_map,
-            stretch: &stretch,
-            kernel: (&k.bytes, k.width, k.height),
-            mm_per_unit: scene.mm_per_unit as f64,
-            sub: 1,
-        },
-        &texels,
-    );
     let mut px = vec![0u8; n * n * 3];
     for (&t, w) in texels.iter().zip(&want) {
         let cov = (1.0 - blurred[t * 4 + 3] as f64).max(1e-6);

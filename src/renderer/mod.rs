@@ -11,7 +11,7 @@ use std::path::Path;
 use ash::vk;
 
 use crate::error::{Error, Result};
-use crate::gpu::{self, Access, Buffer, Cmd, Context, Image, ImageKind, MemoryLocation, TimestampPool, Transition};
+use crate::gpu::{self, Access, Buffer, Cmd, Context, Image, ImageKind, MemoryLocation, TimestampPool};
 use crate::passes::blur::{BlurPass, BlurPush, BlurSettings, BlurTargets};
 use crate::passes::final_pass::{FinalPass, FinalVariant, MaterialImages};
 use crate::passes::shadow::{ShadowPass, TranslucentCaster, TRANSLUCENT_CLEAR, TRANSLUCENT_SHADOW_FORMAT};
@@ -559,53 +559,47 @@ impl Renderer {
             specular: &self.material.specular,
             exponent: &self.material.exponent,
         };
-        match output {
+        // The renderer's own target is just another target, with dermis's layouts.
+        let own;
+        let h = match output {
+            Output::Host(h) => h,
             Output::Own => {
-                cmd.barriers(&[
-                    Transition { image: &t.color, from: Access::Discard, to: Access::ColorAttachment },
-                    Transition { image: &t.depth, from: Access::Discard, to: Access::DepthAttachment },
-                ]);
-                self.final_pass.record(
-                    cmd,
-                    t.color.extent,
-                    (t.color.view(), COLOR_FORMAT),
-                    (t.depth.view(), DEPTH_FORMAT),
-                    Some(CLEAR_COLOR),
-                    light,
-                    &material,
-                    &self.samplers,
-                    &self.mesh,
-                    frame_ubo,
-                    plan.final_variant,
-                    plan.draw,
-                )?;
-                cmd.barriers(&[
-                    Transition { image: &t.color, from: Access::ColorAttachment, to: Access::FragmentSampled },
-                    Transition { image: &t.depth, from: Access::DepthAttachment, to: Access::FragmentSampled },
-                ]);
+                own = HostTarget {
+                    color: t.color.raw(),
+                    color_view: t.color.view(),
+                    color_format: COLOR_FORMAT,
+                    depth: t.depth.raw(),
+                    depth_view: t.depth.view(),
+                    depth_format: DEPTH_FORMAT,
+                    extent: t.color.extent,
+                    color_before: Access::Discard,
+                    color_after: Access::FragmentSampled,
+                    depth_before: Access::Discard,
+                    depth_after: Access::FragmentSampled,
+                    clear: Some(CLEAR_COLOR),
+                };
+                &own
             }
-            Output::Host(h) => {
-                let (color_aspect, depth_aspect) = (vk::ImageAspectFlags::COLOR, vk::ImageAspectFlags::DEPTH);
-                cmd.host_image_barrier(h.color, color_aspect, h.color_before, Access::ColorAttachment);
-                cmd.host_image_barrier(h.depth, depth_aspect, h.depth_before, Access::DepthAttachment);
-                self.final_pass.record(
-                    cmd,
-                    h.extent,
-                    (h.color_view, h.color_format),
-                    (h.depth_view, h.depth_format),
-                    h.clear,
-                    light,
-                    &material,
-                    &self.samplers,
-                    &self.mesh,
-                    frame_ubo,
-                    plan.final_variant,
-                    plan.draw,
-                )?;
-                cmd.host_image_barrier(h.color, color_aspect, Access::ColorAttachment, h.color_after);
-                cmd.host_image_barrier(h.depth, depth_aspect, Access::DepthAttachment, h.depth_after);
-            }
-        }
+        };
+        let (color_aspect, depth_aspect) = (vk::ImageAspectFlags::COLOR, vk::ImageAspectFlags::DEPTH);
+        cmd.host_image_barrier(h.color, color_aspect, h.color_before, Access::ColorAttachment);
+        cmd.host_image_barrier(h.depth, depth_aspect, h.depth_before, Access::DepthAttachment);
+        self.final_pass.record(
+            cmd,
+            h.extent,
+            (h.color_view, h.color_format),
+            (h.depth_view, h.depth_format),
+            h.clear,
+            light,
+            &material,
+            &self.samplers,
+            &self.mesh,
+            frame_ubo,
+            plan.final_variant,
+            plan.draw,
+        )?;
+        cmd.host_image_barrier(h.color, color_aspect, Access::ColorAttachment, h.color_after);
+        cmd.host_image_barrier(h.depth, depth_aspect, Access::DepthAttachment, h.depth_after);
         mark("final", names);
         Ok(in_b)
     }
