@@ -125,6 +125,18 @@ struct GpuMaterial {
     kernel_size_map: Image,
 }
 
+impl GpuMaterial {
+    fn upload(ctx: &Context, m: &crate::scene::Material) -> Result<Self> {
+        Ok(GpuMaterial {
+            albedo: upload(ctx, "dermis.material.albedo", &m.albedo)?,
+            normal: upload(ctx, "dermis.material.normal", &m.normal)?,
+            specular: upload(ctx, "dermis.material.specular", &m.specular)?,
+            exponent: upload(ctx, "dermis.material.exponent", &m.exponent)?,
+            kernel_size_map: upload(ctx, "dermis.material.kernel_size_map", &m.kernel_size_map)?,
+        })
+    }
+}
+
 fn upload(ctx: &Context, name: &str, t: &TextureData) -> Result<Image> {
     let format = match t.format {
         TexelFormat::Srgba8 => vk::Format::R8G8B8A8_SRGB,
@@ -251,13 +263,7 @@ impl Renderer {
         }
         let mesh = upload_mesh(ctx, scene)?;
         let m = &scene.material;
-        let material = GpuMaterial {
-            albedo: upload(ctx, "dermis.material.albedo", &m.albedo)?,
-            normal: upload(ctx, "dermis.material.normal", &m.normal)?,
-            specular: upload(ctx, "dermis.material.specular", &m.specular)?,
-            exponent: upload(ctx, "dermis.material.exponent", &m.exponent)?,
-            kernel_size_map: upload(ctx, "dermis.material.kernel_size_map", &m.kernel_size_map)?,
-        };
+        let material = GpuMaterial::upload(ctx, m)?;
         let targets = make_targets(ctx, scene)?;
         let slots = (0..slots)
             .map(|i| {
@@ -376,14 +382,7 @@ impl Renderer {
     /// Replaces the material maps (same mesh). The old images are retired, not destroyed,
     /// until no frame in flight can read them.
     pub fn set_material(&mut self, material: &crate::scene::Material) -> Result<()> {
-        let ctx = &self.ctx;
-        let new = GpuMaterial {
-            albedo: upload(ctx, "dermis.material.albedo", &material.albedo)?,
-            normal: upload(ctx, "dermis.material.normal", &material.normal)?,
-            specular: upload(ctx, "dermis.material.specular", &material.specular)?,
-            exponent: upload(ctx, "dermis.material.exponent", &material.exponent)?,
-            kernel_size_map: upload(ctx, "dermis.material.kernel_size_map", &material.kernel_size_map)?,
-        };
+        let new = GpuMaterial::upload(&self.ctx, material)?;
         let old = std::mem::replace(&mut self.material, new);
         self.retired.push((self.frame_counter, Retired::Material(Box::new(old))));
         self.kernel_nonzero = material.kernel_size_map.bytes.iter().any(|b| *b > 0);
