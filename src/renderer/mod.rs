@@ -172,6 +172,8 @@ pub struct Renderer {
     bound: (glam::Vec3, f32),
     /// Whether the kernel-size map has any non-zero texel.
     kernel_nonzero: bool,
+    /// The packed tap table and the (kernel, taps, seed) it was built for.
+    tap_cache: Option<((crate::scene::KernelKind, u32, u64), Vec<[f32; 4]>)>,
     /// Quality the targets were made for.
     sizes: (u32, u32, [u32; 2], bool, bool),
 }
@@ -317,6 +319,7 @@ impl Renderer {
             plan_state: PlanState::default(),
             bound: scene.mesh.bounding_sphere(),
             kernel_nonzero: m.kernel_size_map.bytes.iter().any(|b| *b > 0),
+            tap_cache: None,
             sizes: sizes_of(scene),
             ctx: ctx.clone(),
         })
@@ -412,11 +415,16 @@ impl Renderer {
         }
         let plan =
             plan::plan(scene, &self.plan_state, opts.variant, self.bound, self.kernel_nonzero, opts.force_full, aspect);
-        let uniforms = FrameUniforms::new(scene, &opts.cull, q.shadow_map, aspect);
+        let uniforms = FrameUniforms::new(scene, &opts.cull, q.shadow_map, aspect, self.bound);
+        self.slots[slot].frame.write(0, bytemuck::bytes_of(&uniforms))?;
+        // The tap table depends only on (kernel, taps, seed): rebuilt when those change.
+        let key = (q.kernel, q.blur_taps, q.seed);
+        if self.tap_cache.as_ref().map(|c| c.0) != Some(key) {
+            self.tap_cache = Some((key, taps::pack(&taps::table(q), MAX_TAPS)));
+        }
+        let packed = &self.tap_cache.as_ref().expect("filled above").1;
         let s = &mut self.slots[slot];
-        s.frame.write(0, bytemuck::bytes_of(&uniforms))?;
-        let table = taps::table(q);
-        s.taps.write(0, bytemuck::cast_slice(&taps::pack(&table, MAX_TAPS)))?;
+        s.taps.write(0, bytemuck::cast_slice(packed))?;
         s.plan = Some(plan);
         s.names.clear();
         Ok(())

@@ -147,9 +147,10 @@ pub fn casters_beyond(scene: &Scene, light: &Light, c: Vec3, r: f32) -> f32 {
 
 impl FrameUniforms {
     /// Fills the uniforms for `scene`.
-    /// `aspect` is the final target's width / height.
-    pub fn new(scene: &Scene, cull: &CullTests, shadow_size: u32, aspect: f32) -> Self {
-        let (c, r) = scene.mesh.bounding_sphere();
+    /// `aspect` is the final target's width / height; `bound` the mesh's bounding sphere
+    /// (the renderer computes it once per mesh).
+    pub fn new(scene: &Scene, cull: &CullTests, shadow_size: u32, aspect: f32, bound: (Vec3, f32)) -> Self {
+        let (c, r) = bound;
         let key = scene.key_light();
         let shadow = key.map(|k| shadow_camera(&scene.lights[k], c, r, casters_beyond(scene, &scene.lights[k], c, r)));
         let shadow_view_proj = shadow.map(|s| s.view_proj).unwrap_or(Mat4::IDENTITY);
