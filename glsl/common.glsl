@@ -23,7 +23,7 @@ layout(std140, set = 0, binding = 0) uniform FrameUniforms {
     vec4 cull_margin;       // x: facing margin (cosine), y: frustum margin (NDC), z: distance margin (units)
     vec4 final_params;      // x: exposure, y: specular scale, z: rim scale, w: F0
     vec4 exponent_range;    // x: min exponent, y: max exponent
-    vec4 light_map;         // x: size (texels), y: 1 / size
+    vec4 light_map;         // x: size (texels), y: 1 / size, z: PCF grid side
     vec4 shadow_depth;      // x: near, y: far, z: 1 if orthographic, w: transmittance scale
     ivec4 counts;           // x: number of lights
     Light lights[MAX_LIGHTS];

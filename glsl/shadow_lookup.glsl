@@ -21,14 +21,16 @@ float shadow_pcf(sampler2DShadow map, vec3 p, vec3 N, vec3 L) {
     vec2 uv = s.xy * 0.5 + 0.5;
     float texel = frame.shadow_params.x;
     float r = frame.shadow_params.z;
+    // An n x n grid of bilinear-compare taps spread over +-r texels (n = quality.pcf_grid).
+    int n = max(int(frame.light_map.z), 1);
     float sum = 0.0;
-    // 3x3 bilinear-compare taps spread over +-r texels: 36 effective depth tests.
-    for (int y = -1; y <= 1; ++y) {
-        for (int x = -1; x <= 1; ++x) {
-            sum += texture(map, vec3(uv + vec2(x, y) * r * texel, s.z));
+    for (int y = 0; y < n; ++y) {
+        for (int x = 0; x < n; ++x) {
+            vec2 o = n > 1 ? (vec2(x, y) / float(n - 1) * 2.0 - 1.0) : vec2(0.0);
+            sum += texture(map, vec3(uv + o * r * texel, s.z));
         }
     }
-    return sum / 9.0;
+    return sum / float(n * n);
 }
 
 // Where the key light's shadow map puts `p`: (uv, depth). w = 0 when behind the light.

@@ -38,7 +38,7 @@ pub struct FrameUniforms {
     pub final_params: [f32; 4],
     /// x, y: exponent range.
     pub exponent_range: [f32; 4],
-    /// x: light-map size, y: its inverse.
+    /// x: light-map size, y: its inverse, z: PCF grid side.
     pub light_map: [f32; 4],
     /// x: shadow near, y: far, z: orthographic, w: transmittance scale.
     pub shadow_depth: [f32; 4],
@@ -187,7 +187,12 @@ impl FrameUniforms {
             },
             final_params: [scene.exposure, m.specular_scale, m.rim, m.f0],
             exponent_range: Vec4::new(m.exponent_range[0], m.exponent_range[1], 0.0, 0.0).into(),
-            light_map: [scene.quality.light_map as f32, 1.0 / scene.quality.light_map as f32, 0.0, 0.0],
+            light_map: [
+                scene.quality.light_map as f32,
+                1.0 / scene.quality.light_map as f32,
+                scene.quality.pcf_grid.clamp(1, 8) as f32,
+                0.0,
+            ],
             shadow_depth: match shadow {
                 Some(s) => [s.near, s.far, if s.ortho { 1.0 } else { 0.0 }, m.transmittance],
                 None => [0.0, 1.0, 1.0, 0.0],

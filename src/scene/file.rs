@@ -293,6 +293,8 @@ pub struct Quality {
     pub kernel: KernelKind,
     /// PCF radius, shadow-map texels.
     pub pcf_radius: f32,
+    /// PCF taps: an n × n grid of bilinear compares over ± the radius (1..=8; 3 = 9 taps).
+    pub pcf_grid: u32,
     /// Early-Z culling of the blur.
     pub culling: bool,
     /// Culling margin, in blur radii: the early-Z tests are widened so that texels up to
@@ -333,6 +335,7 @@ impl Default for Quality {
             dilate: DilateMode::Coverage,
             kernel: KernelKind::Uniform,
             pcf_radius: 1.5,
+            pcf_grid: 3,
             culling: false,
             cull_margin: 1.0,
             seed: 1,
@@ -399,6 +402,9 @@ impl SceneFile {
                 q.blur_taps,
                 crate::renderer::MAX_TAPS
             )));
+        }
+        if q.pcf_grid == 0 || q.pcf_grid > 8 {
+            return Err(bad(format!("quality.pcf_grid = {} is outside 1..=8", q.pcf_grid)));
         }
         if q.blur_passes > 16 {
             return Err(bad(format!("quality.blur_passes = {} is over 16", q.blur_passes)));
