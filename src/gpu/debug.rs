@@ -33,7 +33,12 @@ impl ValidationLog {
     }
 }
 
-/// Messenger callback. `user_data` is a `*const ValidationLog` that outlives the messenger.
+/// Messenger callback: records the message in the [`ValidationLog`] behind `user_data`.
+///
+/// # Safety
+/// Called by the Vulkan loader only: `data` must point to valid callback data for the
+/// duration of the call, and `user_data` to a `ValidationLog` that outlives the messenger
+/// (the context destroys the messenger before dropping its log).
 pub(super) unsafe extern "system" fn messenger_callback(
     severity: vk::DebugUtilsMessageSeverityFlagsEXT,
     kind: vk::DebugUtilsMessageTypeFlagsEXT,

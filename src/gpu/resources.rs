@@ -204,7 +204,7 @@ impl Buffer {
 
     /// A device-local buffer filled with `data` through a staging copy.
     pub fn with_data(ctx: &Context, name: &str, usage: vk::BufferUsageFlags, data: &[u8]) -> Result<Self> {
-        let staging = Buffer::new(
+        let mut staging = Buffer::new(
             ctx,
             &format!("{name}.staging"),
             data.len() as u64,
@@ -226,14 +226,16 @@ impl Buffer {
         Ok(buf)
     }
 
-    /// Writes bytes into a host-visible buffer.
-    pub fn write(&self, offset: u64, data: &[u8]) -> Result<()> {
+    /// Writes bytes into a host-visible buffer. `&mut self`: no slice from
+    /// [`Buffer::read`] can be alive meanwhile.
+    pub fn write(&mut self, offset: u64, data: &[u8]) -> Result<()> {
+        let size = self.size;
         let slice = self.mapped_mut()?;
         let start = offset as usize;
         let end = start.checked_add(data.len()).filter(|e| *e <= slice.len()).ok_or_else(|| {
             crate::Error::invalid(
                 "buffer write",
-                format!("{} bytes at {offset} overflow {} bytes", data.len(), self.size),
+                format!("{} bytes at {offset} overflow {size} bytes", data.len()),
             )
         })?;
         slice[start..end].copy_from_slice(data);
@@ -249,12 +251,13 @@ impl Buffer {
             .ok_or_else(|| crate::Error::invalid("buffer read", "buffer is not host-visible"))
     }
 
-    fn mapped_mut(&self) -> Result<&mut [u8]> {
+    fn mapped_mut(&mut self) -> Result<&mut [u8]> {
         let (_, a) = self.allocation.as_ref().expect("allocated");
         let ptr = a.mapped_ptr().ok_or_else(|| crate::Error::invalid("buffer write", "buffer is not host-visible"))?;
-        // SAFETY: the mapping is `size` bytes long and lives as long as the allocation.
-        // gpu-allocator maps host memory coherent; callers write only to regions the GPU
-        // is not reading (per-frame-slot buffers, staging before submit).
+        // SAFETY: the mapping is `size` bytes long and lives as long as the allocation; the
+        // `&mut self` borrow makes this the only reference into it. gpu-allocator maps host
+        // memory coherent; callers write only to regions the GPU is not reading (per-frame
+        // slot buffers after the slot's fence, staging before submit).
         Ok(unsafe { std::slice::from_raw_parts_mut(ptr.as_ptr() as *mut u8, self.size as usize) })
     }
 

@@ -138,7 +138,7 @@ pub fn upload_texture(
         ));
     }
     let img = Image::new(ctx, name, ImageKind::Texture, format, width, height)?;
-    let staging = Buffer::new(
+    let mut staging = Buffer::new(
         ctx,
         &format!("{name}.staging"),
         bytes.len() as u64,
