@@ -233,10 +233,7 @@ impl Buffer {
         let slice = self.mapped_mut()?;
         let start = offset as usize;
         let end = start.checked_add(data.len()).filter(|e| *e <= slice.len()).ok_or_else(|| {
-            crate::Error::invalid(
-                "buffer write",
-                format!("{} bytes at {offset} overflow {size} bytes", data.len()),
-            )
+            crate::Error::invalid("buffer write", format!("{} bytes at {offset} overflow {size} bytes", data.len()))
         })?;
         slice[start..end].copy_from_slice(data);
         Ok(())

@@ -140,16 +140,16 @@ impl SumOfGaussiansPass {
                 }]);
             }
             cmd.begin_rendering(&[(t.tmp, Load::Load)], None);
-            cmd.bind_pipeline(&gauss);
+            cmd.bind_pipeline(gauss);
             cmd.push_bindings(
-                &gauss,
+                gauss,
                 &[
                     Bind::Sampled(src, &samplers.linear),
                     Bind::Sampled(t.kernel_size_map, &samplers.linear),
                     Bind::Sampled(t.stretch, &samplers.nearest),
                 ],
             );
-            cmd.push_constants(&gauss, bytemuck::bytes_of(&GaussPush { variance_mm2: dv, ..base }));
+            cmd.push_constants(gauss, bytemuck::bytes_of(&GaussPush { variance_mm2: dv, ..base }));
             cmd.draw(3);
             cmd.end_rendering();
             // Vertical: tmp -> g.
@@ -159,14 +159,14 @@ impl SumOfGaussiansPass {
             ]);
             cmd.begin_rendering(&[(t.g, Load::Load)], None);
             cmd.push_bindings(
-                &gauss,
+                gauss,
                 &[
                     Bind::Sampled(t.tmp, &samplers.linear),
                     Bind::Sampled(t.kernel_size_map, &samplers.linear),
                     Bind::Sampled(t.stretch, &samplers.nearest),
                 ],
             );
-            cmd.push_constants(&gauss, bytemuck::bytes_of(&GaussPush { dir: [0.0, 1.0], variance_mm2: dv, ..base }));
+            cmd.push_constants(gauss, bytemuck::bytes_of(&GaussPush { dir: [0.0, 1.0], variance_mm2: dv, ..base }));
             cmd.draw(3);
             cmd.end_rendering();
             // Accumulate weight_i x g into out.
@@ -175,13 +175,13 @@ impl SumOfGaussiansPass {
                 Transition { image: t.out, from: Access::ColorAttachment, to: Access::ColorAttachment },
             ]);
             cmd.begin_rendering(&[(t.out, Load::Load)], None);
-            cmd.bind_pipeline(&accumulate);
+            cmd.bind_pipeline(accumulate);
             cmd.push_bindings(
-                &accumulate,
+                accumulate,
                 &[Bind::Sampled(t.g, &samplers.nearest), Bind::Sampled(t.light, &samplers.nearest)],
             );
             let wv = [w[0] as f32, w[1] as f32, w[2] as f32, 0.0];
-            cmd.push_constants(&accumulate, bytemuck::bytes_of(&wv));
+            cmd.push_constants(accumulate, bytemuck::bytes_of(&wv));
             cmd.draw(3);
             cmd.end_rendering();
             g_state = Access::FragmentSampled;
