@@ -190,7 +190,8 @@ struct FrameSlot {
     plan: Option<FramePlan>,
 }
 
-/// A resource whose deletion waits until no frame in flight can use it.
+/// A resource whose deletion waits until no frame in flight can use it. The fields are
+/// never read: they are held only so that dropping the entry frees them.
 #[allow(dead_code)]
 enum Retired {
     Targets(Box<Targets>),
