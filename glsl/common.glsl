@@ -20,7 +20,7 @@ layout(std140, set = 0, binding = 0) uniform FrameUniforms {
     vec4 camera_pos;        // xyz; w: millimetres per mesh unit
     vec4 shadow_params;     // x: 1/shadow size, y: normal offset (units), z: PCF radius (texels), w: shadows on
     vec4 cull;              // x: back-face test, y: distance test, z: frustum test, w: max distance (units)
-    vec4 cull_margin;       // x: facing margin (cosine), y: frustum margin (NDC), z: distance margin (units)
+    vec4 cull_margin;       // x: frustum margin (NDC), y: distance margin (units)
     vec4 final_params;      // x: exposure, y: specular scale, z: rim scale, w: F0
     vec4 exponent_range;    // x: min exponent, y: max exponent
     vec4 light_map;         // x: size (texels), y: 1 / size, z: PCF grid side

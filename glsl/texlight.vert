@@ -23,14 +23,14 @@ void main() {
     if (frame.cull.x > 0.5) {
         vec3 n = safe_normalize(in_normal, vec3(0.0));
         // The normal cone makes the test conservative for the faces around this vertex.
-        score = min(score, dot(n, to_eye / max(dist, 1e-20)) + in_cone + frame.cull_margin.x);
+        score = min(score, dot(n, to_eye / max(dist, 1e-20)) + in_cone);
     }
     if (frame.cull.y > 0.5) {
-        score = min(score, (frame.cull.w + frame.cull_margin.z - dist) / max(frame.cull.w, 1e-20));
+        score = min(score, (frame.cull.w + frame.cull_margin.y - dist) / max(frame.cull.w, 1e-20));
     }
     if (frame.cull.z > 0.5) {
         vec4 c = frame.view_proj * vec4(in_pos, 1.0);
-        float m = 1.0 + frame.cull_margin.y;
+        float m = 1.0 + frame.cull_margin.x;
         // Behind the camera counts as outside.
         score = min(score, c.w > 1e-20 ? (m * c.w - max(abs(c.x), abs(c.y))) / c.w : -1.0);
     }

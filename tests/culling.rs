@@ -210,6 +210,20 @@ fn culled_image_matches_unculled_builtin_head() {
     check_views("builtin", Scene::builtin_default().unwrap());
 }
 
+/// The margin follows the kernel: with the profile-matched preset the reach is its
+/// farthest tap, not `max_radius_mm`.
+#[test]
+fn culled_image_matches_unculled_profile_preset() {
+    let mut s = Scene::builtin_default().unwrap();
+    s.quality = s.quality.preset("default").unwrap();
+    s.quality.shadow_map = 512;
+    s.output = [256, 256];
+    s.set_view(View::Front);
+    let (mx, rms, f) = image_difference(&s);
+    println!("profile preset front: culled {:5.1}%, max {mx:.0}/255, rms {rms:.3}/255", f * 100.0);
+    assert!(mx <= 2.0 && rms <= 0.25, "culled image differs (max {mx}, rms {rms})");
+}
+
 #[test]
 fn culled_image_matches_unculled_real_head() {
     if common::real_head().is_none() {

@@ -97,7 +97,7 @@ impl ShadowPass {
     }
 
     /// Records the pass. `shadow_map` (and `translucent_shadow` when there are casters)
-    /// end in [`Access::FragmentSampled`]. `draw` false records only the clear.
+    /// end in [`Access::FragmentSampled`].
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
@@ -107,7 +107,6 @@ impl ShadowPass {
         mesh: &GpuMesh,
         casters: &[TranslucentCaster],
         frame: &Buffer,
-        draw: bool,
         pcf_radius: f32,
     ) {
         cmd.begin_label("shadow");
@@ -120,26 +119,24 @@ impl ShadowPass {
         let colors: &[(&Image, Load)] =
             if with_color { &[(translucent_shadow, Load::Clear(TRANSLUCENT_CLEAR))] } else { &[] };
         cmd.begin_rendering(colors, Some((shadow_map, Load::ClearDepth(1.0), true)));
-        if draw {
-            let p = if with_color { &self.opaque } else { &self.depth_only };
-            cmd.bind_pipeline(p);
-            cmd.push_bindings(p, &[Bind::Uniform(frame)]);
-            let (constant, slope) = depth_bias(pcf_radius);
-            cmd.set_depth_bias(constant, slope);
-            cmd.bind_mesh(&mesh.vertices, &mesh.indices);
-            cmd.draw_indexed(mesh.index_count);
-            if with_color {
-                cmd.begin_label("translucent_shadow");
-                cmd.bind_pipeline(&self.translucent);
-                cmd.push_bindings(&self.translucent, &[Bind::Uniform(frame)]);
-                for c in casters {
-                    let a = [c.absorbance[0], c.absorbance[1], c.absorbance[2], 0.0];
-                    cmd.push_constants(&self.translucent, bytemuck::bytes_of(&a));
-                    cmd.bind_mesh(&c.mesh.vertices, &c.mesh.indices);
-                    cmd.draw_indexed(c.mesh.index_count);
-                }
-                cmd.end_label();
+        let p = if with_color { &self.opaque } else { &self.depth_only };
+        cmd.bind_pipeline(p);
+        cmd.push_bindings(p, &[Bind::Uniform(frame)]);
+        let (constant, slope) = depth_bias(pcf_radius);
+        cmd.set_depth_bias(constant, slope);
+        cmd.bind_mesh(&mesh.vertices, &mesh.indices);
+        cmd.draw_indexed(mesh.index_count);
+        if with_color {
+            cmd.begin_label("translucent_shadow");
+            cmd.bind_pipeline(&self.translucent);
+            cmd.push_bindings(&self.translucent, &[Bind::Uniform(frame)]);
+            for c in casters {
+                let a = [c.absorbance[0], c.absorbance[1], c.absorbance[2], 0.0];
+                cmd.push_constants(&self.translucent, bytemuck::bytes_of(&a));
+                cmd.bind_mesh(&c.mesh.vertices, &c.mesh.indices);
+                cmd.draw_indexed(c.mesh.index_count);
             }
+            cmd.end_label();
         }
         cmd.end_rendering();
         let mut tr = vec![Transition { image: shadow_map, from: Access::DepthAttachment, to: Access::FragmentSampled }];

@@ -20,7 +20,7 @@ use crate::passes::texture_lighting::{LightMapTargets, TextureLightingPass};
 use crate::passes::{GpuMesh, Samplers, COLOR_FORMAT, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT};
 use crate::scene::{Scene, TexelFormat, TextureData};
 pub use plan::{FramePlan, PlanState};
-pub use uniforms::{CullTests, FrameUniforms};
+pub use uniforms::{cull_reach, CullTests, FrameUniforms};
 
 /// Background of the final image.
 pub const CLEAR_COLOR: [f32; 4] = [0.02, 0.02, 0.025, 1.0];
@@ -452,7 +452,7 @@ impl Renderer {
     }
 
     /// Records the passes `plan` asks for; each writes a timestamp after it, so a skipped
-    /// pass is absent from the timings. Returns whether the blurred map is in B.
+    /// pass is absent from the timings. Returns where the blurred map is.
     fn record_frame(
         &mut self,
         cmd: &Cmd<'_>,
@@ -499,7 +499,6 @@ impl Renderer {
                 &self.mesh,
                 casters,
                 frame_ubo,
-                true,
                 scene.quality.pcf_radius,
             );
             mark("shadow", names);
@@ -740,11 +739,6 @@ pub fn save_png_atomic(path: &Path, w: u32, h: u32, ct: image::ColorType, px: &[
         Error::asset(path, e)
     })?;
     std::fs::rename(&tmp, path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })
-}
-
-/// The blur's reach in mesh units: the culling margin (in blur radii) × the largest radius.
-fn cull_reach(scene: &Scene) -> f32 {
-    scene.quality.cull_margin.max(0.0) * scene.material.max_radius_mm / scene.mm_per_unit.max(1e-12)
 }
 
 fn upload_mesh(ctx: &Context, scene: &Scene) -> Result<GpuMesh> {

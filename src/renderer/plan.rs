@@ -58,7 +58,7 @@ impl std::fmt::Display for FramePlan {
 pub struct LightMapKey {
     lights: Vec<Light>,
     quality: crate::scene::Quality,
-    material: [f32; 3],
+    material: [f32; 2],
     translucent: Vec<(Vec3, f32, usize)>,
     variant: LightingVariant,
     mm_per_unit: f32,
@@ -70,7 +70,7 @@ impl LightMapKey {
         LightMapKey {
             lights: scene.lights.clone(),
             quality: scene.quality,
-            material: [scene.material.max_radius_mm, scene.material.transmittance, scene.material.rim],
+            material: [scene.material.max_radius_mm, scene.material.transmittance],
             translucent: scene.translucent.iter().map(|t| (t.color, t.opacity, t.mesh.vertices.len())).collect(),
             variant,
             mm_per_unit: scene.mm_per_unit,

@@ -2,7 +2,7 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
-use crate::scene::{stable_look_at, Light, LightKind, Scene, MAX_LIGHTS};
+use crate::scene::{stable_look_at, KernelKind, Light, LightKind, Scene, MAX_LIGHTS};
 
 /// One light as the shaders see it.
 #[repr(C)]
@@ -32,7 +32,7 @@ pub struct FrameUniforms {
     pub shadow_params: [f32; 4],
     /// x: back-face, y: distance, z: frustum, w: max distance.
     pub cull: [f32; 4],
-    /// x: facing margin, y: frustum margin, z: distance margin.
+    /// x: frustum margin (NDC), y: distance margin (units).
     pub cull_margin: [f32; 4],
     /// x: exposure, y: specular scale, z: rim, w: F0.
     pub final_params: [f32; 4],
@@ -67,20 +67,35 @@ impl Default for CullTests {
     }
 }
 
-/// The culling margins for `scene`: how far each test is widened so that texels within one
-/// blur radius (× `quality.cull_margin`) of the visible set still run the blur.
-/// Returns (facing margin as a cosine, frustum margin in NDC, distance margin in units).
-/// The back-face test's margin lives in the vertices' normal cones (grown by the blur's
-/// reach, see `Mesh::normal_cones`), so the facing margin here is 0.
-pub fn cull_margins(scene: &Scene) -> (f32, f32, f32) {
-    let m = scene.quality.cull_margin.max(0.0);
-    let r_world = scene.material.max_radius_mm / scene.mm_per_unit.max(1e-12);
-    let facing = 0.0;
+/// How far the blur gathers light at kernel size 1, in mm: the uniform disc's radius, the
+/// profile-matched table's farthest tap, or the profile's reach for the peer.
+pub fn blur_reach_mm(scene: &Scene) -> f32 {
+    let q = &scene.quality;
+    match q.kernel {
+        KernelKind::Uniform => scene.material.max_radius_mm,
+        KernelKind::Profile => super::taps::profile_kernel(q.blur_taps as usize)
+            .iter()
+            .map(|t| t.offset[0].hypot(t.offset[1]))
+            .fold(0.0, f32::max),
+        KernelKind::Sog => crate::reference::convolution::reach_mm() as f32,
+    }
+}
+
+/// The culling margin in mesh units: `quality.cull_margin` blur reaches. The back-face
+/// test's share of it lives in the vertices' normal cones (`Mesh::normal_cones`).
+pub fn cull_reach(scene: &Scene) -> f32 {
+    scene.quality.cull_margin.max(0.0) * blur_reach_mm(scene) / scene.mm_per_unit.max(1e-12)
+}
+
+/// The frustum and distance tests' margins for `scene`: how far they are widened so that
+/// texels within the culling margin of the visible set still run the blur. Returns
+/// (frustum margin in NDC, distance margin in mesh units).
+pub fn cull_margins(scene: &Scene) -> (f32, f32) {
+    let reach = cull_reach(scene);
     let c = &scene.camera;
     let dist = (c.position - c.target).length().max(1e-12);
     let half_h = dist * (c.fov_deg.clamp(0.1, 179.0).to_radians() * 0.5).tan();
-    let frustum = (m * r_world / half_h).min(10.0);
-    (facing, frustum, m * r_world)
+    ((reach / half_h).min(10.0), reach)
 }
 
 /// The key light's shadow camera.
@@ -124,11 +139,6 @@ pub fn shadow_camera(light: &Light, c: Vec3, r: f32, toward_light: f32) -> Shado
             ShadowCamera { view_proj: Mat4::perspective_rh(fov, 1.0, near, far) * view, near, far, ortho: false }
         }
     }
-}
-
-/// Shadow matrix only (see [`shadow_camera`]).
-pub fn shadow_matrix(light: &Light, c: Vec3, r: f32) -> Mat4 {
-    shadow_camera(light, c, r, 0.0).view_proj
 }
 
 /// How far the scene's translucent casters reach beyond the mesh's bounding sphere toward
@@ -182,8 +192,8 @@ impl FrameUniforms {
             shadow_params: [1.0 / shadow_size as f32, 1.5 * texel_world, scene.quality.pcf_radius, b(key.is_some())],
             cull: [b(cull.backface), b(cull.distance), b(cull.frustum), cull.max_distance],
             cull_margin: {
-                let (f, n, d) = cull_margins(scene);
-                [f, n, d, 0.0]
+                let (frustum, distance) = cull_margins(scene);
+                [frustum, distance, 0.0, 0.0]
             },
             final_params: [scene.exposure, m.specular_scale, m.rim, m.f0],
             exponent_range: Vec4::new(m.exponent_range[0], m.exponent_range[1], 0.0, 0.0).into(),

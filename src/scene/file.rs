@@ -297,8 +297,9 @@ pub struct Quality {
     pub pcf_grid: u32,
     /// Early-Z culling of the blur.
     pub culling: bool,
-    /// Culling margin, in blur radii: the early-Z tests are widened so that texels up to
-    /// this many kernel radii outside the visible set still run the blur (0: none).
+    /// Culling margin, in blur reaches (the disc radius, or the profile kernel's farthest
+    /// tap): the early-Z tests are widened so that texels up to this many reaches outside
+    /// the visible set still run the blur (0: none).
     pub cull_margin: f32,
     /// Seed of the Poisson tap table.
     pub seed: u64,
@@ -605,7 +606,7 @@ impl Scene {
         f.mesh = obj.display().to_string();
         f.mm_per_unit = mm_per_unit;
         f.camera = None;
-        f.material = MaterialFile { ..Default::default() };
+        f.material = MaterialFile::default();
         f.resolve(Path::new("."), obj)
     }
 }
