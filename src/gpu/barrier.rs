@@ -24,6 +24,12 @@ pub enum Access {
     TransferSrc,
     /// Destination of a copy.
     TransferDst,
+    /// A swapchain image just acquired: its old contents are discarded, and the submit that
+    /// uses it waits for the acquire semaphore at the colour-output stage, which this barrier
+    /// chains to.
+    Acquired,
+    /// Handed to the presentation engine (the submit's semaphore makes it visible).
+    Present,
     /// A host-stated use: for images the host owns (embedding).
     Host {
         /// Pipeline stages of the use.
@@ -71,6 +77,8 @@ impl Access {
             }
             Access::TransferSrc => (S::COPY, A::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
             Access::TransferDst => (S::COPY | S::CLEAR, A::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
+            Access::Acquired => (S::COLOR_ATTACHMENT_OUTPUT, A::NONE, vk::ImageLayout::UNDEFINED),
+            Access::Present => (S::NONE, A::NONE, vk::ImageLayout::PRESENT_SRC_KHR),
             Access::Host { stages, access, layout } => (stages, access, layout),
         }
     }

@@ -264,6 +264,24 @@ impl<'a> Cmd<'a> {
         unsafe { self.d().cmd_set_depth_bias(self.raw, constant, 0.0, slope) };
     }
 
+    /// Restricts drawing to `rect` (viewport and scissor), inside a rendering begun with
+    /// [`Cmd::begin_rendering_views`].
+    pub fn set_viewport_scissor(&self, rect: vk::Rect2D) {
+        let vp = vk::Viewport {
+            x: rect.offset.x as f32,
+            y: rect.offset.y as f32,
+            width: rect.extent.width as f32,
+            height: rect.extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        // SAFETY: dynamic viewport/scissor state is set on every dermis pipeline.
+        unsafe {
+            self.d().cmd_set_viewport(self.raw, 0, &[vp]);
+            self.d().cmd_set_scissor(self.raw, 0, &[rect]);
+        }
+    }
+
     /// Non-indexed draw.
     pub fn draw(&self, vertices: u32) {
         unsafe { self.d().cmd_draw(self.raw, vertices, 1, 0, 0) };

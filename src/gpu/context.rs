@@ -37,13 +37,26 @@ pub struct ContextDesc {
     /// Pick the device whose index or name contains this string.
     /// Defaults to the `DERMIS_DEVICE` environment variable.
     pub device: Option<String>,
+    /// Instance extensions to enable besides debug utils (a window system's surface
+    /// extensions, for presenting). Instance creation fails if one is missing.
+    pub instance_extensions: Vec<&'static CStr>,
+    /// Enable `VK_KHR_swapchain` and choose only devices that have it (for a window).
+    pub present: bool,
 }
 
 impl Default for ContextDesc {
     fn default() -> Self {
-        Self { validation: validation_requested(), device: std::env::var("DERMIS_DEVICE").ok() }
+        Self {
+            validation: validation_requested(),
+            device: std::env::var("DERMIS_DEVICE").ok(),
+            instance_extensions: vec![],
+            present: false,
+        }
     }
 }
+
+/// `VK_KHR_swapchain`, added to the device extensions when [`ContextDesc::present`] is set.
+const PRESENT_EXTENSIONS: &[&CStr] = &[ash::khr::swapchain::NAME];
 
 /// A host's Vulkan objects, for [`Context::from_raw`].
 pub struct HostHandles {
@@ -69,7 +82,7 @@ enum AllocatorSlot {
 }
 
 pub(crate) struct Shared {
-    _entry: ash::Entry,
+    pub(crate) entry: ash::Entry,
     pub(crate) instance: ash::Instance,
     pub(crate) physical: vk::PhysicalDevice,
     pub(crate) device: ash::Device,
@@ -122,6 +135,7 @@ unsafe fn check_device(
     instance: &ash::Instance,
     index: usize,
     pd: vk::PhysicalDevice,
+    extra_extensions: &[&CStr],
 ) -> (DeviceCandidate, Option<u32>) {
     let props = unsafe { instance.get_physical_device_properties(pd) };
     let mut c =
@@ -134,7 +148,7 @@ unsafe fn check_device(
         ));
     }
     let exts = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
-    for need in required_device_extensions() {
+    for need in required_device_extensions().iter().chain(extra_extensions) {
         if !exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(*need)) {
             c.rejected.push(format!("missing {}", need.to_string_lossy()));
         }
@@ -196,6 +210,12 @@ impl Context {
         if debug_utils {
             ext_names.push(ash::ext::debug_utils::NAME.as_ptr());
         }
+        for e in &desc.instance_extensions {
+            if !has_ext(e) {
+                return Err(Error::Unsupported(format!("instance extension {}", e.to_string_lossy())));
+            }
+            ext_names.push(e.as_ptr());
+        }
         let layer_names: Vec<*const c_char> = if desc.validation { vec![validation_layer.as_ptr()] } else { vec![] };
         let app_name = CString::new("dermis").unwrap();
         let app = vk::ApplicationInfo::default()
@@ -239,7 +259,8 @@ impl Context {
             instance.destroy_instance(None);
         };
 
-        let picked = unsafe { pick_device(&instance, desc.device.as_deref()) };
+        let extra: &[&CStr] = if desc.present { PRESENT_EXTENSIONS } else { &[] };
+        let picked = unsafe { pick_device(&instance, desc.device.as_deref(), extra) };
         let (physical, family) = match picked {
             Ok(p) => p,
             Err(e) => {
@@ -250,7 +271,8 @@ impl Context {
         let priorities = [1.0f32];
         let queue_info =
             [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
-        let dev_exts: Vec<*const c_char> = required_device_extensions().iter().map(|e| e.as_ptr()).collect();
+        let dev_exts: Vec<*const c_char> =
+            required_device_extensions().iter().chain(extra).map(|e| e.as_ptr()).collect();
         let mut f13 = required_features_13();
         let dev_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
@@ -315,7 +337,7 @@ impl Context {
     ///   (dermis only submits in its one-shot upload/readback helpers).
     pub unsafe fn from_raw(host: HostHandles, enable_debug_utils_messenger: bool) -> Result<Self> {
         let HostHandles { entry, instance, physical_device, device, queue_family, queue, allocator } = host;
-        let (missing, _) = unsafe { check_device(&instance, 0, physical_device) };
+        let (missing, _) = unsafe { check_device(&instance, 0, physical_device, &[]) };
         if !missing.rejected.is_empty() {
             return Err(Error::Unsupported(missing.rejected.join(", ")));
         }
@@ -385,7 +407,7 @@ impl Context {
             .flags(vk::CommandPoolCreateFlags::TRANSIENT | vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
         let pool = unsafe { device.create_command_pool(&pool_info, None) }.vk("vkCreateCommandPool")?;
         let ctx = Context(Arc::new(Shared {
-            _entry: entry,
+            entry,
             instance,
             physical,
             device,
@@ -408,6 +430,12 @@ impl Context {
         }));
         ctx.name(pool, "dermis.one_shot_pool");
         Ok(ctx)
+    }
+
+    /// Holds the queue for a submit or present of code inside `src/gpu` (one-shots may
+    /// submit from another thread).
+    pub(crate) fn lock_queue(&self) -> std::sync::MutexGuard<'_, ()> {
+        self.0.queue_lock.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     /// The raw device, for code inside `src/gpu`.
@@ -569,13 +597,16 @@ fn messenger_info(log: &Arc<ValidationLog>) -> vk::DebugUtilsMessengerCreateInfo
 ///
 /// # Safety
 /// `instance` must be a valid instance.
-unsafe fn candidates(instance: &ash::Instance) -> Result<Vec<(DeviceCandidate, vk::PhysicalDevice, Option<u32>)>> {
+unsafe fn candidates(
+    instance: &ash::Instance,
+    extra_extensions: &[&CStr],
+) -> Result<Vec<(DeviceCandidate, vk::PhysicalDevice, Option<u32>)>> {
     let pds = unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
     Ok(pds
         .into_iter()
         .enumerate()
         .map(|(i, pd)| {
-            let (c, f) = unsafe { check_device(instance, i, pd) };
+            let (c, f) = unsafe { check_device(instance, i, pd, extra_extensions) };
             (c, pd, f)
         })
         .collect())
@@ -583,8 +614,12 @@ unsafe fn candidates(instance: &ash::Instance) -> Result<Vec<(DeviceCandidate, v
 
 /// # Safety
 /// `instance` must be a valid instance.
-unsafe fn pick_device(instance: &ash::Instance, forced: Option<&str>) -> Result<(vk::PhysicalDevice, u32)> {
-    let mut all = unsafe { candidates(instance) }?;
+unsafe fn pick_device(
+    instance: &ash::Instance,
+    forced: Option<&str>,
+    extra_extensions: &[&CStr],
+) -> Result<(vk::PhysicalDevice, u32)> {
+    let mut all = unsafe { candidates(instance, extra_extensions) }?;
     if let Some(f) = forced {
         for (c, _, _) in all.iter_mut() {
             let hit = f.parse::<usize>().map(|i| i == c.index).unwrap_or(false)
@@ -662,7 +697,7 @@ pub fn list_devices() -> Result<Vec<DeviceCandidate>> {
     let info = vk::InstanceCreateInfo::default().application_info(&app);
     // SAFETY: a plain instance, destroyed below.
     let instance = unsafe { entry.create_instance(&info, None) }.vk("vkCreateInstance")?;
-    let r = unsafe { candidates(&instance) }.map(|v| v.into_iter().map(|(c, _, _)| c).collect());
+    let r = unsafe { candidates(&instance, &[]) }.map(|v| v.into_iter().map(|(c, _, _)| c).collect());
     unsafe { instance.destroy_instance(None) };
     r
 }

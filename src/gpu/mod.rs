@@ -11,6 +11,8 @@ mod cmd;
 mod context;
 mod debug;
 mod pipeline;
+#[cfg(feature = "viewer")]
+pub mod present;
 mod query;
 mod resources;
 mod transfer;

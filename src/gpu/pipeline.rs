@@ -39,6 +39,8 @@ pub enum Blend {
     AdditiveRgb,
     /// dst += src for RGB, alpha replaced by src.
     AccumulateRgb,
+    /// Premultiplied "over": dst = src + (1 − src.a)·dst for RGB; dst alpha kept.
+    Over,
 }
 
 /// Depth state.
@@ -261,6 +263,14 @@ impl Pipeline {
                         .color_blend_op(vk::BlendOp::ADD)
                         .src_alpha_blend_factor(vk::BlendFactor::ONE)
                         .dst_alpha_blend_factor(vk::BlendFactor::ZERO)
+                        .alpha_blend_op(vk::BlendOp::ADD),
+                    Blend::Over => a
+                        .blend_enable(true)
+                        .src_color_blend_factor(vk::BlendFactor::ONE)
+                        .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+                        .color_blend_op(vk::BlendOp::ADD)
+                        .src_alpha_blend_factor(vk::BlendFactor::ZERO)
+                        .dst_alpha_blend_factor(vk::BlendFactor::ONE)
                         .alpha_blend_op(vk::BlendOp::ADD),
                 }
             })
