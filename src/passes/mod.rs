@@ -1,15 +1,24 @@
 //! One file per stage of the paper. Each pass owns its pipelines and records into a
 //! command buffer it is given; none submits. Each transitions the images it writes from
 //! their previous use to its own and leaves them ready for the next reader.
+//!
+//! Two display passes sit beside them, for viewers and engines' debug views: `inspect`
+//! (an intermediate map full-screen) and `overlay` (text, with the `viewer` feature).
 
 pub mod blur;
 pub mod final_pass;
+pub mod inspect;
+#[cfg(feature = "viewer")]
+pub mod overlay;
 pub mod shadow;
 pub mod sum_of_gaussians;
 pub mod texture_lighting;
 
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
 use crate::error::Result;
-use crate::gpu::{Buffer, Context, Filter, Sampler};
+use crate::gpu::{BindingKind, Blend, Buffer, Context, Filter, Pipeline, PipelineDesc, Sampler, VertexInput};
 
 /// Vertex and index buffers of a mesh on the GPU.
 pub struct GpuMesh {
@@ -53,5 +62,65 @@ impl Samplers {
             shadow: Sampler::new(ctx, "dermis.sampler.shadow_compare", Filter::ShadowCompare)?,
             material: Sampler::new(ctx, "dermis.sampler.material", Filter::LinearRepeat)?,
         })
+    }
+}
+
+/// The pipelines of a full-screen-triangle pass (no depth, no vertex input), built for each
+/// target format on first use: display passes draw into whatever image a host gives them.
+pub(crate) struct FullscreenPipelines {
+    ctx: Context,
+    name: &'static str,
+    fragment: &'static [u8],
+    blend: Blend,
+    bindings: &'static [BindingKind],
+    push_constant_size: u32,
+    cache: Mutex<HashMap<ash::vk::Format, Arc<Pipeline>>>,
+}
+
+impl FullscreenPipelines {
+    pub(crate) fn new(
+        ctx: &Context,
+        name: &'static str,
+        fragment: &'static [u8],
+        blend: Blend,
+        bindings: &'static [BindingKind],
+        push_constant_size: u32,
+    ) -> Self {
+        FullscreenPipelines {
+            ctx: ctx.clone(),
+            name,
+            fragment,
+            blend,
+            bindings,
+            push_constant_size,
+            cache: Mutex::new(HashMap::new()),
+        }
+    }
+
+    /// The pipeline for colour attachments of `format`.
+    pub(crate) fn get(&self, format: ash::vk::Format) -> Result<Arc<Pipeline>> {
+        let mut map = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(p) = map.get(&format) {
+            return Ok(p.clone());
+        }
+        let p = Arc::new(Pipeline::new(
+            &self.ctx,
+            &PipelineDesc {
+                name: self.name,
+                vertex: crate::shaders::FULLSCREEN_VERT,
+                fragment: Some(self.fragment),
+                vertex_input: VertexInput::None,
+                color_formats: &[format],
+                color_write_masks: &[],
+                blend: self.blend,
+                depth: None,
+                cull: ash::vk::CullModeFlags::NONE,
+                bindings: self.bindings,
+                push_constant_size: self.push_constant_size,
+                specialization: &[],
+            },
+        )?);
+        map.insert(format, p.clone());
+        Ok(p)
     }
 }

@@ -14,6 +14,7 @@ use crate::error::{Error, Result};
 use crate::gpu::{self, Access, Buffer, Cmd, Context, Image, ImageKind, MemoryLocation, TimestampPool};
 use crate::passes::blur::{BlurPass, BlurPush, BlurSettings, BlurTargets};
 use crate::passes::final_pass::{FinalPass, FinalVariant, MaterialImages};
+use crate::passes::inspect::{Colouring, InspectPass};
 use crate::passes::shadow::{ShadowPass, TranslucentCaster, TRANSLUCENT_CLEAR, TRANSLUCENT_SHADOW_FORMAT};
 use crate::passes::sum_of_gaussians::{SogTargets, SumOfGaussiansPass};
 use crate::passes::texture_lighting::{LightMapTargets, TextureLightingPass};
@@ -95,6 +96,47 @@ pub enum Target {
     Final,
 }
 
+/// An intermediate map for [`Renderer::record_map_view`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MapView {
+    /// The texture-space light map before the blur.
+    LightMap,
+    /// The light map the final pass reads.
+    Blurred,
+    /// The key light's shadow map.
+    ShadowMap,
+    /// The translucent shadow buffer (what the casters let through).
+    TranslucentShadow,
+    /// The material's kernel-size map.
+    KernelSizeMap,
+    /// Where the blur runs (green) and where early-Z culls it (red).
+    EarlyZMask,
+}
+
+impl MapView {
+    /// Every map, in the viewer's cycling order.
+    pub const ALL: [MapView; 6] = [
+        MapView::LightMap,
+        MapView::Blurred,
+        MapView::ShadowMap,
+        MapView::TranslucentShadow,
+        MapView::KernelSizeMap,
+        MapView::EarlyZMask,
+    ];
+
+    /// Its name, in the paper's terms.
+    pub fn name(self) -> &'static str {
+        match self {
+            MapView::LightMap => "light map",
+            MapView::Blurred => "blurred light map",
+            MapView::ShadowMap => "shadow map",
+            MapView::TranslucentShadow => "translucent_shadow",
+            MapView::KernelSizeMap => "kernel_size_map",
+            MapView::EarlyZMask => "early-Z mask",
+        }
+    }
+}
+
 /// Which image holds the blurred light map.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Blurred {
@@ -154,6 +196,7 @@ pub struct Renderer {
     lighting: TextureLightingPass,
     blur: BlurPass,
     final_pass: FinalPass,
+    inspect: InspectPass,
     mesh: GpuMesh,
     casters: Vec<TranslucentCaster>,
     material: GpuMaterial,
@@ -297,6 +340,7 @@ impl Renderer {
             lighting: TextureLightingPass::new(ctx)?,
             blur: BlurPass::new(ctx)?,
             final_pass: FinalPass::new(ctx)?,
+            inspect: InspectPass::new(ctx),
             casters: scene
                 .translucent
                 .iter()
@@ -609,6 +653,67 @@ impl Renderer {
         cmd.host_image_barrier(h.depth, depth_aspect, Access::DepthAttachment, h.depth_after);
         mark("final", names);
         Ok(in_b)
+    }
+
+    /// Records, after a frame recorded with [`Renderer::record`] in the same command buffer,
+    /// a full-screen view of one of its intermediate maps into the host's colour image (its
+    /// depth image is not touched). Returns a caption saying what the image shows.
+    pub fn record_map_view(&self, cmd: &Cmd<'_>, map: MapView, scene: &Scene, target: &HostTarget) -> Result<String> {
+        let t = &self.targets;
+        let white = scene.lights.iter().map(|l| l.radiance.max_element()).sum::<f32>().max(1e-6);
+        let passes = scene.quality.blur_passes;
+        let (img, colouring, caption): (&Image, _, String) = match map {
+            MapView::LightMap => {
+                let caption = match self.result {
+                    Blurred::A if passes >= 2 => {
+                        format!("light map: blurred in place by {passes} passes (one pass keeps the unblurred map)")
+                    }
+                    Blurred::A => "light map (the blur is off)".into(),
+                    _ => "light map, before the blur".into(),
+                };
+                (&t.light_a, Colouring::LightMap { white }, caption)
+            }
+            MapView::Blurred => (self.blurred_image(self.result), Colouring::LightMap { white }, map.name().into()),
+            MapView::ShadowMap => (&t.shadow, Colouring::Depth, map.name().into()),
+            MapView::TranslucentShadow => (&t.translucent_shadow, Colouring::Absorbance, map.name().into()),
+            MapView::KernelSizeMap => (&self.material.kernel_size_map, Colouring::Scalar, map.name().into()),
+            MapView::EarlyZMask => (
+                &t.cull_depth,
+                Colouring::EarlyZMask,
+                if scene.quality.culling {
+                    "early-Z mask: green the blur runs, red culled".into()
+                } else {
+                    "early-Z mask: what culling would skip (off: the blur runs everywhere)".into()
+                },
+            ),
+        };
+        let color_aspect = vk::ImageAspectFlags::COLOR;
+        cmd.host_image_barrier(target.color, color_aspect, target.color_before, Access::ColorAttachment);
+        let depth_map = map == MapView::EarlyZMask;
+        if depth_map {
+            cmd.barriers(&[gpu::Transition {
+                image: img,
+                from: Access::DepthTestReadOnly,
+                to: Access::FragmentSampled,
+            }]);
+        }
+        self.inspect.record(
+            cmd,
+            (target.color_view, target.color_format),
+            target.extent,
+            img,
+            colouring,
+            &self.samplers,
+        )?;
+        if depth_map {
+            cmd.barriers(&[gpu::Transition {
+                image: img,
+                from: Access::FragmentSampled,
+                to: Access::DepthTestReadOnly,
+            }]);
+        }
+        cmd.host_image_barrier(target.color, color_aspect, Access::ColorAttachment, target.color_after);
+        Ok(caption)
     }
 
     /// Re-runs only the blur of the last frame with `settings` and returns its GPU time in
