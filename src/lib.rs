@@ -9,6 +9,8 @@ pub mod renderer;
 pub mod scene;
 pub mod shaders;
 pub mod study;
+#[cfg(feature = "viewer")]
+pub mod viewer;
 
 pub use error::{Error, Result};
 pub use gpu::{required_device_extensions, Context, ContextDesc};

@@ -36,6 +36,38 @@ enum Command {
     },
     /// Print the Vulkan devices, the one dermis picks, its driver and the limits dermis uses.
     Info,
+    /// Open a window on a scene (the built-in default when none is given): orbit, zoom, move
+    /// the key light, switch each effect, cycle presets and maps, read per-pass GPU times.
+    #[cfg(feature = "viewer")]
+    View {
+        /// Scene file (TOML). Default: the built-in head.
+        scene: Option<PathBuf>,
+        /// Window size, WIDTHxHEIGHT.
+        #[arg(long, default_value = "1024x768", value_parser = parse_size)]
+        size: [u32; 2],
+        /// Wait for vertical blank (default: present as fast as dermis renders).
+        #[arg(long)]
+        vsync: bool,
+        /// Keys to press before the first frame, comma-separated (e.g. "3,m" for blur off, light map).
+        #[arg(long, value_delimiter = ',')]
+        keys: Vec<String>,
+        /// Write a screenshot (to --output) after this many frames, then exit.
+        #[arg(long)]
+        screenshot_after: Option<u32>,
+        /// Exit after this many frames and print the frame rate.
+        #[arg(long)]
+        frames: Option<u32>,
+        /// Screenshot file (F12 writes numbered files beside it).
+        #[arg(short, long, default_value = "dermis-view.png")]
+        output: PathBuf,
+        /// Ask the window system for a new size after N frames, as N:WIDTHxHEIGHT (tests the
+        /// swapchain rebuild).
+        #[arg(long, value_parser = parse_resize)]
+        resize_after: Option<(u32, [u32; 2])>,
+        /// Start with the camera spinning.
+        #[arg(long)]
+        spin: bool,
+    },
     /// Render a scene (the built-in default when none is given) to a PNG.
     Render {
         /// Scene file (TOML). Default: the built-in head.
@@ -96,8 +128,59 @@ fn main() -> ExitCode {
     }
 }
 
+fn parse_size(s: &str) -> Result<[u32; 2], String> {
+    let (w, h) = s.split_once('x').ok_or_else(|| format!("'{s}' is not WIDTHxHEIGHT"))?;
+    let n = |v: &str| v.parse::<u32>().ok().filter(|v| (1..=16384).contains(v)).ok_or(format!("bad size '{s}'"));
+    Ok([n(w)?, n(h)?])
+}
+
+fn parse_resize(s: &str) -> Result<(u32, [u32; 2]), String> {
+    let (n, size) = s.split_once(':').ok_or_else(|| format!("'{s}' is not N:WIDTHxHEIGHT"))?;
+    Ok((n.parse().map_err(|_| format!("bad frame count '{n}'"))?, parse_size(size)?))
+}
+
 fn run(cli: Cli) -> dermis::Result<()> {
     match cli.cmd {
+        #[cfg(feature = "viewer")]
+        Command::View { scene, size, vsync, mut keys, screenshot_after, frames, output, resize_after, spin } => {
+            let scene = match scene {
+                Some(s) => Scene::load(&s)?,
+                None => Scene::builtin_default()?,
+            };
+            if spin {
+                keys.insert(0, "o".into());
+            }
+            let opts = dermis::viewer::ViewerOptions {
+                size,
+                vsync,
+                keys,
+                screenshot_after,
+                frames,
+                screenshot: output,
+                resize_after,
+            };
+            let report = dermis::viewer::run(scene, opts)?;
+            println!(
+                "{} frames in {:.2} s: {:.1} fps, GPU {:.2} ms/frame, light map {}^2, {} swapchain build(s), on {}",
+                report.frames,
+                report.seconds,
+                report.fps(),
+                report.gpu_ms,
+                report.light_map,
+                report.swapchain_builds,
+                report.device
+            );
+            if !report.validation.is_empty() {
+                for m in &report.validation {
+                    eprintln!("validation: {m}");
+                }
+                return Err(dermis::Error::Unsupported(format!(
+                    "{} validation message(s) (see above)",
+                    report.validation.len()
+                )));
+            }
+            Ok(())
+        }
         Command::Sweep { scene, output, quick, samples, repeats } => {
             let scene = match scene {
                 Some(s) => Scene::load(&s)?,
