@@ -7,7 +7,7 @@
 #[path = "../examples/embed/host.rs"]
 mod embed_host;
 
-fn run(share_allocator: bool, culling: bool) -> embed_host::Report {
+fn run(share_allocator: bool, culling: bool, moving_light: bool) -> embed_host::Report {
     let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/test-output/embed");
     let r = embed_host::run(&embed_host::Options {
         frames: 12,
@@ -17,6 +17,7 @@ fn run(share_allocator: bool, culling: bool) -> embed_host::Report {
         validation: true,
         size: (256, 192),
         culling,
+        moving_light,
     });
     assert!(r.validation.is_empty(), "{} validation messages:\n{}", r.validation.len(), r.validation.join("\n"));
     assert_eq!(r.passes.len(), 12);
@@ -39,14 +40,24 @@ fn run(share_allocator: bool, culling: bool) -> embed_host::Report {
 
 #[test]
 fn host_allocator_two_frames_in_flight() {
-    let r = run(true, false);
+    let r = run(true, false, false);
     // The static light map is reused while only the camera moves (culling off).
     assert!(r.passes[1..].iter().all(|p| p.contains("lighting=false")), "{:?}", r.passes);
 }
 
 #[test]
 fn dermis_allocator_with_culling() {
-    let r = run(false, true);
-    // With culling the lighting (culling depth) and blur rerun as the camera moves.
-    assert!(r.passes.iter().all(|p| p.contains("lighting=true")), "{:?}", r.passes);
+    // The light turns every frame: every frame relights and runs the culled blur.
+    let r = run(false, true, true);
+    assert!(r.passes.iter().all(|p| p.contains("lighting=true") && p.contains("cull=true")), "{:?}", r.passes);
+}
+
+#[test]
+fn culling_with_a_still_light_blurs_the_whole_map_once() {
+    // Only the camera moves: the first frame's blur is culled, the second blurs the whole
+    // map unculled, and every later frame reuses it.
+    let r = run(true, true, false);
+    assert!(r.passes[0].contains("lighting=true") && r.passes[0].contains("cull=true"), "{:?}", r.passes);
+    assert!(r.passes[1].contains("lighting=true") && r.passes[1].contains("cull=false"), "{:?}", r.passes);
+    assert!(r.passes[2..].iter().all(|p| p.contains("lighting=false")), "{:?}", r.passes);
 }

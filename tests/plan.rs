@@ -166,7 +166,7 @@ fn mesh_out_of_view_only_the_clear() {
 }
 
 #[test]
-fn static_scene_reuses_the_light_map_and_camera_moves_redo_only_the_camera_part() {
+fn static_scene_reuses_the_light_map_and_camera_moves_blur_the_whole_map_once() {
     let ctx = common::ctx();
     for culling in [false, true] {
         let mut s = base();
@@ -185,16 +185,32 @@ fn static_scene_reuses_the_light_map_and_camera_moves_redo_only_the_camera_part(
         let t3 = r.render(&moved, &FrameOptions::default()).unwrap();
         let (_, _, third) = r.read_final_rgba8().unwrap();
         assert!(!ran(&t3, "shadow"), "culling {culling}: {}", t3.plan);
+        // Without culling the blurred map serves any camera. After a culled blur it does
+        // not (culled texels were never blurred): relight and blur the whole map once.
         assert_eq!(ran(&t3, "texture_lighting"), culling, "culling {culling}: {}", t3.plan);
-        let mut fresh = Renderer::new(&ctx, &moved).unwrap();
-        fresh.render(&moved, &FrameOptions { force_full: true, ..FrameOptions::default() }).unwrap();
-        let (_, _, full) = fresh.read_final_rgba8().unwrap();
-        assert_eq!(max_diff(&third, &full), 0, "culling {culling}: the moved camera's image differs from a full frame");
-        // A light moves: everything runs again.
-        let mut lit = moved.clone();
+        assert!(!t3.plan.cull_blur, "culling {culling}: {}", t3.plan);
+        // Either way the image is exactly the unculled full pipeline's.
+        let unculled_full = |scene: &Scene| {
+            let mut plain = scene.clone();
+            plain.quality.culling = false;
+            let mut fresh = Renderer::new(&ctx, &plain).unwrap();
+            fresh.render(&plain, &FrameOptions { force_full: true, ..FrameOptions::default() }).unwrap();
+            fresh.read_final_rgba8().unwrap().2
+        };
+        assert_eq!(max_diff(&third, &unculled_full(&moved)), 0, "culling {culling}: the moved camera's image");
+        // Once the whole map is blurred, further camera moves run nothing but the final pass.
+        let mut again = moved.clone();
+        again.camera.position += Vec3::new(1.0, -0.3, 0.5);
+        let t5 = r.render(&again, &FrameOptions::default()).unwrap();
+        let (_, _, fifth) = r.read_final_rgba8().unwrap();
+        assert!(!ran(&t5, "texture_lighting") && !ran(&t5, "blur"), "culling {culling}: {}", t5.plan);
+        assert_eq!(max_diff(&fifth, &unculled_full(&again)), 0, "culling {culling}: the second move's image");
+        // A light moves: everything runs again, and the blur is culled when the scene asks.
+        let mut lit = again.clone();
         lit.lights[0].radiance *= 0.5;
         let t4 = r.render(&lit, &FrameOptions::default()).unwrap();
         assert!(ran(&t4, "shadow") && ran(&t4, "texture_lighting") && ran(&t4, "blur"));
+        assert_eq!(t4.plan.cull_blur, culling, "{}", t4.plan);
     }
     common::assert_clean(&ctx);
 }

@@ -34,8 +34,12 @@ pub struct Options {
     pub validation: bool,
     /// Target size.
     pub size: (u32, u32),
-    /// Early-Z culling on: the lighting pass and blur then rerun every frame the camera moves.
+    /// Early-Z culling of the blur.
     pub culling: bool,
+    /// Turn the key light a little every frame: the light map is then relit and blurred
+    /// every frame (culled, with `culling`); with a still light only the camera moves and
+    /// dermis reuses the blurred map.
+    pub moving_light: bool,
 }
 
 /// What happened.
@@ -455,7 +459,10 @@ unsafe fn run_inner(opts: &Options) -> Report {
                     },
                 )
                 .expect("dermis records");
-            passes = Some(format!("shadow={} lighting={} blur={}", plan.shadow, plan.lighting, plan.blur_passes));
+            passes = Some(format!(
+                "shadow={} lighting={} blur={} cull={}",
+                plan.shadow, plan.lighting, plan.blur_passes, plan.cull_blur
+            ));
         } else {
             unsafe {
                 barrier(
@@ -519,6 +526,13 @@ unsafe fn run_inner(opts: &Options) -> Report {
         let off = target0.position - target0.target;
         scene.camera.position = target0.target
             + Vec3::new(off.x * angle.cos() + off.z * angle.sin(), off.y, -off.x * angle.sin() + off.z * angle.cos());
+        if opts.moving_light {
+            if let Some(dermis::scene::LightKind::Directional { to_light }) =
+                scene.lights.first_mut().map(|l| &mut l.kind)
+            {
+                *to_light = glam::Quat::from_rotation_y(0.05) * *to_light;
+            }
+        }
         let passes = record_frame(slot, Some((&ctx, &scene, &mut renderer)), &mut color_state);
         report.passes.push(passes.unwrap_or_default());
         pending[slot] = Some(frame);

@@ -16,6 +16,7 @@ fn main() {
         validation: dermis::gpu::validation_requested(),
         size: (512, 384),
         culling: std::env::var_os("EMBED_CULLING").is_some(),
+        moving_light: std::env::var_os("EMBED_MOVING_LIGHT").is_some(),
     });
     for p in &report.pngs {
         println!("wrote {}", p.display());

@@ -478,6 +478,7 @@ impl Renderer {
     fn blur_settings_for(&self, scene: &Scene, plan: &FramePlan) -> BlurSettings {
         let mut settings = blur_settings(scene);
         settings.passes = plan.blur_passes;
+        settings.culling = plan.cull_blur;
         settings
     }
 
@@ -485,6 +486,7 @@ impl Renderer {
         if plan.lighting {
             self.result = in_b;
             self.plan_state.last = Some((plan::LightMapKey::new(scene, plan.lighting_variant), scene.camera));
+            self.plan_state.complete = !plan.cull_blur;
         }
         self.frame_counter += 1;
     }

@@ -19,6 +19,9 @@ pub struct FramePlan {
     pub lighting: bool,
     /// Blur passes to run (0: the final pass reads the light map as it is).
     pub blur_passes: u32,
+    /// Early-Z cull this frame's blur (the scene asks for culling, and the blurred map need
+    /// not serve later camera moves).
+    pub cull_blur: bool,
     /// Draw the mesh in the final pass (false: the mesh is out of view; only the clear).
     pub draw: bool,
     /// Lighting-pass shader variant.
@@ -35,7 +38,12 @@ impl std::fmt::Display for FramePlan {
         writeln!(f, "shadow pass:             {}", on(self.shadow))?;
         writeln!(f, "translucent shadow pass: {}", on(self.translucent_shadow))?;
         writeln!(f, "texture lighting pass:   {}", on(self.lighting))?;
-        writeln!(f, "blur passes:             {}", self.blur_passes)?;
+        writeln!(
+            f,
+            "blur passes:             {}{}",
+            self.blur_passes,
+            if self.cull_blur { " (early-Z culled)" } else { "" }
+        )?;
         writeln!(f, "final pass:              {}", if self.draw { "draw" } else { "clear only" })?;
         writeln!(
             f,
@@ -84,6 +92,9 @@ pub struct PlanState {
     /// The light map's key and the camera of the last frame that rendered it, if its
     /// result is still in the targets.
     pub last: Option<(LightMapKey, Camera)>,
+    /// Whether that frame blurred the whole light map (no early-Z culling), so that the
+    /// blurred map serves any camera.
+    pub complete: bool,
 }
 
 /// The six planes (normal · p + d >= 0 inside) of a projection × view matrix, Vulkan depth.
@@ -151,6 +162,7 @@ pub fn plan(
             translucent_shadow: !scene.translucent.is_empty(),
             lighting: true,
             blur_passes: scene.quality.blur_passes,
+            cull_blur: scene.quality.culling && scene.quality.kernel != crate::scene::KernelKind::Sog,
             draw: true,
             lighting_variant: LightingVariant {
                 translucent_shadow: !scene.translucent.is_empty(),
@@ -168,6 +180,7 @@ pub fn plan(
             translucent_shadow: false,
             lighting: false,
             blur_passes: 0,
+            cull_blur: false,
             draw: false,
             lighting_variant: LightingVariant::default(),
             final_variant: requested,
@@ -230,22 +243,33 @@ pub fn plan(
     };
     let lighting_variant = LightingVariant { translucent_shadow: translucent, transmittance };
     let key_now = LightMapKey::new(scene, lighting_variant);
-    let (mut lighting, mut shadow_run, mut blur) = (true, shadow, blur_passes);
+    // The sum-of-Gaussians peer is never culled.
+    let culling = scene.quality.culling && blur_passes > 0 && scene.quality.kernel != crate::scene::KernelKind::Sog;
+    let (mut lighting, mut shadow_run, mut blur, mut cull_blur) = (true, shadow, blur_passes, culling);
     if let Some((last_key, last_cam)) = &state.last {
         if *last_key == key_now {
-            if *last_cam == scene.camera || !scene.quality.culling {
+            if *last_cam == scene.camera || !culling || state.complete {
                 reasons.push(if *last_cam == scene.camera {
                     "nothing the light map depends on changed: reuse last frame's blurred light map".into()
+                } else if !culling {
+                    "only the camera moved and the blur is not culled: reuse last frame's blurred light map".into()
                 } else {
-                    "only the camera moved and culling is off: reuse last frame's blurred light map".into()
+                    "only the camera moved, and last frame blurred the whole map: reuse it".into()
                 });
                 lighting = false;
                 shadow_run = false;
                 blur = 0;
             } else {
-                reasons
-                    .push("only the camera moved: reuse the shadow map; redo lighting (culling depth) and blur".into());
+                // A culled blur skipped texels the new view may see. One unculled blur
+                // serves every later camera move, which then costs only the final pass;
+                // culling pays off when the light map changes every frame (moving lights).
+                reasons.push(
+                    "only the camera moved, after a culled blur: reuse the shadow map, relight and blur the whole map \
+                     once (unculled); later camera moves reuse it"
+                        .into(),
+                );
                 shadow_run = false;
+                cull_blur = false;
             }
         }
     }
@@ -254,6 +278,7 @@ pub fn plan(
         translucent_shadow: shadow_run && translucent,
         lighting,
         blur_passes: blur,
+        cull_blur: cull_blur && blur > 0,
         draw: true,
         lighting_variant,
         final_variant: FinalVariant { rim, ..requested },

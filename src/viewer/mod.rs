@@ -357,11 +357,12 @@ impl Running {
             None => lines.push("GPU ms: waiting for the first frame".into()),
         }
         lines.push(format!(
-            "plan: shadow {} | translucent_shadow {} | lighting {} | blur x{} | {}",
+            "plan: shadow {} | translucent_shadow {} | lighting {} | blur x{}{} | {}",
             run(plan.shadow),
             run(plan.translucent_shadow),
             run(plan.lighting),
             plan.blur_passes,
+            if plan.cull_blur { " culled" } else { "" },
             if plan.draw { "draw" } else { "clear only" }
         ));
         lines.extend(plan.reasons.iter().take(3).map(|r| format!("  - {r}")));
