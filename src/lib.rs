@@ -1,5 +1,8 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
+// Loops over a triangle's corners or a texel's channels index several parallel arrays at
+// once; written as indices they read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
 
 pub mod error;
 pub mod gpu;

@@ -37,10 +37,10 @@ fn check(name: &str, mesh: Mesh, mm: f32, size: u32, lights: Vec<Light>) {
         if c.covered && c.edge_distance > 0.1 {
             interior += 1;
             assert!(gpu_covered, "{name}: interior texel {i} uncovered on the GPU");
-            for k in 0..3 {
-                let d = (g[k] as f64 - c.rgb[k]).abs();
+            for (gk, ck) in g.iter().zip(c.rgb) {
+                let d = (*gk as f64 - ck).abs();
                 worst = worst.max(d);
-                if d > 2e-3 + 2e-3 * c.rgb[k].abs() {
+                if d > 2e-3 + 2e-3 * ck.abs() {
                     bad += 1;
                 }
             }

@@ -538,8 +538,8 @@ unsafe fn run_inner(opts: &Options) -> Report {
         pending[slot] = Some(frame);
     }
     unsafe { device.wait_for_fences(&fences, true, u64::MAX) }.unwrap();
-    for slot in 0..2 {
-        if let Some(done) = pending[slot].take() {
+    for (slot, pending) in pending.iter_mut().enumerate() {
+        if let Some(done) = pending.take() {
             let px = read(slot);
             if done + 1 == opts.frames {
                 report.last_frame = px.clone();

@@ -128,12 +128,14 @@ fn main() -> ExitCode {
     }
 }
 
+#[cfg(feature = "viewer")]
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
     let (w, h) = s.split_once('x').ok_or_else(|| format!("'{s}' is not WIDTHxHEIGHT"))?;
     let n = |v: &str| v.parse::<u32>().ok().filter(|v| (1..=16384).contains(v)).ok_or(format!("bad size '{s}'"));
     Ok([n(w)?, n(h)?])
 }
 
+#[cfg(feature = "viewer")]
 fn parse_resize(s: &str) -> Result<(u32, [u32; 2]), String> {
     let (n, size) = s.split_once(':').ok_or_else(|| format!("'{s}' is not N:WIDTHxHEIGHT"))?;
     Ok((n.parse().map_err(|_| format!("bad frame count '{n}'"))?, parse_size(size)?))

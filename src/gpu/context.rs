@@ -76,12 +76,16 @@ pub struct HostHandles {
     pub allocator: Option<Arc<Mutex<Allocator>>>,
 }
 
+// One per context: the owned allocator's size does not matter, boxing it would only add a hop.
+#[allow(clippy::large_enum_variant)]
 enum AllocatorSlot {
     Owned(Mutex<Option<Allocator>>),
     Host(Arc<Mutex<Allocator>>),
 }
 
 pub(crate) struct Shared {
+    /// Kept alive for the loader's lifetime; surfaces are created through it.
+    #[cfg_attr(not(feature = "viewer"), allow(dead_code))]
     pub(crate) entry: ash::Entry,
     pub(crate) instance: ash::Instance,
     pub(crate) physical: vk::PhysicalDevice,
@@ -558,7 +562,7 @@ impl Context {
             let cbs = [vk::CommandBufferSubmitInfo::default().command_buffer(cb)];
             let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cbs)];
             let r = {
-                let _q = self.0.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+                let _q = self.lock_queue();
                 unsafe { d.queue_submit2(self.0.queue, &submit, fence) }.vk("vkQueueSubmit2")
             }
             .and_then(|_| unsafe { d.wait_for_fences(&[fence], true, u64::MAX) }.vk("vkWaitForFences"));
@@ -575,7 +579,7 @@ impl Context {
 
     /// Waits until the device is idle (shutdown and tests only; never per frame).
     pub fn wait_idle(&self) -> Result<()> {
-        let _q = self.0.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+        let _q = self.lock_queue();
         // SAFETY: the queue lock is held, so no submit races this.
         unsafe { self.device().device_wait_idle() }.vk("vkDeviceWaitIdle")
     }

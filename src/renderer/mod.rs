@@ -216,10 +216,13 @@ pub struct Renderer {
     /// Whether the kernel-size map has any non-zero texel.
     kernel_nonzero: bool,
     /// The packed tap table and the (kernel, taps, seed) it was built for.
-    tap_cache: Option<((crate::scene::KernelKind, u32, u64), Vec<[f32; 4]>)>,
+    tap_cache: Option<(TapKey, Vec<[f32; 4]>)>,
     /// Quality the targets were made for.
     sizes: (u32, u32, [u32; 2], bool, bool),
 }
+
+/// What a tap table depends on: (kernel, taps, seed).
+type TapKey = (crate::scene::KernelKind, u32, u64);
 
 /// Timestamp queries per frame slot.
 const TIMESTAMPS: u32 = 32;
@@ -238,7 +241,7 @@ struct FrameSlot {
 #[allow(dead_code)]
 enum Retired {
     Targets(Box<Targets>),
-    Mesh(GpuMesh),
+    Mesh(Box<GpuMesh>),
     Material(Box<GpuMaterial>),
 }
 
@@ -449,7 +452,7 @@ impl Renderer {
         if self.mesh.reach != cull_reach(scene) {
             // The culling margin changed: the normal cones (vertex data) depend on it.
             let old = std::mem::replace(&mut self.mesh, upload_mesh(&self.ctx, scene)?);
-            self.retired.push((now, Retired::Mesh(old)));
+            self.retired.push((now, Retired::Mesh(Box::new(old))));
             self.plan_state = PlanState::default();
         }
         if self.sizes != sizes_of(scene) {
