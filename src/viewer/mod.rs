@@ -244,7 +244,7 @@ impl App {
         let want_shot = opts.screenshot_after.is_some_and(|n| r.frames + 1 == n);
         let capture = r.capture_next || want_shot;
         r.capture_next = false;
-        r.record(&frame)?;
+        let plan = r.record(&frame)?;
         r.presenter.end_frame(frame, capture)?;
         r.recorded[frame.slot] = true;
         r.frames += 1;
@@ -256,7 +256,9 @@ impl App {
             r.fps.value = r.fps.count as f64 / span.as_secs_f64();
             (r.fps.window_start, r.fps.count) = (now, 0);
         }
-        if r.view.scene.quality.culling && r.culled.map_or(true, |(at, _)| now - at >= CULL_READ_EVERY) {
+        // The readback waits for this frame, so it runs only when the culling depth is new
+        // (a relit frame with a culled blur), and at most every CULL_READ_EVERY.
+        if plan.lighting && plan.cull_blur && r.culled.map_or(true, |(at, _)| now - at >= CULL_READ_EVERY) {
             r.culled = Some((now, r.renderer.culled_fraction()?));
         }
         if capture {
@@ -292,7 +294,7 @@ fn numbered(base: &std::path::Path, n: u32) -> PathBuf {
 
 impl Running {
     /// Records dermis's frame, the map view and the text into `frame`'s command buffer.
-    fn record(&mut self, frame: &Frame) -> Result<()> {
+    fn record(&mut self, frame: &Frame) -> Result<crate::renderer::FramePlan> {
         let target = HostTarget {
             color: frame.color,
             color_view: frame.color_view,
@@ -332,7 +334,7 @@ impl Running {
                 scale,
             )?;
         }
-        Ok(())
+        Ok(plan)
     }
 
     fn hud(&self, plan: &crate::renderer::FramePlan, extent: vk::Extent2D, scale: u32) -> Vec<String> {
@@ -367,8 +369,10 @@ impl Running {
         ));
         lines.extend(plan.reasons.iter().take(3).map(|r| format!("  - {r}")));
         lines.push(match (q.culling, self.culled) {
-            (true, Some((_, f))) => format!("early-Z: culled {:.1}% of the covered texels", f * 100.0),
-            (true, None) => "early-Z: on".into(),
+            (true, Some((_, f))) => {
+                format!("early-Z: the last culled blur skipped {:.1}% of the covered texels", f * 100.0)
+            }
+            (true, None) => "early-Z: on (no culled blur yet)".into(),
             (false, _) => "early-Z: off".into(),
         });
         lines.push(format!(
