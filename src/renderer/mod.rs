@@ -155,8 +155,22 @@ struct Targets {
     light_b: Image,
     stretch: Image,
     cull_depth: Image,
+}
+
+/// The renderer's own final colour and depth images, for [`Renderer::render`]. Made on the
+/// first `render` at the scene's output size; a host that only calls `record` never has them.
+struct OwnTarget {
     color: Image,
     depth: Image,
+}
+
+impl OwnTarget {
+    fn new(ctx: &Context, [w, h]: [u32; 2]) -> Result<Self> {
+        Ok(OwnTarget {
+            color: Image::new(ctx, "dermis.final.color", ImageKind::ColorTarget, COLOR_FORMAT, w, h)?,
+            depth: Image::new(ctx, "dermis.final.depth", ImageKind::Depth, DEPTH_FORMAT, w, h)?,
+        })
+    }
 }
 
 struct GpuMaterial {
@@ -201,6 +215,10 @@ pub struct Renderer {
     casters: Vec<TranslucentCaster>,
     material: GpuMaterial,
     targets: Targets,
+    own: Option<Box<OwnTarget>>,
+    /// The size the own target is made at: the scene's output at creation, then the last
+    /// `render`'s.
+    own_size: [u32; 2],
     slots: Vec<FrameSlot>,
     timestamps: TimestampPool,
     /// Frames recorded so far (for deferred deletion).
@@ -218,7 +236,7 @@ pub struct Renderer {
     /// The packed tap table and the (kernel, taps, seed) it was built for.
     tap_cache: Option<(TapKey, Vec<[f32; 4]>)>,
     /// Quality the targets were made for.
-    sizes: (u32, u32, [u32; 2], bool, bool),
+    sizes: (u32, u32, bool, bool),
 }
 
 /// What a tap table depends on: (kernel, taps, seed).
@@ -241,6 +259,7 @@ struct FrameSlot {
 #[allow(dead_code)]
 enum Retired {
     Targets(Box<Targets>),
+    Own(Box<OwnTarget>),
     Mesh(Box<GpuMesh>),
     Material(Box<GpuMaterial>),
 }
@@ -358,6 +377,8 @@ impl Renderer {
             mesh,
             material,
             targets,
+            own: None,
+            own_size: scene.output,
             slots,
             timestamps: TimestampPool::new(ctx, "dermis.timestamps", TIMESTAMPS * n_slots)?,
             frame_counter: 0,
@@ -381,6 +402,7 @@ impl Renderer {
     /// Renders one frame of `scene` (same mesh and material as at creation; lights,
     /// camera, quality and output size may change), waits for it and returns its timings.
     pub fn render(&mut self, scene: &Scene, opts: &FrameOptions) -> Result<FrameTimings> {
+        self.own_target(scene.output)?;
         self.prepare(scene, 0, scene.output[0] as f32 / scene.output[1].max(1) as f32, opts)?;
         let plan = self.slots[0].plan.clone().expect("prepared");
         let settings = self.blur_settings_for(scene, &plan);
@@ -388,6 +410,19 @@ impl Renderer {
         let in_b = ctx.one_shot(|cmd| self.record_frame(cmd, scene, &settings, &plan, 0, Output::Own))?;
         self.finish(scene, &plan, in_b);
         self.timings(0)
+    }
+
+    /// Makes the own target at `size` unless it already is that size (the old one is retired).
+    fn own_target(&mut self, size: [u32; 2]) -> Result<()> {
+        let size = [size[0].max(1), size[1].max(1)];
+        self.own_size = size;
+        if self.own.as_ref().map(|o| [o.color.extent.width, o.color.extent.height]) != Some(size) {
+            let new = Box::new(OwnTarget::new(&self.ctx, size)?);
+            if let Some(old) = self.own.replace(new) {
+                self.retired.push((self.frame_counter, Retired::Own(old)));
+            }
+        }
+        Ok(())
     }
 
     /// Records a whole frame into the host's command buffer, rendering the head into the
@@ -620,14 +655,15 @@ impl Renderer {
         let h = match output {
             Output::Host(h) => h,
             Output::Own => {
+                let o = self.own.as_ref().expect("render() makes the own target first");
                 own = HostTarget {
-                    color: t.color.raw(),
-                    color_view: t.color.view(),
+                    color: o.color.raw(),
+                    color_view: o.color.view(),
                     color_format: COLOR_FORMAT,
-                    depth: t.depth.raw(),
-                    depth_view: t.depth.view(),
+                    depth: o.depth.raw(),
+                    depth_view: o.depth.view(),
                     depth_format: DEPTH_FORMAT,
-                    extent: t.color.extent,
+                    extent: o.color.extent,
                     color_before: Access::Discard,
                     color_after: Access::FragmentSampled,
                     depth_before: Access::Discard,
@@ -772,8 +808,11 @@ impl Renderer {
 
     /// Fills every colour target with NaN (tests: whatever a pass fails to write shows).
     pub fn poison_targets(&mut self) -> Result<()> {
+        // The final image too: made now at the output size the next `render` will use.
+        self.own_target(self.own_size)?;
         let t = &self.targets;
-        for img in [&t.light_a, &t.light_b, &t.stretch, &t.color] {
+        let own = self.own.as_ref().map(|o| &o.color);
+        for img in [&t.light_a, &t.light_b, &t.stretch].into_iter().chain(own) {
             gpu::poison(&self.ctx, img, f32::NAN, Access::FragmentSampled)?;
         }
         self.plan_state = PlanState::default();
@@ -791,7 +830,15 @@ impl Renderer {
             Target::Blurred => (self.blurred_image(self.result), Access::FragmentSampled),
             Target::Stretch => (&t.stretch, Access::FragmentSampled),
             Target::CullDepth => (&t.cull_depth, Access::DepthTestReadOnly),
-            Target::Final => (&t.color, Access::FragmentSampled),
+            Target::Final => match &self.own {
+                Some(o) => (&o.color, Access::FragmentSampled),
+                None => {
+                    return Err(Error::invalid(
+                        "read",
+                        "the final image exists after Renderer::render (record draws into the host's)",
+                    ))
+                }
+            },
         };
         let (_, ch) = gpu::format_info(img.format).expect("dermis formats are known");
         let data = gpu::read_image(&self.ctx, img, access)?;
@@ -882,9 +929,10 @@ fn upload_geometry(ctx: &Context, name: &str, m: &crate::scene::Mesh, reach: f32
     })
 }
 
-fn sizes_of(scene: &Scene) -> (u32, u32, [u32; 2], bool, bool) {
+/// What the texture-space targets depend on (the output size is the own target's business).
+fn sizes_of(scene: &Scene) -> (u32, u32, bool, bool) {
     let q = &scene.quality;
-    (q.light_map, q.shadow_map, scene.output, q.kernel == crate::scene::KernelKind::Sog, q.fp32_light_map)
+    (q.light_map, q.shadow_map, q.kernel == crate::scene::KernelKind::Sog, q.fp32_light_map)
 }
 
 impl Renderer {
@@ -901,7 +949,6 @@ impl Renderer {
 fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
     let q = &scene.quality;
     let (l, s) = (q.light_map, q.shadow_map);
-    let [w, h] = scene.output;
     let light_format = if q.fp32_light_map { vk::Format::R32G32B32A32_SFLOAT } else { LIGHT_MAP_FORMAT };
     let sog = if q.kernel == crate::scene::KernelKind::Sog {
         let img = |n: &str| Image::new(ctx, n, ImageKind::ColorTarget, light_format, l, l);
@@ -928,7 +975,5 @@ fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
         light_b: Image::new(ctx, "dermis.light_map.b", ImageKind::ColorTarget, light_format, l, l)?,
         stretch: Image::new(ctx, "dermis.stretch_map", ImageKind::ColorTarget, STRETCH_FORMAT, l, l)?,
         cull_depth: Image::new(ctx, "dermis.cull_depth", ImageKind::Depth, DEPTH_FORMAT, l, l)?,
-        color: Image::new(ctx, "dermis.final.color", ImageKind::ColorTarget, COLOR_FORMAT, w, h)?,
-        depth: Image::new(ctx, "dermis.final.depth", ImageKind::Depth, DEPTH_FORMAT, w, h)?,
     })
 }
