@@ -4,12 +4,14 @@
 //! - it equals the offscreen renderer's image of the same scene, so the head is there;
 //! - each toggle changes it where it should, and only there;
 //! - the map views and the text overlay draw what they say;
-//! - a resize rebuilds the swapchain and the screenshot has the new size.
+//! - a resize rebuilds the swapchain and the screenshot has the new size;
+//! - real X keyboard and mouse events (xdotool) toggle, orbit, zoom, screenshot and quit.
 #![cfg(feature = "viewer")]
 
 mod common;
 
 use std::io::{BufRead, BufReader};
+use std::time::{Duration, Instant};
 use std::process::{Child, Command, Stdio};
 
 /// An Xvfb server on a free display, killed on drop.
@@ -253,4 +255,81 @@ fn a_resize_rebuilds_the_swapchain() {
     assert_eq!((shot.w, shot.h), (300, 240), "the screenshot has the new size");
     assert!(shot.stdout.contains("2 swapchain build(s)"), "{}", shot.stdout);
     assert!(head_pixels(&shot) > 300 * 240 / 5, "no head after the resize");
+}
+
+/// Runs xdotool on `x`'s display; panics if it fails.
+fn xdotool(x: &Xvfb, args: &[&str]) -> String {
+    let out = Command::new("xdotool").args(args).env("DISPLAY", &x.display).output().expect("xdotool");
+    assert!(out.status.success(), "xdotool {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).trim().to_string()
+}
+
+/// Waits for `path` to exist and to decode (a screenshot is written through a temporary file).
+fn wait_for_png(path: &std::path::Path) -> Shot {
+    let start = Instant::now();
+    loop {
+        if let Ok(img) = image::open(path) {
+            let img = img.to_rgba8();
+            let (w, h) = img.dimensions();
+            return Shot { w, h, rgba: img.into_raw(), stdout: String::new() };
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "{} never appeared", path.display());
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn real_keyboard_and_mouse_events_drive_it() {
+    let Some(x) = xvfb() else { return };
+    if Command::new("xdotool").arg("version").output().is_err() {
+        assert!(std::env::var_os("CI").is_none(), "CI must install Debian's xdotool");
+        eprintln!("SKIP: no xdotool (install Debian's xdotool)");
+        return;
+    }
+    let dir = common::out_dir("viewer").join("interactive");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dermis"))
+        .args(["view", "--size", SIZE, "--frames", "1000000", "-o"])
+        .arg(dir.join("shot.png"))
+        .env("DISPLAY", &x.display)
+        .env("DERMIS_VALIDATION", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start dermis view");
+    let start = Instant::now();
+    let window = loop {
+        let out = Command::new("xdotool").args(["search", "--name", "^dermis$"]).env("DISPLAY", &x.display).output();
+        if let Some(id) = out.ok().and_then(|o| String::from_utf8_lossy(&o.stdout).lines().next().map(String::from)) {
+            break id;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "the viewer's window never appeared");
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    // No window manager: give the window the keyboard focus. X delivers events in order,
+    // and the viewer applies each before the frame that follows, so a screenshot key pressed
+    // after a toggle shows the toggle.
+    xdotool(&x, &["windowfocus", "--sync", &window]);
+    let shot = |n: u32| dir.join(format!("shot-{n:03}.png"));
+    xdotool(&x, &["key", "h", "F12"]);
+    let base = wait_for_png(&shot(1));
+    xdotool(&x, &["key", "3", "F12"]);
+    let blur_off = wait_for_png(&shot(2));
+    assert!(differing(&base, &blur_off, 2).len() > 200, "key 3 (blur off) changed nothing");
+    xdotool(&x, &["mousemove", "--window", &window, "60", "128", "mousedown", "1"]);
+    for _ in 0..8 {
+        xdotool(&x, &["mousemove_relative", "--", "12", "0"]);
+    }
+    xdotool(&x, &["mouseup", "1", "key", "F12"]);
+    let orbited = wait_for_png(&shot(3));
+    assert!(differing(&blur_off, &orbited, 2).len() > 2000, "a left drag did not orbit the camera");
+    xdotool(&x, &["click", "4", "key", "F12"]);
+    let zoomed = wait_for_png(&shot(4));
+    assert!(head_pixels(&zoomed) > head_pixels(&orbited), "the wheel did not zoom in");
+    xdotool(&x, &["key", "Escape"]);
+    let out = child.wait_with_output().expect("the viewer exits");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "Escape: {}\n{stderr}", out.status);
+    assert!(!stderr.contains("validation"), "validation messages:\n{stderr}");
 }
