@@ -232,7 +232,11 @@ impl App {
                 let _ = r.window.request_inner_size(PhysicalSize::new(size[0], size[1]));
             }
         }
-        let Some(frame) = r.presenter.begin_frame()? else { return Ok(true) };
+        let Some(frame) = r.presenter.begin_frame()? else {
+            // Minimised, or the swapchain is being rebuilt: don't spin on redraws.
+            std::thread::sleep(Duration::from_millis(10));
+            return Ok(true);
+        };
         if r.recorded[frame.slot] {
             // This slot's last frame has finished: its timestamps are ready.
             let t = r.renderer.timings(frame.slot)?;
