@@ -11,8 +11,8 @@
 mod common;
 
 use std::io::{BufRead, BufReader};
-use std::time::{Duration, Instant};
 use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
 
 /// An Xvfb server on a free display, killed on drop.
 struct Xvfb {

@@ -73,9 +73,9 @@ impl Default for ViewerOptions {
 pub struct ViewerReport {
     /// Frames presented.
     pub frames: u32,
-    /// Wall-clock seconds from the first frame to the last.
+    /// Wall-clock seconds from the end of the first frame's GPU work to the end of the last's.
     pub seconds: f64,
-    /// Mean GPU milliseconds per frame (from the timestamps).
+    /// Mean GPU milliseconds per frame (from the timestamps; every frame, the first included).
     pub gpu_ms: f64,
     /// Light-map size in use at the end.
     pub light_map: u32,
@@ -252,8 +252,13 @@ impl App {
         r.presenter.end_frame(frame, capture)?;
         r.recorded[frame.slot] = true;
         r.frames += 1;
+        if r.frames == 1 {
+            // The run's clock starts when the first frame (pipeline builds, the first full
+            // light map) has finished on the GPU, not when it was submitted.
+            r.ctx.wait_idle()?;
+            r.first_frame = Some(Instant::now());
+        }
         let now = Instant::now();
-        r.first_frame.get_or_insert(now);
         r.fps.count += 1;
         let span = now - r.fps.window_start;
         if span >= Duration::from_secs(1) {
@@ -280,13 +285,24 @@ impl App {
                 eprintln!("dermis view: this surface does not allow reading its images back; no screenshot");
             }
         }
-        let r = self.running.as_ref().expect("running");
+        let done = opts.screenshot_after.is_some_and(|n| r.frames >= n) || opts.frames.is_some_and(|n| r.frames >= n);
+        let end = if done {
+            // The clock stops when the last frame is done, and the frames still in flight
+            // count in the mean GPU time.
+            r.ctx.wait_idle()?;
+            for slot in (0..FRAMES).filter(|s| r.recorded[*s]) {
+                r.gpu_ms_sum += r.renderer.timings(slot)?.total_ms();
+                r.gpu_ms_n += 1;
+            }
+            Instant::now()
+        } else {
+            now
+        };
         self.report.frames = r.frames;
-        self.report.seconds = r.first_frame.map(|t| (now - t).as_secs_f64()).unwrap_or(0.0);
+        self.report.seconds = r.first_frame.map(|t| (end - t).as_secs_f64()).unwrap_or(0.0);
         self.report.gpu_ms = if r.gpu_ms_n > 0 { r.gpu_ms_sum / r.gpu_ms_n as f64 } else { 0.0 };
         self.report.light_map = r.view.scene.quality.light_map;
         self.report.swapchain_builds = r.presenter.rebuilds();
-        let done = opts.screenshot_after.is_some_and(|n| r.frames >= n) || opts.frames.is_some_and(|n| r.frames >= n);
         Ok(!done)
     }
 }
