@@ -10,10 +10,11 @@ bin=target/release/dermis
 scene=${1:-}
 if [ -z "${DISPLAY:-}" ]; then
   command -v Xvfb >/dev/null || { echo "no DISPLAY and no Xvfb (apt-get install xvfb)" >&2; exit 1; }
-  exec 3< <(Xvfb -displayfd 1 -screen 0 1280x1024x24 -nolisten tcp 2>/dev/null)
+  exec 3< <(exec Xvfb -displayfd 1 -screen 0 1280x1024x24 -nolisten tcp 2>/dev/null)
+  xvfb_pid=$!
+  trap 'kill "$xvfb_pid" 2>/dev/null || true' EXIT
   read -r n <&3
   export DISPLAY=":$n"
-  trap 'kill %1 2>/dev/null || true' EXIT
 fi
 echo "| motion | quality | culling | frames | fps | GPU ms/frame (mean) |"
 echo "|---|---|---|---:|---:|---:|"
