@@ -324,6 +324,8 @@ fn real_keyboard_and_mouse_events_drive_it() {
     xdotool(&x, &["mouseup", "1", "key", "F12"]);
     let orbited = wait_for_png(&shot(3));
     assert!(differing(&blur_off, &orbited, 2).len() > 2000, "a left drag did not orbit the camera");
+    // winit 0.30 on X11 reports an emulated wheel click (xdotool's button 4) twice, for the
+    // press and the release (rust-windowing/winit#4386); a real wheel arrives once.
     xdotool(&x, &["click", "4", "key", "F12"]);
     let zoomed = wait_for_png(&shot(4));
     assert!(head_pixels(&zoomed) > head_pixels(&orbited), "the wheel did not zoom in");

@@ -518,6 +518,7 @@ impl ApplicationHandler for App {
                     MouseScrollDelta::LineDelta(_, y) => y,
                     MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
                 };
+                log::debug!("wheel {delta:?}: zoom by {}", 0.9f32.powf(lines));
                 r.view.apply(Action::Zoom(0.9f32.powf(lines)));
             }
             WindowEvent::RedrawRequested => match self.frame() {
