@@ -289,7 +289,7 @@ fn real_keyboard_and_mouse_events_drive_it() {
     let dir = common::out_dir("viewer").join("interactive");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_dermis"))
+    let child = Command::new(env!("CARGO_BIN_EXE_dermis"))
         .args(["view", "--size", SIZE, "--frames", "1000000", "-o"])
         .arg(dir.join("shot.png"))
         .env("DISPLAY", &x.display)
