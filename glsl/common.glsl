@@ -35,6 +35,12 @@ vec3 safe_normalize(vec3 v, vec3 fallback) {
     return l2 > 1e-30 ? v * inversesqrt(l2) : fallback;
 }
 
+// Linear -> sRGB-encoded, for the UNORM targets dermis writes (clamped to [0, 1]).
+vec3 srgb_encode(vec3 c) {
+    c = clamp(c, 0.0, 1.0);
+    return mix(c * 12.92, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));
+}
+
 float luminance(vec3 c) {
     return dot(c, vec3(0.2126, 0.7152, 0.0722));
 }

@@ -12,11 +12,6 @@ layout(push_constant) uniform Push {
 } pc;
 layout(location = 0) out vec4 out_color;
 
-vec3 srgb_encode(vec3 c) {
-    c = clamp(c, 0.0, 1.0);
-    return mix(c * 12.92, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));
-}
-
 void main() {
     vec2 uv = (gl_FragCoord.xy - pc.rect.xy) / pc.rect.z;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0)))) {

@@ -55,7 +55,7 @@ impl Renderer {
             save("translucent_shadow_map.png", w, h, image::ColorType::Rgb8, &px)?;
         }
 
-        let white = scene.lights.iter().map(|l| l.radiance.max_element()).sum::<f32>().max(1e-6);
+        let white = super::light_map_white(scene);
         let mut unblurred = scene.clone();
         unblurred.quality.blur_passes = 0;
         self.render(&unblurred, opts)?;

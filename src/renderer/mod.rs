@@ -219,6 +219,9 @@ pub struct Renderer {
     /// The size the own target is made at: the scene's output at creation, then the last
     /// `render`'s.
     own_size: [u32; 2],
+    /// Ping-pong blur passes over light maps A and B in the last relit frame (0: none; from
+    /// 2 on, a pass writes A again, so it no longer holds the unblurred map).
+    light_a_blur: u32,
     slots: Vec<FrameSlot>,
     timestamps: TimestampPool,
     /// Frames recorded so far (for deferred deletion).
@@ -379,6 +382,7 @@ impl Renderer {
             targets,
             own: None,
             own_size: scene.output,
+            light_a_blur: 0,
             slots,
             timestamps: TimestampPool::new(ctx, "dermis.timestamps", TIMESTAMPS * n_slots)?,
             frame_counter: 0,
@@ -525,6 +529,9 @@ impl Renderer {
             self.result = in_b;
             self.plan_state.last = Some((plan::LightMapKey::new(scene, plan.lighting_variant), scene.camera));
             self.plan_state.complete = !plan.cull_blur;
+            // The sum-of-Gaussians peer reads A once and writes its own images.
+            let peer = scene.quality.kernel == crate::scene::KernelKind::Sog;
+            self.light_a_blur = if peer { plan.blur_passes.min(1) } else { plan.blur_passes };
         }
         self.frame_counter += 1;
     }
@@ -701,16 +708,14 @@ impl Renderer {
     /// depth image is not touched). Returns a caption saying what the image shows.
     pub fn record_map_view(&self, cmd: &Cmd<'_>, map: MapView, scene: &Scene, target: &HostTarget) -> Result<String> {
         let t = &self.targets;
-        let white = scene.lights.iter().map(|l| l.radiance.max_element()).sum::<f32>().max(1e-6);
-        let passes = scene.quality.blur_passes;
+        let white = light_map_white(scene);
         let (img, colouring, caption): (&Image, _, String) = match map {
             MapView::LightMap => {
-                let caption = match self.result {
-                    Blurred::A if passes >= 2 => {
-                        format!("light map: blurred in place by {passes} passes (one pass keeps the unblurred map)")
-                    }
-                    Blurred::A => "light map (the blur is off)".into(),
-                    _ => "light map, before the blur".into(),
+                // The ping-pong blur writes light map A again from its second pass on.
+                let caption = match self.light_a_blur {
+                    0 => "light map (no blur ran)".to_string(),
+                    1 => "light map, before the blur".to_string(),
+                    n => format!("light map: overwritten by the {n}-pass ping-pong blur (one pass keeps it)"),
                 };
                 (&t.light_a, Colouring::LightMap { white }, caption)
             }
@@ -788,6 +793,7 @@ impl Renderer {
             Ok(r)
         })?;
         self.result = if in_b { Blurred::B } else { Blurred::A };
+        self.light_a_blur = settings.passes;
         // The blurred map now is this blur's, not the last frame's.
         self.plan_state = PlanState::default();
         let s = self.timestamps.read(0, 2)?;
@@ -856,6 +862,12 @@ impl Renderer {
         let (w, h, px) = self.read_final_rgba8()?;
         save_png_atomic(path, w, h, image::ColorType::Rgba8, &px)
     }
+}
+
+/// The irradiance shown as white when a light map is displayed (`--dump`, the map view):
+/// every light's brightest channel, summed.
+fn light_map_white(scene: &Scene) -> f32 {
+    scene.lights.iter().map(|l| l.radiance.max_element()).sum::<f32>().max(1e-6)
 }
 
 /// The blur settings a scene asks for.
