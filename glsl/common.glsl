@@ -32,7 +32,8 @@ layout(std140, set = 0, binding = 0) uniform FrameUniforms {
 // Guarded normalize: a zero-length vector yields `fallback` instead of NaN.
 vec3 safe_normalize(vec3 v, vec3 fallback) {
     float l2 = dot(v, v);
-    return l2 > 1e-30 ? v * inversesqrt(l2) : fallback;
+    // A select, not a branch (vertex shaders must not branch: tests/spirv.rs).
+    return mix(fallback, v * inversesqrt(l2), bvec3(l2 > 1e-30));
 }
 
 // Linear -> sRGB-encoded, for the UNORM targets dermis writes (clamped to [0, 1]).

@@ -7,13 +7,11 @@ layout(push_constant) uniform Push {
 } pc;
 layout(location = 0) out vec3 v_pos;
 void main() {
-    vec2 c = vec2((gl_VertexIndex == 1 || gl_VertexIndex == 2 || gl_VertexIndex == 4) ? 1.0 : -1.0,
-                  (gl_VertexIndex >= 2 && gl_VertexIndex <= 4) ? 1.0 : -1.0);
-    if (pc.params.x < 0.5) {
-        v_pos = vec3(c, 0.0);
-        gl_Position = vec4(c, 0.9999, 1.0);
-    } else {
-        v_pos = vec3(c.x * pc.params.z, pc.params.y, c.y * pc.params.z);
-        gl_Position = pc.view_proj * vec4(v_pos, 1.0);
-    }
+    // Branch-free (selects, not ifs): see tests/spirv.rs, no_vertex_shader_branches.
+    int i = gl_VertexIndex;
+    vec2 c = vec2(mix(-1.0, 1.0, i == 1 || i == 2 || i == 4), mix(-1.0, 1.0, i >= 2 && i <= 4));
+    vec3 floor_pos = vec3(c.x * pc.params.z, pc.params.y, c.y * pc.params.z);
+    bool background = pc.params.x < 0.5;
+    v_pos = mix(floor_pos, vec3(c, 0.0), bvec3(background));
+    gl_Position = mix(pc.view_proj * vec4(floor_pos, 1.0), vec4(c, 0.9999, 1.0), bvec4(background));
 }

@@ -17,23 +17,25 @@ void main() {
     v_normal = in_normal;
     v_stretch = in_stretch;
     // Visibility score, > 0 where visible; the minimum over the enabled tests.
-    float score = 1.0;
+    // Every test is computed and the disabled ones are selected away (mix with a bool is a
+    // select, so a disabled test's inf or NaN never reaches the score). No branches on
+    // purpose: on lavapipe (Mesa 22.3) a vertex shader with real control flow makes every
+    // draw allocate about 250 KB in the driver that is freed only when the device is
+    // destroyed (README, "Known driver issues"; tests/soak.rs guards it).
     vec3 to_eye = frame.camera_pos.xyz - in_pos;
     float dist = length(to_eye);
-    if (frame.cull.x > 0.5) {
-        vec3 n = safe_normalize(in_normal, vec3(0.0));
-        // The normal cone makes the test conservative for the faces around this vertex.
-        score = min(score, dot(n, to_eye / max(dist, 1e-20)) + in_cone);
-    }
-    if (frame.cull.y > 0.5) {
-        score = min(score, (frame.cull.w + frame.cull_margin.y - dist) / max(frame.cull.w, 1e-20));
-    }
-    if (frame.cull.z > 0.5) {
-        vec4 c = frame.view_proj * vec4(in_pos, 1.0);
-        float m = 1.0 + frame.cull_margin.x;
-        // Behind the camera counts as outside.
-        score = min(score, c.w > 1e-20 ? (m * c.w - max(abs(c.x), abs(c.y))) / c.w : -1.0);
-    }
+    vec3 n = safe_normalize(in_normal, vec3(0.0));
+    // The normal cone makes the test conservative for the faces around this vertex.
+    float facing = dot(n, to_eye / max(dist, 1e-20)) + in_cone;
+    float near_enough = (frame.cull.w + frame.cull_margin.y - dist) / max(frame.cull.w, 1e-20);
+    vec4 c = frame.view_proj * vec4(in_pos, 1.0);
+    float m = 1.0 + frame.cull_margin.x;
+    // Behind the camera counts as outside.
+    float in_frustum = mix(-1.0, (m * c.w - max(abs(c.x), abs(c.y))) / c.w, c.w > 1e-20);
+    float score = 1.0;
+    score = min(score, mix(1.0, facing, frame.cull.x > 0.5));
+    score = min(score, mix(1.0, near_enough, frame.cull.y > 0.5));
+    score = min(score, mix(1.0, in_frustum, frame.cull.z > 0.5));
     // Covered texels get z in [0.01, 0.99]; the clear (1.0) marks texels no triangle covers.
     float z = CULL_TEST_Z - 0.49 * clamp(score, -1.0, 1.0);
     // OBJ v = 0 is the bottom image row; Vulkan NDC y = -1 is the top row.

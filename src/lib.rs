@@ -7,6 +7,7 @@
 pub mod error;
 pub mod gpu;
 pub mod passes;
+pub mod process;
 pub mod reference;
 pub mod renderer;
 pub mod scene;

@@ -36,3 +36,46 @@ fn every_module_validates() {
         .count();
     assert_eq!(sources, dermis::shaders::ALL.len(), "a shader source has no embedded module");
 }
+
+/// Opcodes of the instructions that make real control flow: OpBranchConditional and OpSwitch.
+const BRANCHES: [u32; 2] = [250, 251];
+/// OpEntryPoint, and its Vertex execution model.
+const OP_ENTRY_POINT: u32 = 15;
+const VERTEX: u32 = 0;
+
+/// (execution models of the entry points, number of conditional branches) of a module.
+fn models_and_branches(bytes: &[u8]) -> (Vec<u32>, usize) {
+    let words: Vec<u32> = bytes.chunks_exact(4).map(|w| u32::from_le_bytes(w.try_into().unwrap())).collect();
+    let (mut models, mut branches, mut i) = (vec![], 0, 5);
+    while i < words.len() {
+        let (count, op) = ((words[i] >> 16) as usize, words[i] & 0xffff);
+        assert!(count > 0, "malformed instruction at word {i}");
+        if op == OP_ENTRY_POINT {
+            models.push(words[i + 1]);
+        }
+        branches += BRANCHES.contains(&op) as usize;
+        i += count;
+    }
+    (models, branches)
+}
+
+/// No vertex shader branches. On lavapipe (Mesa 22.3), every draw with a vertex shader
+/// whose uniform `if` blocks survive as control flow allocated about 250 KB that was freed
+/// only with the device: the texture-lighting pass grew the process without bound while
+/// the light moved (README, "Known driver issues"). Branches belong in fragment shaders.
+#[test]
+fn no_vertex_shader_branches() {
+    let mut vertex = 0;
+    for (name, bytes) in dermis::shaders::ALL {
+        let (models, branches) = models_and_branches(bytes);
+        if models.contains(&VERTEX) {
+            vertex += 1;
+            assert_eq!(branches, 0, "{name}: a vertex shader with {branches} conditional branches");
+        }
+    }
+    assert!(vertex >= 4, "found only {vertex} vertex shaders");
+    // The scan finds branches where there are some: the lighting pass's light loop.
+    let frag = dermis::shaders::ALL.iter().find(|(n, _)| n.contains("texlight") && n.contains("frag"));
+    let (_, frag_branches) = models_and_branches(frag.expect("the texture-lighting fragment shader").1);
+    assert!(frag_branches > 0, "the scan found no branch in texlight.frag's loop");
+}

@@ -335,3 +335,37 @@ fn real_keyboard_and_mouse_events_drive_it() {
     assert!(out.status.success(), "Escape: {}\n{stderr}", out.status);
     assert!(!stderr.contains("validation"), "validation messages:\n{stderr}");
 }
+
+/// The soak of tests/soak.rs for the viewer: 300 frames with the key light turning (every
+/// frame relights and blurs) at a 64² light map. The viewer reports its resident set every
+/// 50 frames; after a 50-frame warm-up it may grow by less than 8 MB (the driver issue this
+/// guards against added about 250 KB a relit frame: 62 MB here).
+#[test]
+fn three_hundred_frames_with_the_light_turning_do_not_grow_memory() {
+    let Some(x) = xvfb() else { return };
+    let dir = common::out_dir("viewer");
+    let default = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/default.toml")).unwrap();
+    let small = default.replace("light_map = 1024", "light_map = 64").replace("shadow_map = 1024", "shadow_map = 64");
+    assert_ne!(small, default, "assets/default.toml no longer sets the map sizes this test shrinks");
+    let scene = dir.join("soak.toml");
+    std::fs::write(&scene, small).unwrap();
+    let scene = scene.to_str().unwrap();
+    let shot = view(&x, "soak", &[scene, "--size", "128x128", "--keys", "h,l", "--screenshot-after", "300"]);
+    assert!(head_pixels(&shot) > 1000, "the last frame has no head ({} head pixels)", head_pixels(&shot));
+    let line = shot
+        .stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("resident set: "))
+        .unwrap_or_else(|| panic!("the viewer printed no resident set:\n{}", shot.stdout));
+    println!("viewer soak, resident set: {line}");
+    let mb: Vec<(u32, f64)> = line
+        .split(", ")
+        .map(|e| {
+            let (f, m) = e.strip_prefix("frame ").and_then(|e| e.split_once(": ")).expect("frame N: X MB");
+            (f.parse().unwrap(), m.trim_end_matches(" MB").parse().unwrap())
+        })
+        .collect();
+    let at = |frame: u32| mb.iter().find(|m| m.0 == frame).unwrap_or_else(|| panic!("no sample at frame {frame}")).1;
+    let grew = at(300) - at(50);
+    assert!(grew < 8.0, "the viewer's resident set grew by {grew:.1} MB from frame 50 to 300: {line}");
+}

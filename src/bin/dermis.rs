@@ -172,6 +172,12 @@ fn run(cli: Cli) -> dermis::Result<()> {
                 report.swapchain_builds,
                 report.device
             );
+            if report.memory.len() > 1 {
+                let mb = |b: u64| b as f64 / 1048576.0;
+                let list: Vec<String> =
+                    report.memory.iter().map(|(f, b)| format!("frame {f}: {:.1} MB", mb(*b))).collect();
+                println!("resident set: {}", list.join(", "));
+            }
             if !report.validation.is_empty() {
                 for m in &report.validation {
                     eprintln!("validation: {m}");

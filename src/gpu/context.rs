@@ -102,11 +102,19 @@ pub(crate) struct Shared {
     allocator: AllocatorSlot,
     live: Mutex<BTreeMap<u64, String>>,
     next_id: AtomicU64,
-    pub(crate) one_shot_pool: Mutex<vk::CommandPool>,
+    pub(crate) one_shot: Mutex<OneShot>,
     pub(crate) properties: vk::PhysicalDeviceProperties,
     owns_device: bool,
     owns_instance: bool,
     validation: bool,
+}
+
+/// The command pool, command buffer and fence of [`Context::one_shot`] (buffer and fence
+/// made on first use).
+pub(crate) struct OneShot {
+    pool: vk::CommandPool,
+    cb: vk::CommandBuffer,
+    fence: vk::Fence,
 }
 
 /// A cheap, clonable handle on the Vulkan context. See the module docs for ownership.
@@ -426,7 +434,7 @@ impl Context {
             allocator,
             live: Mutex::new(BTreeMap::new()),
             next_id: AtomicU64::new(1),
-            one_shot_pool: Mutex::new(pool),
+            one_shot: Mutex::new(OneShot { pool, cb: vk::CommandBuffer::null(), fence: vk::Fence::null() }),
             properties,
             owns_device: owns,
             owns_instance: owns,
@@ -539,41 +547,56 @@ impl Context {
 
     /// Submits one command buffer recorded by `record` and waits for it.
     /// For uploads, readbacks and tests; frames are recorded into caller-owned buffers.
+    ///
+    /// One command buffer and one fence serve every call, reset and reused: allocating a
+    /// command buffer and creating a fence per call grew the process by about 3 KB a call
+    /// under the validation layer, though both were freed (tests/soak.rs).
     pub fn one_shot<R>(&self, record: impl FnOnce(&super::Cmd<'_>) -> Result<R>) -> Result<R> {
         let d = self.device();
-        let pool = self.0.one_shot_pool.lock().unwrap_or_else(|e| e.into_inner());
-        let info = vk::CommandBufferAllocateInfo::default()
-            .command_pool(*pool)
-            .level(vk::CommandBufferLevel::PRIMARY)
-            .command_buffer_count(1);
-        // SAFETY: the pool is ours and externally synchronised by the mutex held here.
-        let cb = unsafe { d.allocate_command_buffers(&info) }.vk("vkAllocateCommandBuffers")?[0];
-        let free_cb = || unsafe { d.free_command_buffers(*pool, &[cb]) };
-        let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        if let Err(e) = unsafe { d.begin_command_buffer(cb, &begin) } {
-            free_cb();
-            return Err(Error::Vk { call: "vkBeginCommandBuffer", result: e });
+        let mut one = self.0.one_shot.lock().unwrap_or_else(|e| e.into_inner());
+        if one.cb == vk::CommandBuffer::null() {
+            let info = vk::CommandBufferAllocateInfo::default()
+                .command_pool(one.pool)
+                .level(vk::CommandBufferLevel::PRIMARY)
+                .command_buffer_count(1);
+            // SAFETY: the pool is ours and externally synchronised by the mutex held here.
+            one.cb = unsafe { d.allocate_command_buffers(&info) }.vk("vkAllocateCommandBuffers")?[0];
+            self.name(one.cb, "dermis.one_shot");
         }
+        if one.fence == vk::Fence::null() {
+            // SAFETY: plain create info, no pointers.
+            one.fence = unsafe { d.create_fence(&vk::FenceCreateInfo::default(), None) }.vk("vkCreateFence")?;
+            self.name(one.fence, "dermis.one_shot");
+        }
+        let (cb, fence) = (one.cb, one.fence);
+        let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: the buffer is not pending (every call waits for its fence, or for the
+        // device, before returning), and its pool allows resetting it by beginning it.
+        unsafe { d.begin_command_buffer(cb, &begin) }.vk("vkBeginCommandBuffer")?;
         let cmd = super::Cmd { ctx: self, raw: cb };
-        let out = record(&cmd);
-        let out = out.and_then(|o| {
+        let out = record(&cmd).and_then(|o| {
+            // SAFETY: the buffer is recording; the fence is unsignalled (reset after each wait).
             unsafe { d.end_command_buffer(cb) }.vk("vkEndCommandBuffer")?;
-            let fence = unsafe { d.create_fence(&vk::FenceCreateInfo::default(), None) }.vk("vkCreateFence")?;
             let cbs = [vk::CommandBufferSubmitInfo::default().command_buffer(cb)];
             let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cbs)];
-            let r = {
+            {
                 let _q = self.lock_queue();
-                unsafe { d.queue_submit2(self.0.queue, &submit, fence) }.vk("vkQueueSubmit2")
+                // SAFETY: the queue lock is held; `submit` points to locals alive for the call.
+                unsafe { d.queue_submit2(self.0.queue, &submit, fence) }.vk("vkQueueSubmit2")?;
             }
-            .and_then(|_| unsafe { d.wait_for_fences(&[fence], true, u64::MAX) }.vk("vkWaitForFences"));
-            unsafe { d.destroy_fence(fence, None) };
-            r.map(|_| o)
+            // SAFETY: the fence is ours and was submitted above.
+            let waited = unsafe { d.wait_for_fences(&[fence], true, u64::MAX) }.vk("vkWaitForFences");
+            // SAFETY: the fence is signalled (or the wait failed and the device is idled below).
+            let reset = unsafe { d.reset_fences(&[fence]) }.vk("vkResetFences");
+            waited.and(reset).map(|_| o)
         });
         if out.is_err() {
-            // Make sure nothing recorded is still executing before the buffer is freed.
+            // Make sure nothing recorded is still executing before the buffer is reused.
+            // SAFETY: plain device call; errors here leave nothing else to undo.
             let _ = unsafe { d.device_wait_idle() };
+            // SAFETY: the device is idle, so the fence is in no pending submission.
+            let _ = unsafe { d.reset_fences(&[fence]) };
         }
-        free_cb();
         out
     }
 
@@ -662,7 +685,10 @@ impl Drop for Shared {
         // SAFETY: this is the last reference; every dermis object holding a Context is gone.
         unsafe {
             let _ = self.device.device_wait_idle();
-            self.device.destroy_command_pool(*self.one_shot_pool.get_mut().unwrap_or_else(|e| e.into_inner()), None);
+            let one_shot = self.one_shot.get_mut().unwrap_or_else(|e| e.into_inner());
+            // Null handles are ignored; destroying the pool frees its command buffer.
+            self.device.destroy_fence(one_shot.fence, None);
+            self.device.destroy_command_pool(one_shot.pool, None);
         }
         let live = self.live.get_mut().unwrap_or_else(|e| e.into_inner());
         if !live.is_empty() {

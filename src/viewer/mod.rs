@@ -87,7 +87,13 @@ pub struct ViewerReport {
     pub validation: Vec<String>,
     /// The device's name.
     pub device: String,
+    /// The process's resident set in bytes after frame 1 and every `MEMORY_EVERY` frames,
+    /// and after the last frame: (frame, bytes). Long runs show growth here.
+    pub memory: Vec<(u32, u64)>,
 }
+
+/// Frames between two resident-set samples in [`ViewerReport::memory`].
+pub const MEMORY_EVERY: u32 = 50;
 
 impl ViewerReport {
     /// Frames per second over the run (the first frame, with its pipeline builds, excluded).
@@ -298,6 +304,13 @@ impl App {
         } else {
             now
         };
+        if r.frames == 1 || r.frames % MEMORY_EVERY == 0 || done {
+            if let Some(rss) = crate::process::resident_set_bytes() {
+                if self.report.memory.last().map(|m| m.0) != Some(r.frames) {
+                    self.report.memory.push((r.frames, rss));
+                }
+            }
+        }
         self.report.frames = r.frames;
         self.report.seconds = r.first_frame.map(|t| (end - t).as_secs_f64()).unwrap_or(0.0);
         self.report.gpu_ms = if r.gpu_ms_n > 0 { r.gpu_ms_sum / r.gpu_ms_n as f64 } else { 0.0 };

@@ -42,3 +42,8 @@ pub fn assert_finite(what: &str, data: &[f32]) {
     let bad = data.iter().filter(|v| !v.is_finite()).count();
     assert_eq!(bad, 0, "{what}: {bad} NaN/Inf values of {}", data.len());
 }
+
+/// This process's resident set in bytes.
+pub fn rss_bytes() -> u64 {
+    dermis::process::resident_set_bytes().expect("VmRSS in /proc/self/status")
+}
