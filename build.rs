@@ -12,11 +12,17 @@ use std::{env, fs};
 
 use system_glslang as _;
 
+#[allow(dead_code)]
+mod shader_constants {
+    include!("src/shader_constants.rs");
+}
+
 fn main() {
     let root = PathBuf::from(env::var("CARGO_MANIFEST_DIR").unwrap()).join("glsl");
     let out = PathBuf::from(env::var("OUT_DIR").unwrap());
     let release = env::var("PROFILE").map(|p| p == "release").unwrap_or(false);
     println!("cargo:rerun-if-changed={}", root.display());
+    println!("cargo:rerun-if-changed=src/shader_constants.rs");
 
     let mut sources: Vec<PathBuf> = fs::read_dir(&root).expect("glsl/ folder").map(|e| e.unwrap().path()).collect();
     sources.sort();
@@ -43,6 +49,10 @@ fn main() {
         options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
         options.set_target_spirv(shaderc::SpirvVersion::V1_6);
         options.set_warnings_as_errors();
+        // One source for the constants the Rust side shares (src/shader_constants.rs).
+        for (name, value) in shader_constants::glsl_macros() {
+            options.add_macro_definition(name, Some(&value));
+        }
         if release {
             options.set_optimization_level(shaderc::OptimizationLevel::Performance);
         } else {

@@ -2,10 +2,8 @@
 #ifndef DERMIS_COMMON_GLSL
 #define DERMIS_COMMON_GLSL
 
-#define MAX_LIGHTS 4
-#define MAX_TAPS 64
-// The blur passes draw at this depth; texels whose lighting-pass depth is below it pass.
-#define CULL_TEST_Z 0.5
+// MAX_LIGHTS, MAX_TAPS and CULL_TEST_Z (the depth the blur passes draw at; texels whose
+// lighting-pass depth is below it pass) come from build.rs: src/shader_constants.rs.
 
 struct Light {
     vec4 position;  // xyz: direction to the light (w = 0) or its position (w = 1, spot)

@@ -4,13 +4,17 @@
 // once; written as indices they read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod color;
 pub mod error;
 pub mod gpu;
+pub mod kernel;
 pub mod passes;
 pub mod process;
 pub mod reference;
 pub mod renderer;
 pub mod scene;
+/// Constants the shaders share with the Rust side, passed to glslang by `build.rs`.
+pub mod shader_constants;
 pub mod shaders;
 pub mod study;
 #[cfg(feature = "viewer")]

@@ -14,8 +14,8 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::gpu::Context;
+use crate::kernel::taps::SplitMix64;
 use crate::reference::convolution::{convolve, ConvolutionInput};
-use crate::renderer::taps::SplitMix64;
 use crate::renderer::{FrameOptions, Renderer, Target};
 use crate::scene::{KernelKind, Scene};
 

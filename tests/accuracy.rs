@@ -3,9 +3,9 @@
 //! float64 reference convolution converges (halving the quadrature step changes it by less
 //! than 0.1 %), conserves energy, and reproduces the profile as its impulse response.
 
+use dermis::kernel::profile::{profile, transmittance, DEON_GAUSSIANS};
+use dermis::kernel::taps::{poisson_disc, profile_kernel};
 use dermis::reference::convolution::{convolve, ConvolutionInput};
-use dermis::reference::profile::{profile, transmittance, DEON_GAUSSIANS};
-use dermis::renderer::taps::{poisson_disc, profile_kernel};
 
 #[test]
 fn profile_integrates_to_one_per_channel() {

@@ -8,8 +8,9 @@
 
 mod common;
 
+use dermis::kernel::taps;
 use dermis::reference::blur::{blur_pass, BlurInput};
-use dermis::renderer::{blur_settings, taps};
+use dermis::renderer::blur_settings;
 use dermis::scene::{DilateMode, Light, Scene};
 use dermis::{FrameOptions, Renderer, Target};
 use glam::Vec3;

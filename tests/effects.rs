@@ -4,8 +4,8 @@
 
 mod common;
 
+use dermis::kernel::profile::transmittance;
 use dermis::passes::final_pass::FinalVariant;
-use dermis::reference::profile::transmittance;
 use dermis::scene::{Camera, Light, LightKind, Mesh, Scene, Translucent, Vertex};
 use dermis::{FrameOptions, Renderer, Target};
 use glam::{Vec2, Vec3};

@@ -12,12 +12,7 @@ use dermis::{FrameOptions, Renderer, Target};
 use glam::{DVec3, DVec4, Vec3};
 
 fn srgb_decode(b: u8) -> f64 {
-    let c = b as f64 / 255.0;
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
+    dermis::color::srgb_decode(b as f64 / 255.0)
 }
 
 #[test]

@@ -40,6 +40,14 @@ pub struct BlurPush {
     pub gutter_radius_texels: f32,
 }
 
+// The push-constant block of glsl/blur.frag (std430: scalars packed after the vec2).
+const _: () = {
+    use std::mem::{offset_of, size_of};
+    assert!(offset_of!(BlurPush, radius_mm) == 8 && offset_of!(BlurPush, mm_per_unit) == 12);
+    assert!(offset_of!(BlurPush, tap_count) == 16 && offset_of!(BlurPush, max_radius_texels) == 20);
+    assert!(offset_of!(BlurPush, gutter_radius_texels) == 24 && size_of::<BlurPush>() == 28);
+};
+
 /// Settings of one blur (all its passes).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BlurSettings {

@@ -34,6 +34,9 @@ struct Push {
     mode: i32,
 }
 
+// The push-constant block of glsl/inspect.frag.
+const _: () = assert!(std::mem::offset_of!(Push, mode) == 16 && std::mem::size_of::<Push>() == 20);
+
 /// The map-view pass. Pipelines are keyed by the target's format.
 pub struct InspectPass {
     pipelines: FullscreenPipelines,

@@ -19,6 +19,13 @@ struct Push {
     scale: i32,
 }
 
+// The push-constant block of glsl/overlay.frag.
+const _: () = assert!(
+    std::mem::offset_of!(Push, cols) == 8
+        && std::mem::offset_of!(Push, scale) == 16
+        && std::mem::size_of::<Push>() == 20
+);
+
 /// Font pixels of padding around the text (as in `glsl/overlay.frag`).
 const PAD: u32 = 4;
 

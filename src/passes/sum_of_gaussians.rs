@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::gpu::{
     Access, Bind, BindingKind, Blend, Cmd, Context, Image, Load, Pipeline, PipelineDesc, Transition, VertexInput,
 };
-use crate::reference::profile::DEON_GAUSSIANS;
+use crate::kernel::profile::DEON_GAUSSIANS;
 use crate::shaders;
 
 /// Push constants of `gauss.frag`.
@@ -25,6 +25,14 @@ struct GaussPush {
     taps: i32,
     max_radius_texels: f32,
 }
+
+// The push-constant block of glsl/gauss.frag.
+const _: () = {
+    use std::mem::{offset_of, size_of};
+    assert!(offset_of!(GaussPush, inv_size) == 8 && offset_of!(GaussPush, variance_mm2) == 16);
+    assert!(offset_of!(GaussPush, taps) == 24 && offset_of!(GaussPush, max_radius_texels) == 28);
+    assert!(size_of::<GaussPush>() == 32);
+};
 
 /// The images the peer reads and writes.
 pub struct SogTargets<'a> {

@@ -20,7 +20,7 @@ use crate::shaders;
 
 /// The depth the blur passes test at (`CULL_TEST_Z` in `common.glsl`): texels whose
 /// lighting-pass depth is below it run the blur.
-pub const CULL_TEST_Z: f32 = 0.5;
+pub use crate::shader_constants::CULL_TEST_Z;
 
 /// Clear value of the light map: black, alpha 1.0 = outside the mesh.
 pub const OUTSIDE: [f32; 4] = [0.0, 0.0, 0.0, 1.0];

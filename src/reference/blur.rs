@@ -2,7 +2,7 @@
 //! from the GPU. Bilinear sampling with clamp-to-edge, texel centres at half integers, as
 //! Vulkan samples.
 
-use crate::renderer::taps::Tap;
+use crate::kernel::taps::Tap;
 use crate::scene::DilateMode;
 
 /// Inputs of one reference blur pass.

@@ -13,7 +13,7 @@
 //!   tests/accuracy.rs shows it does not (< 0.1 %), i.e. the quadrature is converged.
 
 use super::blur::bilinear;
-use super::profile::DEON_GAUSSIANS;
+use crate::kernel::profile::DEON_GAUSSIANS;
 
 /// erf(x), Abramowitz & Stegun 7.1.26 (|error| < 1.5e-7).
 pub fn erf(x: f64) -> f64 {
@@ -49,12 +49,6 @@ pub struct ConvolutionInput<'a> {
     pub sub: u32,
 }
 
-/// The profile's reach: 4 standard deviations of its widest Gaussian (0.03 % of its mass
-/// lies beyond), in mm at k = 1.
-pub fn reach_mm() -> f64 {
-    4.0 * DEON_GAUSSIANS.iter().map(|g| g.0).fold(0.0f64, f64::max).sqrt()
-}
-
 /// Convolves the covered texels listed in `texels` (indices; all covered texels when
 /// empty); returns RGB per listed texel.
 pub fn convolve(c: &ConvolutionInput<'_>, texels: &[usize]) -> Vec<[f64; 3]> {
@@ -86,7 +80,7 @@ pub fn convolve(c: &ConvolutionInput<'_>, texels: &[usize]) -> Vec<[f64; 3]> {
         }
         // Scaled variances (mm²) and the reach in texels.
         let vars: Vec<f64> = DEON_GAUSSIANS.iter().map(|g| g.0 * k * k).collect();
-        let reach = (reach_mm() * k / mm_per_texel).ceil() as i64 + 1;
+        let reach = (crate::kernel::profile::reach_mm() * k / mm_per_texel).ceil() as i64 + 1;
         let cell = mm_per_texel / sub as f64;
         let (mut num, mut den) = ([0.0f64; 3], [0.0f64; 3]);
         for dy in -reach..=reach {

@@ -55,15 +55,6 @@ pub fn aces(x: f64) -> f64 {
     ((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0)
 }
 
-/// sRGB encoding.
-pub fn srgb_encode(c: f64) -> f64 {
-    if c < 0.003_130_8 {
-        c * 12.92
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    }
-}
-
 /// The final colour before tone mapping.
 pub fn shade(s: &ShadeInput<'_>) -> DVec3 {
     let ng = s.normal;
@@ -105,5 +96,5 @@ pub fn shade(s: &ShadeInput<'_>) -> DVec3 {
 
 /// Tone map and encode as the final pass does: 0..1 per channel.
 pub fn encode(c: DVec3, exposure: f64) -> [f64; 3] {
-    [c.x, c.y, c.z].map(|x| srgb_encode(aces(x * exposure)))
+    [c.x, c.y, c.z].map(|x| crate::color::srgb_encode(aces(x * exposure)))
 }

@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use super::raster::for_each_texel;
+use crate::scene::raster::for_each_texel;
 use crate::scene::{Light, LightKind, Mesh};
 
 /// One texel of a reference light map.

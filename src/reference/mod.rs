@@ -3,5 +3,3 @@ pub mod blur;
 pub mod convolution;
 pub mod final_pass;
 pub mod irradiance;
-pub mod profile;
-pub mod raster;

@@ -6,9 +6,7 @@ use super::{save_png_atomic, Renderer, Target};
 use crate::error::{Error, Result};
 use crate::scene::Scene;
 
-fn to_u8(v: f32) -> u8 {
-    (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
-}
+use crate::color::{srgb_encode_f32, unorm8 as to_u8};
 
 /// Light map to RGB8: irradiance scaled by 1/`white`, sRGB-encoded; outside texels
 /// (alpha 1) drawn dark blue so the gutters show.
@@ -19,7 +17,7 @@ fn light_to_rgb(data: &[f32], white: f32) -> Vec<u8> {
                 [10, 10, 40]
             } else {
                 let cov = (1.0 - t[3]).max(1e-3);
-                let e = |c: f32| to_u8(crate::scene::bake::linear_to_srgb(c / cov / white));
+                let e = |c: f32| to_u8(srgb_encode_f32(c / cov / white));
                 [e(t[0]), e(t[1]), e(t[2])]
             }
         })

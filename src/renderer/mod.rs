@@ -3,7 +3,6 @@
 
 mod dump;
 pub mod plan;
-pub mod taps;
 pub mod uniforms;
 
 use std::path::Path;
@@ -12,6 +11,7 @@ use ash::vk;
 
 use crate::error::{Error, Result};
 use crate::gpu::{self, Access, Buffer, Cmd, Context, Image, ImageKind, MemoryLocation, TimestampPool};
+use crate::kernel::{taps, MAX_TAPS};
 use crate::passes::blur::{BlurPass, BlurPush, BlurSettings, BlurTargets};
 use crate::passes::final_pass::{FinalPass, FinalVariant, MaterialImages};
 use crate::passes::inspect::{Colouring, InspectPass};
@@ -29,9 +29,6 @@ pub const CLEAR_COLOR: [f32; 4] = [0.02, 0.02, 0.025, 1.0];
 /// Blur radius at texels outside the mesh: far enough for the taps to reach a covered
 /// neighbour, so that each pass grows the dilated border by about this much.
 pub const GUTTER_RADIUS_TEXELS: f32 = 1.5;
-
-/// Most taps in a blur table.
-pub const MAX_TAPS: usize = 64;
 
 /// What a frame runs, beyond the scene's quality settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -854,7 +851,7 @@ impl Renderer {
     /// Reads the final image as RGBA8.
     pub fn read_final_rgba8(&self) -> Result<(u32, u32, Vec<u8>)> {
         let (w, h, _, d) = self.read(Target::Final)?;
-        Ok((w, h, d.iter().map(|v| (v * 255.0).round().clamp(0.0, 255.0) as u8).collect()))
+        Ok((w, h, d.iter().map(|v| crate::color::unorm8(*v)).collect()))
     }
 
     /// Writes the final image to `path` as a PNG, atomically (temporary file, then rename).

@@ -2,7 +2,7 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
-use crate::scene::{stable_look_at, KernelKind, Light, LightKind, Scene, MAX_LIGHTS};
+use crate::scene::{stable_look_at, Light, LightKind, Scene, MAX_LIGHTS};
 
 /// One light as the shaders see it.
 #[repr(C)]
@@ -48,6 +48,26 @@ pub struct FrameUniforms {
     pub lights: [GpuLight; MAX_LIGHTS],
 }
 
+// The std140 layout of `FrameUniforms` in glsl/common.glsl: every member a vec4 or a mat4,
+// the lights an array of four-vec4 structs. A member moved on either side fails the build.
+const _: () = {
+    use std::mem::{offset_of, size_of};
+    assert!(size_of::<GpuLight>() == 64);
+    assert!(offset_of!(GpuLight, radiance) == 16 && offset_of!(GpuLight, spot2) == 48);
+    assert!(offset_of!(FrameUniforms, shadow_view_proj) == 64);
+    assert!(offset_of!(FrameUniforms, camera_pos) == 128);
+    assert!(offset_of!(FrameUniforms, shadow_params) == 144);
+    assert!(offset_of!(FrameUniforms, cull) == 160);
+    assert!(offset_of!(FrameUniforms, cull_margin) == 176);
+    assert!(offset_of!(FrameUniforms, final_params) == 192);
+    assert!(offset_of!(FrameUniforms, exponent_range) == 208);
+    assert!(offset_of!(FrameUniforms, light_map) == 224);
+    assert!(offset_of!(FrameUniforms, shadow_depth) == 240);
+    assert!(offset_of!(FrameUniforms, counts) == 256);
+    assert!(offset_of!(FrameUniforms, lights) == 272);
+    assert!(size_of::<FrameUniforms>() == 272 + 64 * MAX_LIGHTS);
+};
+
 /// Which early-Z tests run, and their thresholds.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CullTests {
@@ -67,24 +87,10 @@ impl Default for CullTests {
     }
 }
 
-/// How far the blur gathers light at kernel size 1, in mm: the uniform disc's radius, the
-/// profile-matched table's farthest tap, or the profile's reach for the peer.
-pub fn blur_reach_mm(scene: &Scene) -> f32 {
-    let q = &scene.quality;
-    match q.kernel {
-        KernelKind::Uniform => scene.material.max_radius_mm,
-        KernelKind::Profile => super::taps::profile_kernel(q.blur_taps as usize)
-            .iter()
-            .map(|t| t.offset[0].hypot(t.offset[1]))
-            .fold(0.0, f32::max),
-        KernelKind::Sog => crate::reference::convolution::reach_mm() as f32,
-    }
-}
-
 /// The culling margin in mesh units: `quality.cull_margin` blur reaches. The back-face
 /// test's share of it lives in the vertices' normal cones (`Mesh::normal_cones`).
 pub fn cull_reach(scene: &Scene) -> f32 {
-    scene.quality.cull_margin.max(0.0) * blur_reach_mm(scene) / scene.mm_per_unit.max(1e-12)
+    scene.quality.cull_margin.max(0.0) * crate::kernel::blur_reach_mm(scene) / scene.mm_per_unit.max(1e-12)
 }
 
 /// The frustum and distance tests' margins for `scene`: how far they are widened so that

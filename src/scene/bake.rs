@@ -4,8 +4,8 @@
 
 use glam::Vec3;
 
+use super::raster::for_each_texel;
 use super::Mesh;
-use crate::reference::raster::for_each_texel;
 
 /// A baked single- or multi-channel float map, row-major, top row first.
 #[derive(Clone, Debug)]
@@ -25,20 +25,8 @@ impl FloatMap {
     pub fn to_u8(&self, srgb: bool) -> Vec<u8> {
         self.data
             .iter()
-            .map(|&v| {
-                let v = if srgb { linear_to_srgb(v) } else { v };
-                (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
-            })
+            .map(|&v| crate::color::unorm8(if srgb { crate::color::srgb_encode_f32(v) } else { v }))
             .collect()
-    }
-}
-
-/// sRGB OETF.
-pub fn linear_to_srgb(c: f32) -> f32 {
-    if c <= 0.003_130_8 {
-        c * 12.92
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
     }
 }
 

@@ -397,12 +397,8 @@ impl SceneFile {
                 return Err(bad(format!("{name} = {v} is outside 1..={MAX_SIZE}")));
             }
         }
-        if q.blur_taps == 0 || q.blur_taps as usize > crate::renderer::MAX_TAPS {
-            return Err(bad(format!(
-                "quality.blur_taps = {} is outside 1..={}",
-                q.blur_taps,
-                crate::renderer::MAX_TAPS
-            )));
+        if q.blur_taps == 0 || q.blur_taps as usize > crate::kernel::MAX_TAPS {
+            return Err(bad(format!("quality.blur_taps = {} is outside 1..={}", q.blur_taps, crate::kernel::MAX_TAPS)));
         }
         if q.pcf_grid == 0 || q.pcf_grid > 8 {
             return Err(bad(format!("quality.pcf_grid = {} is outside 1..=8", q.pcf_grid)));

@@ -4,6 +4,7 @@ pub mod bake;
 pub mod builtin_head;
 mod file;
 mod mesh;
+pub mod raster;
 pub mod texture;
 
 use glam::{Mat4, Vec3};
@@ -195,7 +196,7 @@ pub struct Scene {
 }
 
 /// Most lights a scene may have.
-pub const MAX_LIGHTS: usize = 4;
+pub use crate::shader_constants::MAX_LIGHTS;
 
 impl Scene {
     /// The key light: the first one that casts shadows.

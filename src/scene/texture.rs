@@ -34,11 +34,11 @@ pub const MAX_TEXTURE_SIDE: u32 = 8192;
 impl TextureData {
     /// A 1×1 texture of one value.
     pub fn constant(format: TexelFormat, value: [f32; 4]) -> Self {
-        let q = |v: f32| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+        let q = crate::color::unorm8;
         let bytes = match format {
             TexelFormat::R8 => vec![q(value[0])],
             TexelFormat::Srgba8 => {
-                let e = |v: f32| q(super::bake::linear_to_srgb(v));
+                let e = |v: f32| q(crate::color::srgb_encode_f32(v));
                 vec![e(value[0]), e(value[1]), e(value[2]), 255]
             }
             TexelFormat::Rgba8 => vec![q(value[0]), q(value[1]), q(value[2]), q(value[3])],

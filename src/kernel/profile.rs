@@ -1,15 +1,9 @@
 //! The skin diffusion profile: d'Eon & Luebke's sum of six Gaussians (GPU Gems 3,
-//! ch. 14, Table 14-1), r in millimetres. Mirrored by `glsl/profile.glsl`.
+//! ch. 14, Table 14-1), r in millimetres. `glsl/profile.glsl` gets the same numbers from
+//! `build.rs`; used by the
+//! GPU path (tap tables, the sum-of-Gaussians peer, culling reach) and the references.
 
-/// (variance in mm², weights red, green, blue).
-pub const DEON_GAUSSIANS: [(f64, [f64; 3]); 6] = [
-    (0.0064, [0.233, 0.455, 0.649]),
-    (0.0484, [0.100, 0.336, 0.344]),
-    (0.187, [0.118, 0.198, 0.0]),
-    (0.567, [0.113, 0.007, 0.007]),
-    (1.99, [0.358, 0.004, 0.0]),
-    (7.41, [0.078, 0.0, 0.0]),
-];
+pub use crate::shader_constants::DEON_GAUSSIANS;
 
 /// Normalized 2-D Gaussian of variance `v` at radius `r`: exp(−r²/2v) / (2πv).
 pub fn gaussian(v: f64, r: f64) -> f64 {
@@ -39,4 +33,10 @@ pub fn transmittance(d_mm: f64) -> [f64; 3] {
         }
     }
     out
+}
+
+/// The profile's reach: 4 standard deviations of its widest Gaussian (0.03 % of its mass
+/// lies beyond), in mm at k = 1.
+pub fn reach_mm() -> f64 {
+    4.0 * DEON_GAUSSIANS.iter().map(|g| g.0).fold(0.0f64, f64::max).sqrt()
 }

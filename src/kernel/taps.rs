@@ -62,7 +62,7 @@ pub fn poisson_disc(n: usize, seed: u64) -> Vec<Tap> {
 /// the golden angle, and each channel's weight is R_c(r) / p(r), normalised to sum to 1.
 /// Offsets are in millimetres at kernel size 1.
 pub fn profile_kernel(n: usize) -> Vec<Tap> {
-    use crate::reference::profile::DEON_GAUSSIANS;
+    use super::profile::DEON_GAUSSIANS;
     let n = n.max(1);
     let wbar: Vec<f64> = DEON_GAUSSIANS.iter().map(|g| (g.1[0] + g.1[1] + g.1[2]) / 3.0).collect();
     // Radial CDF of the mixture: Σ w̄ᵢ (1 − exp(−r²/2vᵢ)).

@@ -1,0 +1,42 @@
+// The constants that the shaders and the Rust side share, in one place. build.rs
+// `include!`s this file and passes each to glslang as a macro definition (`glsl_macros`),
+// so the GLSL never restates them. (No inner doc comment: `include!` cannot take one.)
+
+/// Most lights in a scene (`MAX_LIGHTS` in the shaders: the frame uniforms' array).
+pub const MAX_LIGHTS: usize = 4;
+
+/// Most taps in a blur table (`MAX_TAPS` in the shaders: the tap table's array is twice it).
+pub const MAX_TAPS: usize = 64;
+
+/// The depth the blur passes draw at (`CULL_TEST_Z`): texels whose texture-lighting depth
+/// is below it run the blur, the others are culled by early-Z.
+pub const CULL_TEST_Z: f32 = 0.5;
+
+/// d'Eon & Luebke's skin profile, a sum of six Gaussians (GPU Gems 3, ch. 14, Table 14-1):
+/// (variance in mm², weights red, green, blue). `PROFILE_VARIANCE` and `PROFILE_WEIGHT` in
+/// the shaders.
+pub const DEON_GAUSSIANS: [(f64, [f64; 3]); 6] = [
+    (0.0064, [0.233, 0.455, 0.649]),
+    (0.0484, [0.100, 0.336, 0.344]),
+    (0.187, [0.118, 0.198, 0.0]),
+    (0.567, [0.113, 0.007, 0.007]),
+    (1.99, [0.358, 0.004, 0.0]),
+    (7.41, [0.078, 0.0, 0.0]),
+];
+
+/// The macro definitions glslang gets: (name, GLSL expression).
+pub fn glsl_macros() -> Vec<(&'static str, String)> {
+    // f32 literals as GLSL reads them: Rust's shortest round-trip form, with a ".0" kept.
+    let lit = |v: f64| format!("{:?}", v as f32);
+    let variances: Vec<String> = DEON_GAUSSIANS.iter().map(|g| lit(g.0)).collect();
+    let weights: Vec<String> =
+        DEON_GAUSSIANS.iter().map(|g| format!("vec3({}, {}, {})", lit(g.1[0]), lit(g.1[1]), lit(g.1[2]))).collect();
+    vec![
+        ("MAX_LIGHTS", MAX_LIGHTS.to_string()),
+        ("MAX_TAPS", MAX_TAPS.to_string()),
+        ("CULL_TEST_Z", lit(CULL_TEST_Z as f64)),
+        ("PROFILE_GAUSSIANS", DEON_GAUSSIANS.len().to_string()),
+        ("PROFILE_VARIANCES", format!("float[{}]({})", variances.len(), variances.join(", "))),
+        ("PROFILE_WEIGHTS", format!("vec3[{}]({})", weights.len(), weights.join(", "))),
+    ]
+}
