@@ -100,13 +100,14 @@ fn scene_errors() {
         assert!(e.contains("broken.toml") && e.contains(needle), "{e}");
     };
     let head = "mesh = \"builtin\"\nmm_per_unit = 45.0\n";
-    bad(&format!("{head}[quality]\nlightmap = 512\n"), "unknown field");
-    bad(&format!("{head}[quality]\nlight_map = \"big\"\n"), "invalid type");
+    bad(&format!("{head}[quality]\nlightmap = 512\n"), "unknown key `lightmap`");
+    bad(&format!("{head}[quality]\nlight_map = \"big\"\n"), "quality.light_map = \"big\": expected a whole number");
     bad(&format!("{head}[quality]\nlight_map = -4\n"), "light_map");
     bad(&format!("{head}[output]\nwidth = 0\n"), "output.width");
     bad(&format!("{head}[output]\nwidth = 99999\n"), "output.width");
     bad(&format!("{head}[quality]\nshadow_map = 1000000\n"), "quality.shadow_map");
-    bad("mesh = \"builtin\"\n", "mm_per_unit");
+    bad("mm_per_unit = 45.0\n", "missing `mesh`");
+    bad("mesh = \"builtin\"\nmm_per_unit = 0.0\n", "mm_per_unit = 0 must be positive");
     bad(&format!("{head}[[translucent]]\ncolor = [1, 0, 0]\nopacity = 2.0\n"), "opacity");
     bad(
         &format!("{head}[[light]]\nkind = \"spot\"\nposition = [0, 0, 1]\ntarget = [0, 0, 1]\n"),

@@ -29,9 +29,9 @@ fn default_scene_resolves() {
 fn malformed_scenes_are_clear_errors() {
     let base = "mesh = \"builtin\"\nmm_per_unit = 45.0\n";
     let e = parse_err(&format!("{base}colour = 3\n"));
-    assert!(e.contains("bad.toml") && e.contains("unknown field"), "{e}");
+    assert!(e.contains("bad.toml") && e.contains("unknown key `colour`"), "{e}");
     let e = parse_err("mesh = \"builtin\"\nmm_per_unit = \"big\"\n");
-    assert!(e.contains("invalid type"), "{e}");
+    assert!(e.contains("mm_per_unit = \"big\": expected a number"), "{e}");
     let e = parse_err(&format!("{base}[quality]\nlight_map = 0\n"));
     assert!(e.contains("quality.light_map"), "{e}");
     let e = parse_err(&format!("{base}[quality]\nlight_map = 100000\n"));

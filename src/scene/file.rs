@@ -1,57 +1,71 @@
-//! The TOML scene format. Unknown keys, wrong types and out-of-range values are errors
-//! that name the file. Paths are relative to the scene file.
+//! The TOML scene format. A file needs only `mesh` and what differs from the defaults
+//! (`dermis init` writes them all, commented; [`super::keys`] lists them). Unknown keys,
+//! wrong types and out-of-range values are errors that name the file; a file with several
+//! problems gets them all at once, each with its line. Paths are relative to the scene file.
 
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
-use serde::Deserialize;
 
 use super::bake::{bake, FloatMap};
 use super::builtin_head;
 use super::texture::{TexelFormat, TextureData};
-use super::{Camera, Light, LightKind, Material, Mesh, Scene, MAX_LIGHTS};
+use super::validate::{self, Problem};
+use super::{Camera, Light, LightKind, Material, Mesh, Scene};
 use crate::error::{Error, Result};
 
-/// A scene file as written.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// Millimetres per mesh unit when a scene leaves `mm_per_unit` out: the built-in head's
+/// (and, near enough, the Lee Perry-Smith scan's).
+pub const DEFAULT_MM_PER_UNIT: f32 = 45.0;
+
+/// A scene file as written, with every key it leaves out at its default.
+#[derive(Clone, Debug, PartialEq)]
 pub struct SceneFile {
-    /// `"builtin"` or a path to an OBJ.
+    /// `"builtin"` or a path to an OBJ. The one key a file must have.
     pub mesh: String,
-    /// Millimetres per mesh unit (the scan: about 45).
+    /// Millimetres per mesh unit (default [`DEFAULT_MM_PER_UNIT`]).
     pub mm_per_unit: f32,
     /// Uniform scale applied to the mesh at load (mm_per_unit is divided by it).
-    #[serde(default = "one")]
     pub scale: f32,
     /// Material maps.
-    #[serde(default)]
     pub material: MaterialFile,
-    /// Lights.
-    #[serde(rename = "light", default)]
+    /// Lights. When there are none, [`SceneFile::resolve`] adds [`LightFile::default_key`]
+    /// and [`SceneFile::notes`] says so.
     pub lights: Vec<LightFile>,
     /// Translucent shadow casters.
-    #[serde(rename = "translucent", default)]
     pub translucent: Vec<TranslucentFile>,
-    /// Camera; framed automatically when absent.
-    pub camera: Option<CameraFile>,
+    /// Camera; framed automatically where a key (or the whole table) is left out.
+    pub camera: CameraFile,
     /// A named preset (`fast`, `default`, `high`): sets the light-map size, taps, passes and
     /// kernel, overriding those four `[quality]` keys. Chosen from the sweep's Pareto front.
     pub preset: Option<String>,
     /// Quality knobs.
-    #[serde(default)]
     pub quality: Quality,
     /// Output.
-    #[serde(default)]
     pub output: OutputFile,
 }
 
-fn one() -> f32 {
-    1.0
+impl Default for SceneFile {
+    /// The built-in head with every default: what a file holding only `mesh = "builtin"`
+    /// reads as.
+    fn default() -> Self {
+        SceneFile {
+            mesh: "builtin".into(),
+            mm_per_unit: DEFAULT_MM_PER_UNIT,
+            scale: 1.0,
+            material: MaterialFile::default(),
+            lights: vec![],
+            translucent: vec![],
+            camera: CameraFile::default(),
+            preset: None,
+            quality: Quality::default(),
+            output: OutputFile::default(),
+        }
+    }
 }
 
 /// Where a map comes from.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(untagged)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum MapSource {
     /// `"builtin"` (the built-in head's map, or the default for other meshes) or a file path.
     Named(String),
@@ -60,14 +74,12 @@ pub enum MapSource {
         /// Base value (one number, or three for colour).
         value: ValueOrRgb,
         /// Regions with another value, falling off smoothly to the base.
-        #[serde(default)]
         regions: Vec<Region>,
     },
 }
 
 /// One number or an RGB triple.
-#[derive(Clone, Copy, Debug, Deserialize)]
-#[serde(untagged)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ValueOrRgb {
     /// Scalar.
     Scalar(f32),
@@ -85,8 +97,7 @@ impl ValueOrRgb {
 }
 
 /// A sphere of another value in a procedural map.
-#[derive(Clone, Copy, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Region {
     /// Centre, mesh units.
     pub center: [f32; 3],
@@ -97,10 +108,9 @@ pub struct Region {
 }
 
 /// The `[material]` table.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct MaterialFile {
-    /// Albedo (sRGB).
+    /// Albedo (sRGB). `None` is `"builtin"`.
     pub albedo: Option<MapSource>,
     /// Tangent normal map.
     pub normal: Option<MapSource>,
@@ -127,6 +137,7 @@ pub struct MaterialFile {
 }
 
 impl Default for MaterialFile {
+    /// The default scene's material (`assets/default.toml`): every map `"builtin"`.
     fn default() -> Self {
         MaterialFile {
             albedo: None,
@@ -135,19 +146,18 @@ impl Default for MaterialFile {
             exponent: None,
             kernel_size: None,
             max_radius_mm: 6.0,
-            exponent_range: [10.0, 60.0],
-            specular_scale: 1.0,
-            rim: 0.5,
+            exponent_range: [12.0, 70.0],
+            specular_scale: 0.6,
+            rim: 0.6,
             f0: 0.028,
             bake_size: 512,
-            transmittance: 0.0,
+            transmittance: 1.0,
         }
     }
 }
 
 /// A `[[light]]` entry.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct LightFile {
     /// `"directional"` or `"spot"`.
     pub kind: String,
@@ -158,64 +168,146 @@ pub struct LightFile {
     /// Spot: the point it aims at.
     pub target: Option<[f32; 3]>,
     /// Spot: outer half-angle, degrees.
-    #[serde(default = "default_angle")]
     pub angle_deg: f32,
     /// Linear RGB colour.
-    #[serde(default = "white")]
     pub color: [f32; 3],
     /// Intensity multiplier.
-    #[serde(default = "one")]
     pub intensity: f32,
     /// Casts shadows (the first such light is the key light).
-    #[serde(default)]
     pub shadows: bool,
 }
 
-fn default_angle() -> f32 {
-    30.0
+impl Default for LightFile {
+    /// What each key a `[[light]]` leaves out reads as: a white, unit, unshadowed light.
+    /// `kind` and its `direction` (or `position` and `target`) have no default that means
+    /// anything; they must be written.
+    fn default() -> Self {
+        LightFile {
+            kind: "directional".into(),
+            direction: None,
+            position: None,
+            target: None,
+            angle_deg: 30.0,
+            color: [1.0; 3],
+            intensity: 1.0,
+            shadows: false,
+        }
+    }
 }
-fn white() -> [f32; 3] {
-    [1.0; 3]
+
+impl LightFile {
+    /// The default scene's key light: warm, from the upper left front, casting shadows.
+    /// A scene with no `[[light]]` gets it.
+    pub fn default_key() -> LightFile {
+        LightFile {
+            direction: Some([-0.45, 0.5, 0.75]),
+            color: [1.0, 0.95, 0.88],
+            intensity: 1.7,
+            shadows: true,
+            ..LightFile::default()
+        }
+    }
+
+    /// The light this entry describes, with positions scaled by `scale`; or every problem
+    /// with it (`i` is its index, for the messages).
+    pub fn to_light(&self, i: usize, scale: f32) -> std::result::Result<Light, Vec<Problem>> {
+        let key = |k: &str| format!("light[{i}].{k}");
+        let mut problems = vec![];
+        let radiance = Vec3::from(self.color) * self.intensity;
+        validate::radiance(&format!("light[{i}]"), radiance, &mut problems);
+        let vec = |problems: &mut Vec<Problem>, name: &str, v: Option<[f32; 3]>| match v {
+            Some(v) if v.iter().all(|c| c.is_finite()) => Some(Vec3::from(v) * scale),
+            Some(v) => {
+                problems.push(Problem::new(key(name), format!("{} = {v:?} must be finite", key(name))));
+                None
+            }
+            None => {
+                problems.push(Problem::new(key(name), format!("light[{i}]: a {} light needs `{name}`", self.kind)));
+                None
+            }
+        };
+        let kind = match self.kind.as_str() {
+            "directional" => vec(&mut problems, "direction", self.direction).and_then(|d| match d.try_normalize() {
+                Some(to_light) => Some(LightKind::Directional { to_light }),
+                None => {
+                    problems.push(Problem::new(key("direction"), format!("{}: zero direction", key("direction"))));
+                    None
+                }
+            }),
+            "spot" => {
+                let p = vec(&mut problems, "position", self.position);
+                let t = vec(&mut problems, "target", self.target);
+                match (p, t) {
+                    (Some(p), Some(t)) => match (t - p).try_normalize() {
+                        Some(axis) => {
+                            let a = self.angle_deg.clamp(0.1, 89.0).to_radians();
+                            Some(LightKind::Spot { position: p, axis, cos_outer: a.cos(), cos_inner: (a * 0.8).cos() })
+                        }
+                        None => {
+                            problems.push(Problem::new(key("target"), format!("light[{i}]: target equals position")));
+                            None
+                        }
+                    },
+                    _ => None,
+                }
+            }
+            k => {
+                problems.push(Problem::new(
+                    key("kind"),
+                    format!("light[{i}]: unknown kind \"{k}\" (allowed: \"directional\", \"spot\")"),
+                ));
+                None
+            }
+        };
+        match kind {
+            Some(kind) if problems.is_empty() => Ok(Light { kind, radiance, shadows: self.shadows }),
+            _ => Err(problems),
+        }
+    }
 }
 
 /// A `[[translucent]]` caster: a pane, or an OBJ.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct TranslucentFile {
     /// An OBJ (relative to the scene); without it, a pane from `center`, `normal`, `size`.
     pub mesh: Option<String>,
     /// Pane centre (mesh units).
-    #[serde(default)]
     pub center: [f32; 3],
     /// Pane normal.
-    #[serde(default = "plus_z")]
     pub normal: [f32; 3],
     /// Pane width and height (mesh units).
-    #[serde(default = "unit2")]
     pub size: [f32; 2],
-    /// Linear colour it lets through.
+    /// Linear colour it lets through. Must be written.
     pub color: [f32; 3],
-    /// 0..1.
+    /// 0..1. Must be written.
     pub opacity: f32,
 }
 
-fn plus_z() -> [f32; 3] {
-    [0.0, 0.0, 1.0]
-}
-fn unit2() -> [f32; 2] {
-    [1.0, 1.0]
+impl Default for TranslucentFile {
+    /// A clear unit pane at the origin facing +Z: what each left-out key reads as
+    /// (`color` and `opacity` must be written).
+    fn default() -> Self {
+        TranslucentFile {
+            mesh: None,
+            center: [0.0; 3],
+            normal: [0.0, 0.0, 1.0],
+            size: [1.0, 1.0],
+            color: [1.0; 3],
+            opacity: 0.0,
+        }
+    }
 }
 
-/// The `[camera]` table.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// The `[camera]` table. Every key may be left out: the target is then the mesh's
+/// bounding-sphere centre and the eye looks at it from +Z, at the distance that fits the
+/// sphere in `fov_deg`; near and far follow from the distance and the sphere.
+#[derive(Clone, Debug, PartialEq)]
 pub struct CameraFile {
     /// Eye.
-    pub position: [f32; 3],
+    pub position: Option<[f32; 3]>,
     /// Look-at point.
-    pub target: [f32; 3],
+    pub target: Option<[f32; 3]>,
     /// Vertical FOV, degrees.
-    #[serde(default = "default_fov")]
     pub fov_deg: f32,
     /// Near plane.
     pub near: Option<f32>,
@@ -223,13 +315,48 @@ pub struct CameraFile {
     pub far: Option<f32>,
 }
 
-fn default_fov() -> f32 {
-    30.0
+impl Default for CameraFile {
+    /// Framed automatically, 30° vertical field of view.
+    fn default() -> Self {
+        CameraFile { position: None, target: None, fov_deg: 30.0, near: None, far: None }
+    }
+}
+
+impl CameraFile {
+    /// The camera for a mesh with this bounding sphere (`scale`: the scene's scale, applied
+    /// to positions and planes written in the file).
+    pub fn camera(&self, centre: Vec3, radius: f32, scale: f32) -> Camera {
+        let scaled = |v: [f32; 3]| Vec3::from(v) * scale;
+        let mut cam = match (self.position, self.target) {
+            (None, None) => Camera::framing(centre, radius, self.fov_deg),
+            (pos, tgt) => {
+                let target = tgt.map(scaled).unwrap_or(centre);
+                let position = pos.map(scaled).unwrap_or_else(|| {
+                    let framed = Camera::framing(centre, radius, self.fov_deg);
+                    target + (framed.position - framed.target)
+                });
+                let dist = (position - target).length();
+                Camera {
+                    position,
+                    target,
+                    fov_deg: self.fov_deg,
+                    near: (dist - radius * 1.5).max(dist * 0.01).max(1e-6),
+                    far: dist + radius * 2.0,
+                }
+            }
+        };
+        if let Some(n) = self.near {
+            cam.near = n * scale;
+        }
+        if let Some(f) = self.far {
+            cam.far = f * scale;
+        }
+        cam
+    }
 }
 
 /// How the blur treats texels outside the mesh.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "lowercase")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum DilateMode {
     /// No dilation: a plain blur.
     Off,
@@ -245,6 +372,15 @@ pub enum DilateMode {
 }
 
 impl DilateMode {
+    /// Every mode, as a scene file names it.
+    pub const NAMES: [(&'static str, DilateMode); 3] =
+        [("coverage", DilateMode::Coverage), ("slides", DilateMode::Slides), ("off", DilateMode::Off)];
+
+    /// The name a scene file uses.
+    pub fn name(self) -> &'static str {
+        Self::NAMES.iter().find(|(_, m)| *m == self).map_or("coverage", |(n, _)| n)
+    }
+
     /// Whether texels outside the mesh must run the blur (to be dilated into).
     pub fn blurs_gutter(self) -> bool {
         self == DilateMode::Slides
@@ -261,8 +397,7 @@ impl DilateMode {
 }
 
 /// Blur kernel shape.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "lowercase")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum KernelKind {
     /// The seed's uniform Poisson disc, radius = kernel size × `max_radius_mm`.
     #[default]
@@ -275,9 +410,19 @@ pub enum KernelKind {
     Sog,
 }
 
+impl KernelKind {
+    /// Every kernel, as a scene file names it.
+    pub const NAMES: [(&'static str, KernelKind); 3] =
+        [("uniform", KernelKind::Uniform), ("profile", KernelKind::Profile), ("sog", KernelKind::Sog)];
+
+    /// The name a scene file uses.
+    pub fn name(self) -> &'static str {
+        Self::NAMES.iter().find(|(_, k)| *k == self).map_or("uniform", |(n, _)| n)
+    }
+}
+
 /// The `[quality]` table.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Quality {
     /// Light-map side, texels.
     pub light_map: u32,
@@ -307,6 +452,9 @@ pub struct Quality {
     pub fp32_light_map: bool,
 }
 
+/// The names [`Quality::preset`] takes.
+pub const PRESETS: [&str; 3] = ["fast", "default", "high"];
+
 impl Quality {
     /// Applies a named preset: `fast`, `default` or `high`, picked from the Pareto front
     /// of `dermis sweep` on both heads (bench/RESULTS.md): the profile-matched kernel, one
@@ -324,11 +472,20 @@ impl Quality {
         self.kernel = KernelKind::Profile;
         Some(self)
     }
+
+    /// The seed's blur: a uniform Poisson disc of 16 taps in two passes over a 1024² light
+    /// map (the paper's setting, and the default scene's). [`Scene::with_mesh`] uses it.
+    pub fn seed_blur() -> Quality {
+        Quality { light_map: 1024, blur_taps: 16, blur_passes: 2, kernel: KernelKind::Uniform, ..Quality::default() }
+    }
 }
 
 impl Default for Quality {
+    /// What a scene's `[quality]` leaves out reads as: the `default` preset (light map 512,
+    /// the profile-matched kernel, 16 taps, one pass) and, for the keys the preset leaves
+    /// alone, the default scene's settings.
     fn default() -> Self {
-        Quality {
+        let base = Quality {
             light_map: 1024,
             shadow_map: 1024,
             blur_taps: 16,
@@ -341,13 +498,13 @@ impl Default for Quality {
             cull_margin: 1.0,
             seed: 1,
             fp32_light_map: false,
-        }
+        };
+        base.preset("default").unwrap_or(base)
     }
 }
 
 /// The `[output]` table.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct OutputFile {
     /// Width, pixels.
     pub width: u32,
@@ -366,10 +523,20 @@ impl Default for OutputFile {
 /// Largest side of any map or output dermis accepts before asking the device.
 pub const MAX_SIZE: u32 = 16384;
 
+/// Largest side of a map dermis bakes (`material.bake_size`).
+pub const MAX_BAKE_SIZE: u32 = 4096;
+
 impl SceneFile {
-    /// Parses TOML text; `path` names the file in errors.
+    /// Parses TOML text; `path` names the file in errors. Every problem of the file, from
+    /// unknown keys and wrong types to out-of-range values (all of [`SceneFile::validate`]),
+    /// comes back in one error, each with its line and column.
     pub fn parse(text: &str, path: &Path) -> Result<Self> {
-        toml::from_str(text).map_err(|e| Error::asset(path, format!("scene: {e}")))
+        let (file, problems) = super::read::read(text).map_err(|e| Error::asset(path, format!("scene: {e}")))?;
+        if problems.is_empty() {
+            Ok(file)
+        } else {
+            Err(validate::problems_error(path, &problems))
+        }
     }
 
     /// Reads and parses a scene file.
@@ -378,60 +545,77 @@ impl SceneFile {
         Self::parse(&text, path)
     }
 
-    /// Resolves the file into a [`Scene`]: loads or bakes every map. `base` is the folder
-    /// relative paths start from; `path` names the file in errors.
-    pub fn resolve(&self, base: &Path, path: &Path) -> Result<Scene> {
-        let bad = |msg: String| Error::asset(path, msg);
-        let quality = match &self.preset {
-            Some(p) => self.quality.preset(p).ok_or_else(|| bad(format!("preset '{p}' (fast, default or high)")))?,
-            None => self.quality,
-        };
-        let q = &quality;
-        for (name, v) in [
-            ("quality.light_map", q.light_map),
-            ("quality.shadow_map", q.shadow_map),
-            ("output.width", self.output.width),
-            ("output.height", self.output.height),
-        ] {
-            if v == 0 || v > MAX_SIZE {
-                return Err(bad(format!("{name} = {v} is outside 1..={MAX_SIZE}")));
-            }
+    /// The quality the scene renders with: `[quality]` with the preset, if any, applied.
+    /// `None` for an unknown preset.
+    pub fn effective_quality(&self) -> Option<Quality> {
+        match &self.preset {
+            Some(p) => self.quality.preset(p),
+            None => Some(self.quality),
         }
-        if q.blur_taps == 0 || q.blur_taps as usize > crate::renderer::MAX_TAPS {
-            return Err(bad(format!(
-                "quality.blur_taps = {} is outside 1..={}",
-                q.blur_taps,
-                crate::renderer::MAX_TAPS
-            )));
+    }
+
+    /// Every problem with the values, without touching a file: the checks of
+    /// [`Quality::validate`] and [`Scene::validate`] on the file's values, and those only a
+    /// file has (the preset's name, `scale`, `bake_size`, each light's kind and the keys it
+    /// needs). The keys are paths (`quality.light_map`, `light[1].direction`).
+    pub fn validate(&self) -> Vec<Problem> {
+        let mut p = vec![];
+        match self.effective_quality() {
+            Some(q) => p.extend(q.validate()),
+            None => p.push(Problem::new(
+                "preset",
+                format!(
+                    "preset = {:?} is not a preset (allowed: {})",
+                    self.preset.as_deref().unwrap_or_default(),
+                    PRESETS.map(|n| format!("\"{n}\"")).join(", ")
+                ),
+            )),
         }
-        if q.pcf_grid == 0 || q.pcf_grid > 8 {
-            return Err(bad(format!("quality.pcf_grid = {} is outside 1..=8", q.pcf_grid)));
-        }
-        if q.blur_passes > 16 {
-            return Err(bad(format!("quality.blur_passes = {} is over 16", q.blur_passes)));
-        }
-        let positive = |name: &str, v: f32| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(bad(format!("{name} = {v} must be positive")))
-            }
-        };
-        positive("mm_per_unit", self.mm_per_unit)?;
-        positive("scale", self.scale)?;
+        validate::output(self.output.width, self.output.height, &mut p);
+        validate::positive("mm_per_unit", self.mm_per_unit, &mut p);
+        validate::positive("scale", self.scale, &mut p);
         let m = &self.material;
-        if !(m.max_radius_mm.is_finite() && m.max_radius_mm >= 0.0) {
-            return Err(bad(format!("material.max_radius_mm = {} must be >= 0", m.max_radius_mm)));
+        validate::material(m.max_radius_mm, m.exponent_range, &mut p);
+        validate::in_range("material.bake_size", m.bake_size, 1, MAX_BAKE_SIZE, &mut p);
+        validate::light_count(self.lights.len(), &mut p);
+        for (i, l) in self.lights.iter().enumerate() {
+            if let Err(e) = l.to_light(i, 1.0) {
+                p.extend(e);
+            }
         }
-        if m.exponent_range.iter().any(|e| !e.is_finite() || *e < 0.0) {
-            return Err(bad("material.exponent_range must be finite and >= 0".into()));
+        for (i, t) in self.translucent.iter().enumerate() {
+            validate::translucent(i, Vec3::from(t.color), t.opacity, &mut p);
         }
-        if m.bake_size == 0 || m.bake_size > 4096 {
-            return Err(bad(format!("material.bake_size = {} is outside 1..=4096", m.bake_size)));
+        p
+    }
+
+    /// What the file leaves to dermis that a user should hear about: one line each. Today:
+    /// no `[[light]]`, so the default key light is added.
+    pub fn notes(&self) -> Vec<String> {
+        let mut notes = vec![];
+        if self.lights.is_empty() {
+            let k = LightFile::default_key();
+            notes.push(format!(
+                "no [[light]]: added the default key light (directional toward {:?}, colour {:?} x {}, casting shadows)",
+                k.direction.unwrap_or_default(),
+                k.color,
+                k.intensity
+            ));
         }
-        if self.lights.len() > MAX_LIGHTS {
-            return Err(bad(format!("{} lights; at most {MAX_LIGHTS}", self.lights.len())));
+        notes
+    }
+
+    /// Resolves the file into a [`Scene`]: loads or bakes every map. `base` is the folder
+    /// relative paths start from; `path` names the file in errors. A file with no light gets
+    /// [`LightFile::default_key`] (see [`SceneFile::notes`]).
+    pub fn resolve(&self, base: &Path, path: &Path) -> Result<Scene> {
+        let problems = self.validate();
+        if !problems.is_empty() {
+            return Err(validate::problems_error(path, &problems));
         }
+        let bad = |msg: String| Error::asset(path, msg);
+        let quality = self.effective_quality().ok_or_else(|| bad("unknown preset".into()))?;
+        let m = &self.material;
 
         let builtin = self.mesh == "builtin";
         let head = builtin.then(|| builtin_head::build(1));
@@ -444,7 +628,6 @@ impl SceneFile {
         }
         let maps = head.as_ref().map(|h| builtin_head::bake_maps(h, m.bake_size));
         let unscaled = |v: [f32; 3]| Vec3::from(v) * self.scale;
-
         let load = |src: &Option<MapSource>,
                     fmt: TexelFormat,
                     default: [f32; 4],
@@ -506,10 +689,7 @@ impl SceneFile {
             transmittance: m.transmittance.max(0.0),
         };
         let mut translucent = vec![];
-        for (i, t) in self.translucent.iter().enumerate() {
-            if !(0.0..=1.0).contains(&t.opacity) || t.color.iter().any(|c| !c.is_finite() || *c < 0.0) {
-                return Err(bad(format!("translucent {i}: opacity must be in 0..=1 and colour finite, >= 0")));
-            }
+        for t in &self.translucent {
             let color = Vec3::from(t.color);
             let caster = match &t.mesh {
                 Some(file) => {
@@ -528,49 +708,14 @@ impl SceneFile {
             translucent.push(caster);
         }
 
+        let key = [LightFile::default_key()];
+        let written = if self.lights.is_empty() { &key[..] } else { &self.lights[..] };
         let mut lights = Vec::new();
-        for (i, l) in self.lights.iter().enumerate() {
-            let c = Vec3::from(l.color) * l.intensity;
-            if !c.is_finite() || c.min_element() < 0.0 {
-                return Err(bad(format!("light {i}: colour x intensity must be finite and >= 0")));
-            }
-            let kind = match l.kind.as_str() {
-                "directional" => {
-                    let d = Vec3::from(
-                        l.direction.ok_or_else(|| bad(format!("light {i}: directional needs `direction`")))?,
-                    );
-                    LightKind::Directional {
-                        to_light: d.try_normalize().ok_or_else(|| bad(format!("light {i}: zero direction")))?,
-                    }
-                }
-                "spot" => {
-                    let p = unscaled(l.position.ok_or_else(|| bad(format!("light {i}: spot needs `position`")))?);
-                    let t = unscaled(l.target.ok_or_else(|| bad(format!("light {i}: spot needs `target`")))?);
-                    let axis =
-                        (t - p).try_normalize().ok_or_else(|| bad(format!("light {i}: target equals position")))?;
-                    let a = l.angle_deg.clamp(0.1, 89.0).to_radians();
-                    LightKind::Spot { position: p, axis, cos_outer: a.cos(), cos_inner: (a * 0.8).cos() }
-                }
-                k => return Err(bad(format!("light {i}: unknown kind '{k}' (directional or spot)"))),
-            };
-            lights.push(Light { kind, radiance: c, shadows: l.shadows });
+        for (i, l) in written.iter().enumerate() {
+            lights.push(l.to_light(i, self.scale).map_err(|p| validate::problems_error(path, &p))?);
         }
         let (centre, radius) = mesh.bounding_sphere();
-        let camera = match &self.camera {
-            Some(c) => {
-                let pos = unscaled(c.position);
-                let tgt = unscaled(c.target);
-                let dist = (pos - tgt).length();
-                Camera {
-                    position: pos,
-                    target: tgt,
-                    fov_deg: c.fov_deg,
-                    near: c.near.map(|n| n * self.scale).unwrap_or((dist - radius * 1.5).max(dist * 0.01).max(1e-6)),
-                    far: c.far.map(|f| f * self.scale).unwrap_or(dist + radius * 2.0),
-                }
-            }
-            None => Camera::framing(centre, radius, 30.0),
-        };
+        let camera = self.camera.camera(centre, radius, self.scale);
         Ok(Scene {
             mesh,
             mm_per_unit: self.mm_per_unit / self.scale,
@@ -586,10 +731,22 @@ impl SceneFile {
 }
 
 impl Scene {
-    /// Loads a scene file.
+    /// Loads a scene file. What [`SceneFile::notes`] says goes to the log as warnings; see
+    /// [`Scene::load_with_notes`] to show it yourself.
     pub fn load(path: &Path) -> Result<Scene> {
+        let (scene, notes) = Scene::load_with_notes(path)?;
+        for n in notes {
+            log::warn!("{}: {n}", path.display());
+        }
+        Ok(scene)
+    }
+
+    /// Loads a scene file, and returns with it what the file left to dermis that a user
+    /// should hear about ([`SceneFile::notes`]).
+    pub fn load_with_notes(path: &Path) -> Result<(Scene, Vec<String>)> {
         let f = SceneFile::load(path)?;
-        f.resolve(path.parent().unwrap_or(Path::new(".")), path)
+        let scene = f.resolve(path.parent().unwrap_or(Path::new(".")), path)?;
+        Ok((scene, f.notes()))
     }
 
     /// The default scene: the built-in head, a warm key light from the upper left front,
@@ -605,7 +762,7 @@ impl Scene {
         let mut f = SceneFile::parse(DEFAULT_SCENE, Path::new("assets/default.toml"))?;
         f.mesh = obj.display().to_string();
         f.mm_per_unit = mm_per_unit;
-        f.camera = None;
+        f.camera = CameraFile::default();
         f.material = MaterialFile::default();
         f.resolve(Path::new("."), obj)
     }

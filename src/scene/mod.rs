@@ -3,14 +3,21 @@
 pub mod bake;
 pub mod builtin_head;
 mod file;
+pub mod keys;
 mod mesh;
+mod read;
 pub mod texture;
+mod validate;
 
 use glam::{Mat4, Vec3};
 
-pub use file::{DilateMode, KernelKind, Quality, SceneFile};
+pub use file::{
+    CameraFile, DilateMode, KernelKind, LightFile, MapSource, MaterialFile, OutputFile, Quality, Region, SceneFile,
+    TranslucentFile, ValueOrRgb, DEFAULT_MM_PER_UNIT, DEFAULT_SCENE, MAX_BAKE_SIZE, MAX_SIZE, PRESETS,
+};
 pub use mesh::{MaterialPaths, Mesh, Vertex, MAX_OBJ_BYTES};
 pub use texture::{TexelFormat, TextureData};
+pub use validate::{format_problems, Problem, MAX_BLUR_PASSES, MAX_PCF_GRID};
 
 /// A light.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -206,7 +213,8 @@ impl Scene {
 
 impl Scene {
     /// A scene around any mesh with a constant default skin material, the given lights,
-    /// a camera framing it from +Z and default quality. For tests and embedding.
+    /// a camera framing it from +Z and the seed's blur ([`Quality::seed_blur`]). For tests
+    /// and embedding.
     pub fn with_mesh(mesh: Mesh, mm_per_unit: f32, lights: Vec<Light>) -> Scene {
         let (c, r) = mesh.bounding_sphere();
         Scene {
@@ -228,7 +236,7 @@ impl Scene {
             mm_per_unit,
             lights,
             camera: Camera::framing(c, r, 30.0),
-            quality: Quality::default(),
+            quality: Quality::seed_blur(),
             output: [256, 256],
             exposure: 1.0,
         }
