@@ -36,6 +36,16 @@ enum Command {
     },
     /// Print the Vulkan devices, the one dermis picks, its driver and the limits dermis uses.
     Info,
+    /// Write a scene with every key at its default, commented (a scene needs only `mesh` and
+    /// what differs from these). To stdout, or to a file with -o.
+    Init {
+        /// Scene file to write (refused if it exists, unless --force).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Overwrite an existing file.
+        #[arg(long)]
+        force: bool,
+    },
     /// Open a window on a scene (the built-in default when none is given): orbit, zoom, move
     /// the key light, switch each effect, cycle presets and maps, read per-pass GPU times.
     #[cfg(feature = "viewer")]
@@ -146,7 +156,7 @@ fn run(cli: Cli) -> dermis::Result<()> {
         #[cfg(feature = "viewer")]
         Command::View { scene, size, vsync, mut keys, screenshot_after, frames, output, resize_after, spin } => {
             let scene = match scene {
-                Some(s) => Scene::load(&s)?,
+                Some(s) => load(&s)?,
                 None => Scene::builtin_default()?,
             };
             if spin {
@@ -185,7 +195,7 @@ fn run(cli: Cli) -> dermis::Result<()> {
         }
         Command::Sweep { scene, output, quick, samples, repeats } => {
             let scene = match scene {
-                Some(s) => Scene::load(&s)?,
+                Some(s) => load(&s)?,
                 None => Scene::builtin_default()?,
             };
             let ctx = Context::new(&ContextDesc::default())?;
@@ -231,6 +241,25 @@ fn run(cli: Cli) -> dermis::Result<()> {
             };
             let p = dermis::study::heat_map(&ctx, &scene, default, samples * 4, &output.join("heat_map.png"))?;
             println!("wrote {}", p.display());
+            Ok(())
+        }
+        Command::Init { output, force } => {
+            let text = dermis::scene::keys::template();
+            match output {
+                None => print!("{text}"),
+                Some(p) => {
+                    let io = |e| dermis::Error::Io { path: p.clone(), source: e };
+                    let mut f = std::fs::OpenOptions::new();
+                    f.write(true);
+                    if force {
+                        f.create(true).truncate(true);
+                    } else {
+                        f.create_new(true);
+                    }
+                    std::io::Write::write_all(&mut f.open(&p).map_err(io)?, text.as_bytes()).map_err(io)?;
+                    println!("wrote {}", p.display());
+                }
+            }
             Ok(())
         }
         Command::Info => {
@@ -285,7 +314,7 @@ fn run(cli: Cli) -> dermis::Result<()> {
                 dermis::Error::invalid("--view", format!("'{view}' (scene, front, profile, back, close, far)"))
             })?;
             let mut scene = match (scene, mesh) {
-                (Some(s), _) => Scene::load(&s)?,
+                (Some(s), _) => load(&s)?,
                 (None, Some(m)) => Scene::from_mesh(&m, mm_per_unit)?,
                 (None, None) => Scene::builtin_default()?,
             };
@@ -332,6 +361,16 @@ fn run(cli: Cli) -> dermis::Result<()> {
             Ok(())
         }
     }
+}
+
+/// Loads a scene file and tells the user what it left to dermis (no light: the default key
+/// light), whatever RUST_LOG says.
+fn load(path: &std::path::Path) -> dermis::Result<Scene> {
+    let (scene, notes) = Scene::load_with_notes(path)?;
+    for n in notes {
+        eprintln!("dermis: {}: {n}", path.display());
+    }
+    Ok(scene)
 }
 
 /// Minimal stderr logger for RUST_LOG (level names: error, warn, info, debug).
