@@ -128,6 +128,19 @@ fn device_limits_and_out_of_memory_are_errors_and_leak_nothing() {
     s.output = [32, 32];
     let e = Renderer::new(&ctx, &s).err().expect("over the device limit");
     println!("light map {}: {e}", limit + 1);
+    // The scene check (MAX_SIZE, lavapipe's limit too) refuses it before any image is made.
+    assert!(matches!(e, Error::Invalid { .. }) && e.to_string().contains("quality.light_map"), "{e}");
+    // An image past the device's own limit is refused by the GPU layer, naming the limit.
+    let e = dermis::gpu::Image::new(
+        &ctx,
+        "too_large",
+        dermis::gpu::ImageKind::ColorTarget,
+        vk::Format::R8G8B8A8_UNORM,
+        limit + 1,
+        4,
+    )
+    .err()
+    .expect("over maxImageDimension2D");
     assert!(matches!(e, Error::Invalid { .. }) && e.to_string().contains("maxImageDimension2D"), "{e}");
     // An absurd allocation: out of device memory comes back as an error.
     let e = Buffer::new(&ctx, "absurd", 1 << 50, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuOnly)
@@ -179,4 +192,29 @@ fn render_never_leaves_a_partial_png() {
         .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
         .collect();
     assert!(leftovers.is_empty());
+}
+
+/// Settings made in code get the checks a scene file gets, at `Renderer::new` and at every
+/// frame: `blur_taps = 1000` would read past the blur's 64-entry tap table.
+#[test]
+fn api_settings_are_validated_like_scene_files() {
+    let ctx = common::ctx();
+    let mut s = dermis::Scene::builtin_default().unwrap();
+    s.quality.light_map = 64;
+    s.quality.shadow_map = 64;
+    s.output = [32, 32];
+    let mut bad = s.clone();
+    bad.quality.blur_taps = 1000;
+    let e = dermis::Renderer::new(&ctx, &bad).err().expect("blur_taps = 1000 must be refused").to_string();
+    assert!(e.contains("quality.blur_taps = 1000 is outside 1..=64"), "{e}");
+    // A renderer made from a good scene refuses the bad one per frame, and renders on after.
+    let mut r = dermis::Renderer::new(&ctx, &s).unwrap();
+    let e = r.render(&bad, &dermis::FrameOptions::default()).err().expect("refused per frame").to_string();
+    assert!(e.contains("blur_taps"), "{e}");
+    bad.quality.pcf_grid = 0;
+    bad.mm_per_unit = f32::NAN;
+    let e = r.render(&bad, &dermis::FrameOptions::default()).err().expect("refused").to_string();
+    assert!(e.contains("3 problems") && e.contains("pcf_grid") && e.contains("mm_per_unit"), "{e}");
+    r.render(&s, &dermis::FrameOptions::default()).unwrap();
+    common::assert_clean(&ctx);
 }

@@ -329,6 +329,7 @@ impl Renderer {
         if slots == 0 || slots > 8 {
             return Err(Error::invalid("frame slots", format!("{slots} (1..=8)")));
         }
+        validate(scene)?;
         let mesh = upload_mesh(ctx, scene)?;
         let m = &scene.material;
         let material = GpuMaterial::upload(ctx, m)?;
@@ -403,6 +404,7 @@ impl Renderer {
     /// Renders one frame of `scene` (same mesh and material as at creation; lights,
     /// camera, quality and output size may change), waits for it and returns its timings.
     pub fn render(&mut self, scene: &Scene, opts: &FrameOptions) -> Result<FrameTimings> {
+        validate(scene)?;
         self.own_target(scene.output)?;
         self.prepare(scene, 0, scene.output[0] as f32 / scene.output[1].max(1) as f32, opts)?;
         let plan = self.slots[0].plan.clone().expect("prepared");
@@ -435,6 +437,7 @@ impl Renderer {
         if frame.slot >= self.slots.len() {
             return Err(Error::invalid("frame slot", format!("{} of {}", frame.slot, self.slots.len())));
         }
+        validate(frame.scene)?;
         let e = frame.target.extent;
         self.prepare(frame.scene, frame.slot, e.width as f32 / e.height.max(1) as f32, &frame.options)?;
         let plan = self.slots[frame.slot].plan.clone().expect("prepared");
@@ -858,6 +861,18 @@ impl Renderer {
     pub fn save_final_png(&self, path: &Path) -> Result<()> {
         let (w, h, px) = self.read_final_rgba8()?;
         save_png_atomic(path, w, h, image::ColorType::Rgba8, &px)
+    }
+}
+
+/// The checks a scene file gets ([`Scene::validate`]), for scenes built or changed in code:
+/// API users get the same errors, and no setting reaches a shader out of its range (a
+/// `blur_taps` past `MAX_TAPS` would read past the tap table).
+fn validate(scene: &Scene) -> Result<()> {
+    let problems = scene.validate();
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::invalid("scene", crate::scene::format_problems(&problems)))
     }
 }
 
