@@ -53,7 +53,7 @@ impl Renderer {
             save("translucent_shadow_map.png", w, h, image::ColorType::Rgb8, &px)?;
         }
 
-        let white = super::light_map_white(scene);
+        let white = super::map_view::light_map_white(scene);
         let mut unblurred = scene.clone();
         unblurred.quality.blur_passes = 0;
         self.render(&unblurred, opts)?;

@@ -1,0 +1,264 @@
+//! Recording a frame: sizes and per-slot data, the plan, the passes it asks for, and
+//! what the next frame reuses.
+use ash::vk;
+
+use super::*;
+
+impl Renderer {
+    /// Updates sizes and per-slot data, plans the frame and returns the plan.
+    pub(super) fn prepare(
+        &mut self,
+        scene: &Scene,
+        slot: usize,
+        aspect: f32,
+        opts: &FrameOptions,
+    ) -> Result<FramePlan> {
+        // Free what no frame in flight can still use: anything retired at least one full
+        // round of slots ago (the host waited for each slot's fence before reusing it).
+        let n = self.slots.len() as u64;
+        let now = self.frame_counter;
+        self.retired.retain(|(at, _)| now < at + n);
+        let q = &scene.quality;
+        if self.mesh.reach != cull_reach(scene) {
+            // The culling margin changed: the normal cones (vertex data) depend on it.
+            let old = std::mem::replace(&mut self.mesh, upload_mesh(&self.ctx, scene)?);
+            self.retired.push((now, Retired::Mesh(Box::new(old))));
+            self.plan_state = PlanState::default();
+        }
+        if self.sizes != sizes_of(scene) {
+            let old = std::mem::replace(&mut self.targets, make_targets(&self.ctx, scene)?);
+            self.retired.push((now, Retired::Targets(Box::new(old))));
+            self.sizes = sizes_of(scene);
+            self.plan_state = PlanState::default();
+        }
+        let plan =
+            plan::plan(scene, &self.plan_state, opts.variant, self.bound, self.kernel_nonzero, opts.force_full, aspect);
+        let uniforms = FrameUniforms::new(scene, &opts.cull, q.shadow_map, aspect, self.bound);
+        self.slots[slot].frame.write(0, bytemuck::bytes_of(&uniforms))?;
+        // The tap table depends only on (kernel, taps, seed): rebuilt when those change.
+        let key = (q.kernel, q.blur_taps, q.seed);
+        if self.tap_cache.as_ref().map(|c| c.0) != Some(key) {
+            self.tap_cache = Some((key, taps::pack(&taps::table(q), MAX_TAPS)));
+        }
+        let packed = &self.tap_cache.as_ref().expect("filled above").1;
+        let s = &mut self.slots[slot];
+        s.taps.write(0, bytemuck::cast_slice(packed))?;
+        // The slot keeps a copy for `timings`, read after the frame's fence.
+        s.plan = Some(plan.clone());
+        s.names.clear();
+        Ok(plan)
+    }
+
+    pub(super) fn blur_settings_for(&self, scene: &Scene, plan: &FramePlan) -> BlurSettings {
+        let mut settings = blur_settings(scene);
+        settings.passes = plan.blur_passes;
+        settings.culling = plan.cull_blur;
+        settings
+    }
+
+    pub(super) fn finish(&mut self, scene: &Scene, plan: &FramePlan, in_b: Blurred) {
+        if plan.lighting {
+            self.result = in_b;
+            self.plan_state.last = Some((plan::LightMapKey::new(scene, plan.lighting_variant), scene.camera));
+            self.plan_state.complete = !plan.cull_blur;
+            // The sum-of-Gaussians peer reads A once and writes its own images.
+            let peer = scene.quality.kernel == crate::scene::KernelKind::Sog;
+            self.light_a_blur = if peer { plan.blur_passes.min(1) } else { plan.blur_passes };
+        }
+        self.frame_counter += 1;
+    }
+
+    /// The plan the next [`Renderer::render`] of `scene` would follow.
+    pub fn plan(&self, scene: &Scene, opts: &FrameOptions) -> FramePlan {
+        let aspect = scene.output[0] as f32 / scene.output[1].max(1) as f32;
+        plan::plan(scene, &self.plan_state, opts.variant, self.bound, self.kernel_nonzero, opts.force_full, aspect)
+    }
+
+    /// Records the passes `plan` asks for; each writes a timestamp after it, so a skipped
+    /// pass is absent from the timings. Returns where the blurred map is.
+    pub(super) fn record_frame(
+        &mut self,
+        cmd: &Cmd<'_>,
+        scene: &Scene,
+        blur: &BlurSettings,
+        plan: &FramePlan,
+        slot: usize,
+        output: Output<'_>,
+    ) -> Result<Blurred> {
+        let mut names = std::mem::take(&mut self.slots[slot].names);
+        let r = self.record_passes(cmd, scene, blur, plan, slot, output, &mut names);
+        self.slots[slot].names = names;
+        r
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn record_passes(
+        &self,
+        cmd: &Cmd<'_>,
+        scene: &Scene,
+        blur: &BlurSettings,
+        plan: &FramePlan,
+        slot: usize,
+        output: Output<'_>,
+        names: &mut Vec<String>,
+    ) -> Result<Blurred> {
+        let t = &self.targets;
+        let ts = &self.timestamps;
+        let frame_ubo = &self.slots[slot].frame;
+        let taps_ubo = &self.slots[slot].taps;
+        let base = slot as u32 * TIMESTAMPS;
+        cmd.reset_queries(ts, base, TIMESTAMPS);
+        cmd.timestamp(ts, base, vk::PipelineStageFlags2::TOP_OF_PIPE);
+        let mark = |name: &str, names: &mut Vec<String>| {
+            names.push(name.to_string());
+            cmd.timestamp(ts, base + names.len() as u32, vk::PipelineStageFlags2::ALL_COMMANDS);
+        };
+        if plan.shadow {
+            let casters: &[TranslucentCaster] = if plan.translucent_shadow { &self.casters } else { &[] };
+            self.shadow.record(
+                cmd,
+                &t.shadow,
+                &t.translucent_shadow,
+                &self.mesh,
+                casters,
+                frame_ubo,
+                scene.quality.pcf_radius,
+            );
+            mark("shadow", names);
+        }
+        let mut in_b = self.result;
+        if plan.lighting {
+            self.lighting.record(
+                cmd,
+                &LightMapTargets {
+                    light_a: &t.light_a,
+                    light_b: &t.light_b,
+                    stretch: &t.stretch,
+                    depth: &t.cull_depth,
+                },
+                &t.shadow,
+                &t.translucent_shadow,
+                &self.samplers,
+                &self.mesh,
+                frame_ubo,
+                scene.quality.dilate.blurs_gutter(),
+                plan.lighting_variant,
+            )?;
+            mark("texture_lighting", names);
+            let targets = BlurTargets {
+                light_a: &t.light_a,
+                light_b: &t.light_b,
+                light_b_state: Access::ColorAttachment,
+                stretch: &t.stretch,
+                kernel_size_map: &self.material.kernel_size_map,
+                depth: &t.cull_depth,
+                taps: taps_ubo,
+            };
+            let peer = scene.quality.kernel == crate::scene::KernelKind::Sog && blur.passes > 0;
+            if peer {
+                // With 0 passes this records only the transitions that leave both maps sampled.
+                let none = BlurSettings { passes: 0, ..*blur };
+                self.blur.record(cmd, &targets, &self.samplers, &none, |_| {})?;
+                let sog = t.sog.as_ref().expect("sog targets exist with kernel = sog");
+                self.sog.record(
+                    cmd,
+                    &SogTargets {
+                        light: &t.light_a,
+                        tmp: &sog[0],
+                        g: &sog[1],
+                        out: &sog[2],
+                        stretch: &t.stretch,
+                        kernel_size_map: &self.material.kernel_size_map,
+                    },
+                    &self.samplers,
+                    scene.quality.blur_taps,
+                    scene.mm_per_unit,
+                )?;
+                mark("blur.sog", names);
+                in_b = Blurred::Sog;
+            } else {
+                // With 0 passes this records only the transitions that leave both maps sampled.
+                let b = self.blur.record(cmd, &targets, &self.samplers, blur, |p| mark(&format!("blur.{p}"), names))?;
+                in_b = if b { Blurred::B } else { Blurred::A };
+            }
+        }
+        let light = self.blurred_image(in_b);
+        let material = MaterialImages {
+            albedo: &self.material.albedo,
+            normal: &self.material.normal,
+            specular: &self.material.specular,
+            exponent: &self.material.exponent,
+        };
+        // The renderer's own target is just another target, with dermis's layouts.
+        let own;
+        let h = match output {
+            Output::Host(h) => h,
+            Output::Own => {
+                let o = self.own.as_ref().expect("render() makes the own target first");
+                own = HostTarget {
+                    color: o.color.raw(),
+                    color_view: o.color.view(),
+                    color_format: COLOR_FORMAT,
+                    depth: o.depth.raw(),
+                    depth_view: o.depth.view(),
+                    depth_format: DEPTH_FORMAT,
+                    extent: o.color.extent,
+                    color_before: Access::Discard,
+                    color_after: Access::FragmentSampled,
+                    depth_before: Access::Discard,
+                    depth_after: Access::FragmentSampled,
+                    clear: Some(CLEAR_COLOR),
+                };
+                &own
+            }
+        };
+        let (color_aspect, depth_aspect) = (vk::ImageAspectFlags::COLOR, vk::ImageAspectFlags::DEPTH);
+        cmd.host_image_barrier(h.color, color_aspect, h.color_before, Access::ColorAttachment);
+        cmd.host_image_barrier(h.depth, depth_aspect, h.depth_before, Access::DepthAttachment);
+        self.final_pass.record(
+            cmd,
+            h.extent,
+            (h.color_view, h.color_format),
+            (h.depth_view, h.depth_format),
+            h.clear,
+            light,
+            &material,
+            &self.samplers,
+            &self.mesh,
+            frame_ubo,
+            plan.final_variant,
+            plan.draw,
+        )?;
+        cmd.host_image_barrier(h.color, color_aspect, Access::ColorAttachment, h.color_after);
+        cmd.host_image_barrier(h.depth, depth_aspect, Access::DepthAttachment, h.depth_after);
+        mark("final", names);
+        Ok(in_b)
+    }
+}
+
+/// The blur settings a scene asks for.
+pub fn blur_settings(scene: &Scene) -> BlurSettings {
+    let q = &scene.quality;
+    let passes = q.blur_passes;
+    // Variances add over passes: each pass uses radius / sqrt(passes) so the total blur
+    // radius does not depend on the pass count.
+    // The profile-matched kernel's offsets are in mm already (its scale is the kernel size).
+    let radius = match q.kernel {
+        crate::scene::KernelKind::Uniform => scene.material.max_radius_mm,
+        crate::scene::KernelKind::Profile | crate::scene::KernelKind::Sog => 1.0,
+    };
+    let per_pass = if passes > 0 { radius / (passes as f32).sqrt() } else { 0.0 };
+    BlurSettings {
+        passes,
+        dilate: q.dilate,
+        culling: q.culling,
+        push: BlurPush {
+            inv_size: [1.0 / q.light_map as f32; 2],
+            radius_mm: per_pass,
+            mm_per_unit: scene.mm_per_unit,
+            tap_count: q.blur_taps as i32,
+            max_radius_texels: (q.light_map as f32 * 0.125).max(1.0),
+            gutter_radius_texels: GUTTER_RADIUS_TEXELS,
+        },
+    }
+}

@@ -1,0 +1,120 @@
+//! Reading targets back, the bench hooks that re-run a pass, poisoning for tests, PNGs.
+use ash::vk;
+
+use super::*;
+
+impl Renderer {
+    /// Re-runs only the blur of the last frame with `settings` and returns its GPU time in
+    /// milliseconds (benchmarks). The culling depth is the last frame's, so the view is the
+    /// last frame's too.
+    pub fn time_blur(&mut self, settings: &BlurSettings, taps: u32, seed: u64) -> Result<f64> {
+        let table = taps::poisson_disc(taps as usize, seed);
+        self.time_blur_with(settings, &table)
+    }
+
+    /// As [`Renderer::time_blur`], with a given tap table.
+    pub fn time_blur_with(&mut self, settings: &BlurSettings, table: &[taps::Tap]) -> Result<f64> {
+        self.slots[0].taps.write(0, bytemuck::cast_slice(&taps::pack(table, MAX_TAPS)))?;
+        let t = &self.targets;
+        let ts = &self.timestamps;
+        let taps_ubo = &self.slots[0].taps;
+        let in_b = self.ctx.one_shot(|cmd| {
+            cmd.reset_queries(ts, 0, 2);
+            cmd.timestamp(ts, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
+            let targets = BlurTargets {
+                light_a: &t.light_a,
+                light_b: &t.light_b,
+                light_b_state: Access::FragmentSampled,
+                stretch: &t.stretch,
+                kernel_size_map: &self.material.kernel_size_map,
+                depth: &t.cull_depth,
+                taps: taps_ubo,
+            };
+            let r = self.blur.record(cmd, &targets, &self.samplers, settings, |_| {})?;
+            cmd.timestamp(ts, 1, vk::PipelineStageFlags2::ALL_COMMANDS);
+            Ok(r)
+        })?;
+        self.result = if in_b { Blurred::B } else { Blurred::A };
+        self.light_a_blur = settings.passes;
+        // The blurred map now is this blur's, not the last frame's.
+        self.plan_state = PlanState::default();
+        let s = self.timestamps.read(0, 2)?;
+        Ok(s[1].saturating_sub(s[0]) as f64 * self.timestamps.period_ns * 1e-6)
+    }
+
+    /// Of the texels the mesh covers, the fraction the blur culls in the last frame.
+    pub fn culled_fraction(&self) -> Result<f64> {
+        let (_, _, _, depth) = self.read(Target::CullDepth)?;
+        let (mut covered, mut culled) = (0usize, 0usize);
+        // The lighting pass writes z in [0.01, 0.99] on covered texels; the clear is 0 or 1.
+        for z in depth.iter().filter(|z| **z > 0.0 && **z < 1.0) {
+            covered += 1;
+            culled += (*z >= crate::passes::texture_lighting::CULL_TEST_Z) as usize;
+        }
+        Ok(culled as f64 / covered.max(1) as f64)
+    }
+
+    /// Fills every colour target with NaN (tests: whatever a pass fails to write shows).
+    pub fn poison_targets(&mut self) -> Result<()> {
+        // The final image too: made now at the output size the next `render` will use.
+        self.own_target(self.own_size)?;
+        let t = &self.targets;
+        let own = self.own.as_ref().map(|o| &o.color);
+        for img in [&t.light_a, &t.light_b, &t.stretch].into_iter().chain(own) {
+            gpu::poison(&self.ctx, img, f32::NAN, Access::FragmentSampled)?;
+        }
+        self.plan_state = PlanState::default();
+        Ok(())
+    }
+
+    /// Reads a target of the last frame back as f32 channels (top row first).
+    pub fn read(&self, target: Target) -> Result<(u32, u32, usize, Vec<f32>)> {
+        let t = &self.targets;
+        let (img, access) = match target {
+            Target::ShadowMap => (&t.shadow, Access::FragmentSampled),
+            Target::TranslucentShadow => (&t.translucent_shadow, Access::FragmentSampled),
+            Target::LightMapA => (&t.light_a, Access::FragmentSampled),
+            Target::LightMapB => (&t.light_b, Access::FragmentSampled),
+            Target::Blurred => (self.blurred_image(self.result), Access::FragmentSampled),
+            Target::Stretch => (&t.stretch, Access::FragmentSampled),
+            Target::CullDepth => (&t.cull_depth, Access::DepthTestReadOnly),
+            Target::Final => match &self.own {
+                Some(o) => (&o.color, Access::FragmentSampled),
+                None => {
+                    return Err(Error::invalid(
+                        "read",
+                        "the final image exists after Renderer::render (record draws into the host's)",
+                    ))
+                }
+            },
+        };
+        let (_, ch) = gpu::format_info(img.format).expect("dermis formats are known");
+        let data = gpu::read_image(&self.ctx, img, access)?;
+        Ok((img.extent.width, img.extent.height, ch, data))
+    }
+
+    /// Reads the final image as RGBA8.
+    pub fn read_final_rgba8(&self) -> Result<(u32, u32, Vec<u8>)> {
+        let (w, h, _, d) = self.read(Target::Final)?;
+        Ok((w, h, d.iter().map(|v| crate::color::unorm8(*v)).collect()))
+    }
+
+    /// Writes the final image to `path` as a PNG, atomically (temporary file, then rename).
+    pub fn save_final_png(&self, path: &Path) -> Result<()> {
+        let (w, h, px) = self.read_final_rgba8()?;
+        save_png_atomic(path, w, h, image::ColorType::Rgba8, &px)
+    }
+}
+
+/// Writes a PNG through a temporary file in the same folder, then renames it, so an
+/// existing file is never left half-written.
+pub fn save_png_atomic(path: &Path, w: u32, h: u32, ct: image::ColorType, px: &[u8]) -> Result<()> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let tmp =
+        dir.join(format!(".{}.tmp-{}", path.file_name().and_then(|n| n.to_str()).unwrap_or("out"), std::process::id()));
+    image::save_buffer_with_format(&tmp, px, w, h, ct, image::ImageFormat::Png).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::asset(path, e)
+    })?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })
+}

@@ -1,0 +1,150 @@
+//! The renderer's GPU resources: texture-space targets, its own final target, the
+//! material and the mesh, and what is retired until no frame in flight can use it.
+use ash::vk;
+
+use super::*;
+
+/// Which image holds the blurred light map.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Blurred {
+    A,
+    B,
+    /// The sum-of-Gaussians peer's output.
+    Sog,
+}
+
+pub(super) struct Targets {
+    /// The peer's scratch, current Gaussian and output (only with `kernel = "sog"`).
+    pub(super) sog: Option<Box<[Image; 3]>>,
+    pub(super) shadow: Image,
+    pub(super) translucent_shadow: Image,
+    pub(super) light_a: Image,
+    pub(super) light_b: Image,
+    pub(super) stretch: Image,
+    pub(super) cull_depth: Image,
+}
+
+/// The renderer's own final colour and depth images, for [`Renderer::render`]. Made on the
+/// first `render` at the scene's output size; a host that only calls `record` never has them.
+pub(super) struct OwnTarget {
+    pub(super) color: Image,
+    pub(super) depth: Image,
+}
+
+impl OwnTarget {
+    pub(super) fn new(ctx: &Context, [w, h]: [u32; 2]) -> Result<Self> {
+        Ok(OwnTarget {
+            color: Image::new(ctx, "dermis.final.color", ImageKind::ColorTarget, COLOR_FORMAT, w, h)?,
+            depth: Image::new(ctx, "dermis.final.depth", ImageKind::Depth, DEPTH_FORMAT, w, h)?,
+        })
+    }
+}
+
+pub(super) struct GpuMaterial {
+    pub(super) albedo: Image,
+    pub(super) normal: Image,
+    pub(super) specular: Image,
+    pub(super) exponent: Image,
+    pub(super) kernel_size_map: Image,
+}
+
+impl GpuMaterial {
+    pub(super) fn upload(ctx: &Context, m: &crate::scene::Material) -> Result<Self> {
+        Ok(GpuMaterial {
+            albedo: upload(ctx, "dermis.material.albedo", &m.albedo)?,
+            normal: upload(ctx, "dermis.material.normal", &m.normal)?,
+            specular: upload(ctx, "dermis.material.specular", &m.specular)?,
+            exponent: upload(ctx, "dermis.material.exponent", &m.exponent)?,
+            kernel_size_map: upload(ctx, "dermis.material.kernel_size_map", &m.kernel_size_map)?,
+        })
+    }
+}
+
+pub(super) fn upload(ctx: &Context, name: &str, t: &TextureData) -> Result<Image> {
+    let format = match t.format {
+        TexelFormat::Srgba8 => vk::Format::R8G8B8A8_SRGB,
+        TexelFormat::Rgba8 => vk::Format::R8G8B8A8_UNORM,
+        TexelFormat::R8 => vk::Format::R8_UNORM,
+    };
+    gpu::upload_texture(ctx, name, format, t.width, t.height, &t.bytes)
+}
+
+pub(super) fn upload_mesh(ctx: &Context, scene: &Scene) -> Result<GpuMesh> {
+    upload_geometry(ctx, "dermis.mesh", &scene.mesh, cull_reach(scene))
+}
+
+/// Uploads a mesh; its normal cones are grown by `reach` (the back-face test's margin).
+pub(super) fn upload_geometry(ctx: &Context, name: &str, m: &crate::scene::Mesh, reach: f32) -> Result<GpuMesh> {
+    if m.indices.is_empty() {
+        return Err(Error::invalid("mesh", format!("{name}: no triangles")));
+    }
+    let mut vertices = m.vertices.clone();
+    for (v, c) in vertices.iter_mut().zip(m.normal_cones(reach)) {
+        v.cone = c;
+    }
+    Ok(GpuMesh {
+        reach,
+        vertices: Buffer::with_data(
+            ctx,
+            &format!("{name}.vertices"),
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            bytemuck::cast_slice(&vertices),
+        )?,
+        indices: Buffer::with_data(
+            ctx,
+            &format!("{name}.indices"),
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            bytemuck::cast_slice(&m.indices),
+        )?,
+        index_count: m.indices.len() as u32,
+    })
+}
+
+/// What the texture-space targets depend on (the output size is the own target's business).
+pub(super) fn sizes_of(scene: &Scene) -> (u32, u32, bool, bool) {
+    let q = &scene.quality;
+    (q.light_map, q.shadow_map, q.kernel == crate::scene::KernelKind::Sog, q.fp32_light_map)
+}
+
+impl Renderer {
+    pub(super) fn blurred_image(&self, b: Blurred) -> &Image {
+        let t = &self.targets;
+        match b {
+            Blurred::A => &t.light_a,
+            Blurred::B => &t.light_b,
+            Blurred::Sog => t.sog.as_ref().map(|s| &s[2]).unwrap_or(&t.light_a),
+        }
+    }
+}
+
+pub(super) fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
+    let q = &scene.quality;
+    let (l, s) = (q.light_map, q.shadow_map);
+    let light_format = if q.fp32_light_map { vk::Format::R32G32B32A32_SFLOAT } else { LIGHT_MAP_FORMAT };
+    let sog = if q.kernel == crate::scene::KernelKind::Sog {
+        let img = |n: &str| Image::new(ctx, n, ImageKind::ColorTarget, light_format, l, l);
+        Some(Box::new([img("dermis.sog.tmp")?, img("dermis.sog.gaussian")?, img("dermis.sog.out")?]))
+    } else {
+        None
+    };
+    Ok(Targets {
+        sog,
+        shadow: {
+            let img = Image::new(ctx, "dermis.shadow_map", ImageKind::Depth, DEPTH_FORMAT, s, s)?;
+            // Valid (unshadowed) for frames that skip the shadow pass.
+            gpu::fill_depth(ctx, &img, 1.0, Access::FragmentSampled)?;
+            img
+        },
+        translucent_shadow: {
+            let img =
+                Image::new(ctx, "dermis.translucent_shadow", ImageKind::ColorTarget, TRANSLUCENT_SHADOW_FORMAT, s, s)?;
+            // Valid (nothing absorbed) for frames without translucent casters.
+            gpu::fill(ctx, &img, TRANSLUCENT_CLEAR, Access::FragmentSampled)?;
+            img
+        },
+        light_a: Image::new(ctx, "dermis.light_map.a", ImageKind::ColorTarget, light_format, l, l)?,
+        light_b: Image::new(ctx, "dermis.light_map.b", ImageKind::ColorTarget, light_format, l, l)?,
+        stretch: Image::new(ctx, "dermis.stretch_map", ImageKind::ColorTarget, STRETCH_FORMAT, l, l)?,
+        cull_depth: Image::new(ctx, "dermis.cull_depth", ImageKind::Depth, DEPTH_FORMAT, l, l)?,
+    })
+}
