@@ -15,6 +15,14 @@ use std::sync::{Arc, Mutex};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, Allocator, AllocatorCreateDesc};
 
+mod adapter;
+mod memory;
+mod submit;
+
+use adapter::{candidates, check_device, cstr_name, type_score};
+pub use adapter::{list_devices, DeviceCandidate};
+pub(crate) use submit::OneShot;
+
 use super::debug::{messenger_callback, validation_requested, ValidationLog};
 use crate::error::{Error, Result, VkResultExt};
 
@@ -109,93 +117,9 @@ pub(crate) struct Shared {
     validation: bool,
 }
 
-/// The command pool, command buffer and fence of [`Context::one_shot`] (buffer and fence
-/// made on first use).
-pub(crate) struct OneShot {
-    pool: vk::CommandPool,
-    cb: vk::CommandBuffer,
-    fence: vk::Fence,
-}
-
 /// A cheap, clonable handle on the Vulkan context. See the module docs for ownership.
 #[derive(Clone)]
 pub struct Context(pub(crate) Arc<Shared>);
-
-/// A device that was considered, and why it was rejected (empty when accepted).
-#[derive(Clone, Debug)]
-pub struct DeviceCandidate {
-    /// Index in `vkEnumeratePhysicalDevices` order.
-    pub index: usize,
-    /// The device's name.
-    pub name: String,
-    /// Its type.
-    pub kind: vk::PhysicalDeviceType,
-    /// Why it cannot be used; empty if it can.
-    pub rejected: Vec<String>,
-}
-
-fn cstr_name(raw: &[c_char]) -> String {
-    // SAFETY: Vulkan fills these fixed arrays with NUL-terminated strings.
-    unsafe { CStr::from_ptr(raw.as_ptr()) }.to_string_lossy().into_owned()
-}
-
-/// Checks one physical device against dermis's needs.
-///
-/// # Safety
-/// `pd` must be a physical device enumerated from `instance`.
-unsafe fn check_device(
-    instance: &ash::Instance,
-    index: usize,
-    pd: vk::PhysicalDevice,
-    extra_extensions: &[&CStr],
-) -> (DeviceCandidate, Option<u32>) {
-    let props = unsafe { instance.get_physical_device_properties(pd) };
-    let mut c =
-        DeviceCandidate { index, name: cstr_name(&props.device_name), kind: props.device_type, rejected: vec![] };
-    if props.api_version < vk::API_VERSION_1_3 {
-        c.rejected.push(format!(
-            "Vulkan {}.{} < 1.3",
-            vk::api_version_major(props.api_version),
-            vk::api_version_minor(props.api_version)
-        ));
-    }
-    let exts = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
-    for need in required_device_extensions().iter().chain(extra_extensions) {
-        if !exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(*need)) {
-            c.rejected.push(format!("missing {}", need.to_string_lossy()));
-        }
-    }
-    if props.api_version >= vk::API_VERSION_1_3 {
-        let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
-        let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
-        unsafe { instance.get_physical_device_features2(pd, &mut f2) };
-        if f13.dynamic_rendering == 0 {
-            c.rejected.push("no dynamicRendering".into());
-        }
-        if f13.synchronization2 == 0 {
-            c.rejected.push("no synchronization2".into());
-        }
-    }
-    let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
-    let family = families
-        .iter()
-        .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS) && f.timestamp_valid_bits > 0)
-        .map(|i| i as u32);
-    if family.is_none() {
-        c.rejected.push("no graphics queue with timestamps".into());
-    }
-    (c, family)
-}
-
-fn type_score(kind: vk::PhysicalDeviceType) -> u32 {
-    match kind {
-        vk::PhysicalDeviceType::DISCRETE_GPU => 4,
-        vk::PhysicalDeviceType::INTEGRATED_GPU => 3,
-        vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
-        vk::PhysicalDeviceType::CPU => 1,
-        _ => 0,
-    }
-}
 
 impl Context {
     /// Creates a headless instance and device of dermis's own.
@@ -444,12 +368,6 @@ impl Context {
         Ok(ctx)
     }
 
-    /// Holds the queue for a submit or present of code inside `src/gpu` (one-shots may
-    /// submit from another thread).
-    pub(crate) fn lock_queue(&self) -> std::sync::MutexGuard<'_, ()> {
-        self.0.queue_lock.lock().unwrap_or_else(|e| e.into_inner())
-    }
-
     /// The raw device, for code inside `src/gpu`.
     pub(crate) fn device(&self) -> &ash::Device {
         &self.0.device
@@ -499,113 +417,6 @@ impl Context {
             let _ = unsafe { dd.set_debug_utils_object_name(&info) };
         }
     }
-
-    /// Allocates memory through gpu-allocator, recording the allocation as live.
-    pub(crate) fn allocate(&self, desc: &AllocationCreateDesc<'_>) -> Result<(u64, Allocation)> {
-        let r = match &self.0.allocator {
-            AllocatorSlot::Owned(m) => {
-                let mut g = m.lock().unwrap_or_else(|e| e.into_inner());
-                g.as_mut().expect("allocator alive while context lives").allocate(desc)
-            }
-            AllocatorSlot::Host(a) => a.lock().unwrap_or_else(|e| e.into_inner()).allocate(desc),
-        };
-        let a = r.map_err(|e| Error::Alloc { name: desc.name.to_string(), source: e })?;
-        let id = self.0.next_id.fetch_add(1, Ordering::Relaxed);
-        self.0.live.lock().unwrap_or_else(|e| e.into_inner()).insert(id, desc.name.to_string());
-        Ok((id, a))
-    }
-
-    /// Frees an allocation made by [`Context::allocate`].
-    pub(crate) fn free(&self, id: u64, allocation: Allocation) {
-        let r = match &self.0.allocator {
-            AllocatorSlot::Owned(m) => {
-                let mut g = m.lock().unwrap_or_else(|e| e.into_inner());
-                g.as_mut().expect("allocator alive while context lives").free(allocation)
-            }
-            AllocatorSlot::Host(a) => a.lock().unwrap_or_else(|e| e.into_inner()).free(allocation),
-        };
-        if let Err(e) = r {
-            log::error!("freeing GPU allocation failed: {e}");
-        }
-        self.0.live.lock().unwrap_or_else(|e| e.into_inner()).remove(&id);
-    }
-
-    /// Names of dermis's live GPU allocations. Empty after every dermis object is dropped.
-    pub fn live_allocations(&self) -> Vec<String> {
-        self.0.live.lock().unwrap_or_else(|e| e.into_inner()).values().cloned().collect()
-    }
-
-    /// Bytes dermis has allocated right now, from gpu-allocator's report (own allocator only).
-    pub fn allocated_bytes(&self) -> Option<u64> {
-        match &self.0.allocator {
-            AllocatorSlot::Owned(m) => {
-                m.lock().unwrap_or_else(|e| e.into_inner()).as_ref().map(|a| a.generate_report().total_allocated_bytes)
-            }
-            AllocatorSlot::Host(_) => None,
-        }
-    }
-
-    /// Submits one command buffer recorded by `record` and waits for it.
-    /// For uploads, readbacks and tests; frames are recorded into caller-owned buffers.
-    ///
-    /// One command buffer and one fence serve every call, reset and reused: allocating a
-    /// command buffer and creating a fence per call grew the process by about 3 KB a call
-    /// under the validation layer, though both were freed (tests/soak.rs).
-    pub fn one_shot<R>(&self, record: impl FnOnce(&super::Cmd<'_>) -> Result<R>) -> Result<R> {
-        let d = self.device();
-        let mut one = self.0.one_shot.lock().unwrap_or_else(|e| e.into_inner());
-        if one.cb == vk::CommandBuffer::null() {
-            let info = vk::CommandBufferAllocateInfo::default()
-                .command_pool(one.pool)
-                .level(vk::CommandBufferLevel::PRIMARY)
-                .command_buffer_count(1);
-            // SAFETY: the pool is ours and externally synchronised by the mutex held here.
-            one.cb = unsafe { d.allocate_command_buffers(&info) }.vk("vkAllocateCommandBuffers")?[0];
-            self.name(one.cb, "dermis.one_shot");
-        }
-        if one.fence == vk::Fence::null() {
-            // SAFETY: plain create info, no pointers.
-            one.fence = unsafe { d.create_fence(&vk::FenceCreateInfo::default(), None) }.vk("vkCreateFence")?;
-            self.name(one.fence, "dermis.one_shot");
-        }
-        let (cb, fence) = (one.cb, one.fence);
-        let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        // SAFETY: the buffer is not pending (every call waits for its fence, or for the
-        // device, before returning), and its pool allows resetting it by beginning it.
-        unsafe { d.begin_command_buffer(cb, &begin) }.vk("vkBeginCommandBuffer")?;
-        let cmd = super::Cmd { ctx: self, raw: cb };
-        let out = record(&cmd).and_then(|o| {
-            // SAFETY: the buffer is recording; the fence is unsignalled (reset after each wait).
-            unsafe { d.end_command_buffer(cb) }.vk("vkEndCommandBuffer")?;
-            let cbs = [vk::CommandBufferSubmitInfo::default().command_buffer(cb)];
-            let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cbs)];
-            {
-                let _q = self.lock_queue();
-                // SAFETY: the queue lock is held; `submit` points to locals alive for the call.
-                unsafe { d.queue_submit2(self.0.queue, &submit, fence) }.vk("vkQueueSubmit2")?;
-            }
-            // SAFETY: the fence is ours and was submitted above.
-            let waited = unsafe { d.wait_for_fences(&[fence], true, u64::MAX) }.vk("vkWaitForFences");
-            // SAFETY: the fence is signalled (or the wait failed and the device is idled below).
-            let reset = unsafe { d.reset_fences(&[fence]) }.vk("vkResetFences");
-            waited.and(reset).map(|_| o)
-        });
-        if out.is_err() {
-            // Make sure nothing recorded is still executing before the buffer is reused.
-            // SAFETY: plain device call; errors here leave nothing else to undo.
-            let _ = unsafe { d.device_wait_idle() };
-            // SAFETY: the device is idle, so the fence is in no pending submission.
-            let _ = unsafe { d.reset_fences(&[fence]) };
-        }
-        out
-    }
-
-    /// Waits until the device is idle (shutdown and tests only; never per frame).
-    pub fn wait_idle(&self) -> Result<()> {
-        let _q = self.lock_queue();
-        // SAFETY: the queue lock is held, so no submit races this.
-        unsafe { self.device().device_wait_idle() }.vk("vkDeviceWaitIdle")
-    }
 }
 
 fn messenger_info(log: &Arc<ValidationLog>) -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
@@ -618,25 +429,6 @@ fn messenger_info(log: &Arc<ValidationLog>) -> vk::DebugUtilsMessengerCreateInfo
         )
         .pfn_user_callback(Some(messenger_callback))
         .user_data(Arc::as_ptr(log) as *mut std::ffi::c_void)
-}
-
-/// Lists every physical device and why it qualifies or not.
-///
-/// # Safety
-/// `instance` must be a valid instance.
-unsafe fn candidates(
-    instance: &ash::Instance,
-    extra_extensions: &[&CStr],
-) -> Result<Vec<(DeviceCandidate, vk::PhysicalDevice, Option<u32>)>> {
-    let pds = unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
-    Ok(pds
-        .into_iter()
-        .enumerate()
-        .map(|(i, pd)| {
-            let (c, f) = unsafe { check_device(instance, i, pd, extra_extensions) };
-            (c, pd, f)
-        })
-        .collect())
 }
 
 /// # Safety
@@ -718,16 +510,4 @@ impl Drop for Shared {
             }
         }
     }
-}
-
-/// Enumerates devices for `dermis info`: every device with its rejection reasons.
-pub fn list_devices() -> Result<Vec<DeviceCandidate>> {
-    let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::Loader(e.to_string()))?;
-    let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_3);
-    let info = vk::InstanceCreateInfo::default().application_info(&app);
-    // SAFETY: a plain instance, destroyed below.
-    let instance = unsafe { entry.create_instance(&info, None) }.vk("vkCreateInstance")?;
-    let r = unsafe { candidates(&instance, &[]) }.map(|v| v.into_iter().map(|(c, _, _)| c).collect());
-    unsafe { instance.destroy_instance(None) };
-    r
 }
