@@ -182,7 +182,7 @@ fn build() -> Vec<KeyDoc> {
         v(Material, "transmittance", f(m.transmittance), "scale of the light transmitted through thin parts (0: off)"),
         v(Quality, "light_map", q.light_map.to_string(), &format!("light-map side, texels, 1..={MAX_SIZE}")),
         v(Quality, "shadow_map", q.shadow_map.to_string(), &format!("shadow-map side, texels, 1..={MAX_SIZE}")),
-        v(Quality, "blur_taps", q.blur_taps.to_string(), &format!("taps per blur pass (with the centre), 1..={}", crate::kernel::MAX_TAPS)),
+        v(Quality, "blur_taps", q.blur_taps.to_string(), &format!("taps per blur pass (with the centre), 1..={}", crate::shader_constants::MAX_TAPS)),
         v(Quality, "blur_passes", q.blur_passes.to_string(), &format!("blur passes, 0..={MAX_BLUR_PASSES} (0: no blur)")),
         v(Quality, "kernel", s(q.kernel.name()), &format!("{}: the seed's Poisson disc, taps importance-sampled from d'Eon's profile, or d'Eon's sum of Gaussians", choices(&KernelKind::NAMES))),
         v(Quality, "dilate", s(q.dilate.name()), &format!("{}: how the blur treats texels outside the mesh", choices(&DilateMode::NAMES))),

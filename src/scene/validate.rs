@@ -70,14 +70,14 @@ pub fn problems_error(path: &Path, problems: &[Problem]) -> Error {
 
 impl Quality {
     /// Every problem with these settings: sizes within 1..=[`MAX_SIZE`], `blur_taps`
-    /// within 1..=[`crate::kernel::MAX_TAPS`], `pcf_grid` within 1..=8, at most 16 blur
+    /// within 1..=[`crate::shader_constants::MAX_TAPS`], `pcf_grid` within 1..=8, at most 16 blur
     /// passes, finite `pcf_radius` and `cull_margin` (>= 0). Empty when they are usable.
     /// Keys are named `quality.*`.
     pub fn validate(&self) -> Vec<Problem> {
         let mut p = vec![];
         in_range("quality.light_map", self.light_map, 1, MAX_SIZE, &mut p);
         in_range("quality.shadow_map", self.shadow_map, 1, MAX_SIZE, &mut p);
-        in_range("quality.blur_taps", self.blur_taps, 1, crate::kernel::MAX_TAPS as u32, &mut p);
+        in_range("quality.blur_taps", self.blur_taps, 1, crate::shader_constants::MAX_TAPS as u32, &mut p);
         in_range("quality.blur_passes", self.blur_passes, 0, MAX_BLUR_PASSES, &mut p);
         in_range("quality.pcf_grid", self.pcf_grid, 1, MAX_PCF_GRID, &mut p);
         non_negative("quality.pcf_radius", self.pcf_radius, &mut p);
