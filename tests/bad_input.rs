@@ -209,11 +209,11 @@ fn api_settings_are_validated_like_scene_files() {
     assert!(e.contains("quality.blur_taps = 1000 is outside 1..=64"), "{e}");
     // A renderer made from a good scene refuses the bad one per frame, and renders on after.
     let mut r = dermis::Renderer::new(&ctx, &s).unwrap();
-    let e = r.render(&bad, &dermis::FrameOptions::default()).err().expect("refused per frame").to_string();
+    let e = r.render(&bad, &dermis::FrameOptions::default()).expect_err("refused per frame").to_string();
     assert!(e.contains("blur_taps"), "{e}");
     bad.quality.pcf_grid = 0;
     bad.mm_per_unit = f32::NAN;
-    let e = r.render(&bad, &dermis::FrameOptions::default()).err().expect("refused").to_string();
+    let e = r.render(&bad, &dermis::FrameOptions::default()).expect_err("refused").to_string();
     assert!(e.contains("3 problems") && e.contains("pcf_grid") && e.contains("mm_per_unit"), "{e}");
     r.render(&s, &dermis::FrameOptions::default()).unwrap();
     common::assert_clean(&ctx);
