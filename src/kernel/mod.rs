@@ -1,7 +1,7 @@
 //! The diffusion kernel: the maths that the GPU path and the CPU references share — d'Eon's
-//! skin profile, its reach, and the blur's tap tables. It sits below everything that uses
-//! it (scene, passes, renderer, references) and imports none of them but the scene's
-//! quality settings for [`taps::table`].
+//! skin profile, its reach, and the blur's tap tables. It sits above the scene (it reads the
+//! scene's quality and material radius) and below everything else that uses it: passes,
+//! renderer, references.
 
 pub mod profile;
 pub mod taps;

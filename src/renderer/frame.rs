@@ -2,7 +2,21 @@
 //! what the next frame reuses.
 use ash::vk;
 
-use super::*;
+use super::host::{HostTarget, Output};
+use super::plan::{self, FramePlan, PlanState};
+use super::targets::{make_targets, sizes_of, upload_mesh, Blurred};
+use super::uniforms::{cull_reach, FrameUniforms};
+use super::{FrameOptions, Renderer, Retired, CLEAR_COLOR, GUTTER_RADIUS_TEXELS, TIMESTAMPS};
+use crate::error::Result;
+use crate::gpu::{Access, Cmd};
+use crate::kernel::{taps, MAX_TAPS};
+use crate::passes::blur::{BlurPush, BlurSettings, BlurTargets};
+use crate::passes::final_pass::MaterialImages;
+use crate::passes::shadow::TranslucentCaster;
+use crate::passes::sum_of_gaussians::SogTargets;
+use crate::passes::texture_lighting::LightMapTargets;
+use crate::passes::{COLOR_FORMAT, DEPTH_FORMAT};
+use crate::scene::Scene;
 
 impl Renderer {
     /// Updates sizes and per-slot data, plans the frame and returns the plan.

@@ -1,7 +1,9 @@
 //! A host engine's target and frame for [`Renderer::record`].
 use ash::vk;
 
-use super::*;
+use super::FrameOptions;
+use crate::gpu::Access;
+use crate::scene::Scene;
 
 /// Where a frame's final pass renders.
 pub(super) enum Output<'a> {

@@ -1,7 +1,12 @@
 //! The map view: any intermediate map full-screen in the host's image (viewers, debug views).
 use ash::vk;
 
-use super::*;
+use super::host::HostTarget;
+use super::Renderer;
+use crate::error::Result;
+use crate::gpu::{self, Access, Cmd, Image};
+use crate::passes::inspect::Colouring;
+use crate::scene::Scene;
 
 /// An intermediate map for [`Renderer::record_map_view`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

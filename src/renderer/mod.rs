@@ -1,5 +1,5 @@
 //! The renderer: owns the passes, the scene's GPU resources and the frame targets, and
-//! records a whole frame. Above `passes`, below the scene loader and the CLI.
+//! records a whole frame. Above `passes`, `kernel` and the scene; below the viewer and the CLI.
 
 mod dump;
 mod frame;
@@ -10,21 +10,19 @@ mod readback;
 mod targets;
 pub mod uniforms;
 
-use std::path::Path;
-
 use ash::vk;
 
 use crate::error::{Error, Result};
-use crate::gpu::{self, Access, Buffer, Cmd, Context, Image, ImageKind, MemoryLocation, TimestampPool};
-use crate::kernel::{taps, MAX_TAPS};
-use crate::passes::blur::{BlurPass, BlurPush, BlurSettings, BlurTargets};
-use crate::passes::final_pass::{FinalPass, FinalVariant, MaterialImages};
-use crate::passes::inspect::{Colouring, InspectPass};
-use crate::passes::shadow::{ShadowPass, TranslucentCaster, TRANSLUCENT_CLEAR, TRANSLUCENT_SHADOW_FORMAT};
-use crate::passes::sum_of_gaussians::{SogTargets, SumOfGaussiansPass};
-use crate::passes::texture_lighting::{LightMapTargets, TextureLightingPass};
-use crate::passes::{GpuMesh, Samplers, COLOR_FORMAT, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT};
-use crate::scene::{Scene, TexelFormat, TextureData};
+use crate::gpu::{Buffer, Cmd, Context, MemoryLocation, TimestampPool};
+use crate::kernel::MAX_TAPS;
+use crate::passes::blur::BlurPass;
+use crate::passes::final_pass::{FinalPass, FinalVariant};
+use crate::passes::inspect::InspectPass;
+use crate::passes::shadow::{ShadowPass, TranslucentCaster};
+use crate::passes::sum_of_gaussians::SumOfGaussiansPass;
+use crate::passes::texture_lighting::TextureLightingPass;
+use crate::passes::{GpuMesh, Samplers};
+use crate::scene::Scene;
 pub use frame::blur_settings;
 use host::Output;
 pub use host::{HostFrame, HostTarget};

@@ -1,7 +1,15 @@
 //! Reading targets back, the bench hooks that re-run a pass, poisoning for tests, PNGs.
 use ash::vk;
 
-use super::*;
+use std::path::Path;
+
+use super::plan::PlanState;
+use super::targets::Blurred;
+use super::{Renderer, Target};
+use crate::error::{Error, Result};
+use crate::gpu::{self, Access};
+use crate::kernel::{taps, MAX_TAPS};
+use crate::passes::blur::{BlurSettings, BlurTargets};
 
 impl Renderer {
     /// Re-runs only the blur of the last frame with `settings` and returns its GPU time in

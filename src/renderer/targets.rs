@@ -2,7 +2,13 @@
 //! material and the mesh, and what is retired until no frame in flight can use it.
 use ash::vk;
 
-use super::*;
+use super::uniforms::cull_reach;
+use super::Renderer;
+use crate::error::{Error, Result};
+use crate::gpu::{self, Access, Buffer, Context, Image, ImageKind};
+use crate::passes::shadow::{TRANSLUCENT_CLEAR, TRANSLUCENT_SHADOW_FORMAT};
+use crate::passes::{GpuMesh, COLOR_FORMAT, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT};
+use crate::scene::{Scene, TexelFormat, TextureData};
 
 /// Which image holds the blurred light map.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -214,7 +214,7 @@ impl LightFile {
         let key = |k: &str| format!("light[{i}].{k}");
         let mut problems = vec![];
         let radiance = Vec3::from(self.color) * self.intensity;
-        validate::radiance(&format!("light[{i}]"), radiance, &mut problems);
+        validate::radiance(i, radiance, &mut problems);
         let vec = |problems: &mut Vec<Problem>, name: &str, v: Option<[f32; 3]>| match v {
             Some(v) if v.iter().all(|c| c.is_finite()) => Some(Vec3::from(v) * scale),
             Some(v) => {

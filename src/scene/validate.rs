@@ -99,7 +99,7 @@ impl Scene {
         material(self.material.max_radius_mm, self.material.exponent_range, &mut p);
         light_count(self.lights.len(), &mut p);
         for (i, l) in self.lights.iter().enumerate() {
-            radiance(&format!("light[{i}]"), l.radiance, &mut p);
+            radiance(i, l.radiance, &mut p);
         }
         for (i, t) in self.translucent.iter().enumerate() {
             translucent(i, t.color, t.opacity, &mut p);
@@ -153,10 +153,12 @@ pub(crate) fn light_count(n: usize, p: &mut Vec<Problem>) {
     }
 }
 
-/// A light's colour × intensity.
-pub(crate) fn radiance(key: &str, c: Vec3, p: &mut Vec<Problem>) {
+/// Light `i`'s colour × intensity. The key is formatted only for a problem: the renderer
+/// runs these checks every frame.
+pub(crate) fn radiance(i: usize, c: Vec3, p: &mut Vec<Problem>) {
     if !c.is_finite() || c.min_element() < 0.0 {
-        p.push(Problem::new(key, format!("{key}: colour x intensity = {:?} must be finite and >= 0", c.to_array())));
+        let key = format!("light[{i}]");
+        p.push(Problem::new(&key, format!("{key}: colour x intensity = {:?} must be finite and >= 0", c.to_array())));
     }
 }
 

@@ -1,6 +1,11 @@
 //! Choosing a physical device: what dermis needs of one, and why each is rejected.
 
-use super::*;
+use std::ffi::{c_char, CStr};
+
+use ash::vk;
+
+use super::required_device_extensions;
+use crate::error::{Error, Result, VkResultExt};
 
 /// A device that was considered, and why it was rejected (empty when accepted).
 #[derive(Clone, Debug)]

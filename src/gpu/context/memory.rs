@@ -1,7 +1,12 @@
 //! Device memory through gpu-allocator: every allocation named, counted while live, and
 //! reported when the context goes.
 
-use super::*;
+use std::sync::atomic::Ordering;
+
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc};
+
+use super::{AllocatorSlot, Context};
+use crate::error::{Error, Result};
 
 impl Context {
     /// Allocates memory through gpu-allocator, recording the allocation as live.

@@ -1,6 +1,9 @@
 //! Submitting: the queue lock, one-shot submits that wait, and waiting for the device.
 
-use super::*;
+use ash::vk;
+
+use super::Context;
+use crate::error::{Result, VkResultExt};
 
 /// The command pool, command buffer and fence of [`Context::one_shot`] (buffer and fence
 /// made on first use).
