@@ -68,11 +68,8 @@ fn shutdown_leaks_nothing() {
     {
         let mut r = Renderer::new(&ctx, &scene).unwrap();
         r.render(&scene, &FrameOptions::default()).unwrap();
-        let _ = gpu::read_image(
-            &ctx,
-            &Image::new(&ctx, "tmp", ImageKind::Texture, vk::Format::R8_UNORM, 4, 4).unwrap(),
-            Access::Undefined,
-        );
+        let _ =
+            gpu::read_image(&ctx, &Image::new(&ctx, "tmp", ImageKind::Texture, vk::Format::R8_UNORM, 4, 4).unwrap());
         assert!(!ctx.live_allocations().is_empty(), "the renderer should hold allocations");
     }
     assert_eq!(ctx.live_allocations(), Vec::<String>::new(), "allocations outlived their owners");

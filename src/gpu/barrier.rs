@@ -83,7 +83,7 @@ impl Access {
         }
     }
 
-    fn writes(self) -> bool {
+    pub(crate) fn writes(self) -> bool {
         use vk::AccessFlags2 as A;
         let (_, a, _) = self.triple();
         a.intersects(

@@ -68,8 +68,46 @@ impl<'a> Cmd<'a> {
 
     /// Records image barriers for a batch of transitions.
     pub fn barriers(&self, transitions: &[Transition<'_>]) {
-        let b: Vec<_> =
-            transitions.iter().map(|t| image_barrier(t.image.raw(), t.image.aspect, t.from, t.to)).collect();
+        let b: Vec<_> = transitions
+            .iter()
+            .map(|t| {
+                t.image.set_state(t.to);
+                image_barrier(t.image.raw(), t.image.aspect, t.from, t.to)
+            })
+            .collect();
+        self.raw_image_barriers(&b);
+    }
+
+    /// Moves each image from the use its tracked state says ([`Image::state`]) to `to`,
+    /// keeping its contents, and records the new state. Passes call this for every image
+    /// they read or write: it is their declaration of what they use and how. A read followed
+    /// by the same read in the same layout needs no barrier and gets none.
+    pub fn transition(&self, images: &[(&Image, Access)]) {
+        self.tracked(images, false);
+    }
+
+    /// As [`Cmd::transition`] for images about to be overwritten whole: the old contents
+    /// are dropped (old layout UNDEFINED), after their last use has finished.
+    pub fn discard(&self, images: &[(&Image, Access)]) {
+        self.tracked(images, true);
+    }
+
+    fn tracked(&self, images: &[(&Image, Access)], discard: bool) {
+        let b: Vec<_> = images
+            .iter()
+            .filter_map(|&(img, to)| {
+                let from = img.state();
+                img.set_state(to);
+                if !discard && from == to && !from.writes() {
+                    return None;
+                }
+                let mut b = image_barrier(img.raw(), img.aspect, from, to);
+                if discard {
+                    b = b.old_layout(vk::ImageLayout::UNDEFINED);
+                }
+                Some(b)
+            })
+            .collect();
         self.raw_image_barriers(&b);
     }
 

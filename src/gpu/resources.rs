@@ -9,7 +9,7 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 
-use super::Context;
+use super::{Access, Context};
 use crate::error::{Result, VkResultExt};
 
 /// What an image is for: decides usage flags, aspect and view.
@@ -36,6 +36,8 @@ pub struct Image {
     /// Colour or depth.
     pub aspect: vk::ImageAspectFlags,
     name: String,
+    /// The use the last recorded barrier left it in (see [`Image::state`]).
+    state: std::sync::Mutex<Access>,
 }
 
 impl Image {
@@ -97,6 +99,7 @@ impl Image {
             extent: vk::Extent2D { width, height },
             aspect,
             name: name.to_string(),
+            state: std::sync::Mutex::new(Access::Undefined),
         };
         let req = unsafe { d.get_image_memory_requirements(raw) };
         let (id, alloc) = ctx.allocate(&AllocationCreateDesc {
@@ -132,6 +135,18 @@ impl Image {
     /// The debug name.
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// The use the last barrier recorded through a [`super::Cmd`] left this image in
+    /// ([`Access::Undefined`] when new). Barriers take it as their source, so no caller
+    /// states an image's previous use. It is the *recorded* state: command buffers must
+    /// execute in the order they were recorded, on the one queue dermis was given.
+    pub fn state(&self) -> Access {
+        *self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    pub(crate) fn set_state(&self, to: Access) {
+        *self.state.lock().unwrap_or_else(|e| e.into_inner()) = to;
     }
 }
 

@@ -4,7 +4,6 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use super::barrier::Access;
-use super::cmd::Transition;
 use super::resources::{Buffer, Image, ImageKind};
 use super::Context;
 use crate::error::{Error, Result};
@@ -90,9 +89,10 @@ fn decode(format: vk::Format, bytes: &[u8]) -> Vec<f32> {
     }
 }
 
-/// Reads an image back as f32 channels (row-major, top row first). The image is in
-/// `current` before and after the call. sRGB formats come back encoded (raw bytes / 255).
-pub fn read_image(ctx: &Context, img: &Image, current: Access) -> Result<Vec<f32>> {
+/// Reads an image back as f32 channels (row-major, top row first). The image is left in
+/// the use it was in ([`Image::state`]). sRGB formats come back encoded (raw bytes / 255).
+pub fn read_image(ctx: &Context, img: &Image) -> Result<Vec<f32>> {
+    let current = img.state();
     let (bpp, _) = format_info(img.format)
         .ok_or_else(|| Error::invalid("readback format", format!("{:?} of {}", img.format, img.name())))?;
     if current == Access::Undefined {
@@ -107,9 +107,9 @@ pub fn read_image(ctx: &Context, img: &Image, current: Access) -> Result<Vec<f32
         MemoryLocation::GpuToCpu,
     )?;
     ctx.one_shot(|cmd| {
-        cmd.barriers(&[Transition { image: img, from: current, to: Access::TransferSrc }]);
+        cmd.transition(&[(img, Access::TransferSrc)]);
         cmd.copy_image_to_buffer(img, &buf);
-        cmd.barriers(&[Transition { image: img, from: Access::TransferSrc, to: current }]);
+        cmd.transition(&[(img, current)]);
         cmd.memory_barrier(
             (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE),
             (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
@@ -147,9 +147,9 @@ pub fn upload_texture(
     )?;
     staging.write(0, bytes)?;
     ctx.one_shot(|cmd| {
-        cmd.barriers(&[Transition { image: &img, from: Access::Undefined, to: Access::TransferDst }]);
+        cmd.discard(&[(&img, Access::TransferDst)]);
         cmd.copy_buffer_to_image(&staging, &img);
-        cmd.barriers(&[Transition { image: &img, from: Access::TransferDst, to: Access::FragmentSampled }]);
+        cmd.transition(&[(&img, Access::FragmentSampled)]);
         Ok(())
     })?;
     Ok(img)
@@ -163,9 +163,9 @@ pub fn poison(ctx: &Context, img: &Image, value: f32, then: Access) -> Result<()
 /// Fills a depth image with `depth` and leaves it in `then`.
 pub fn fill_depth(ctx: &Context, img: &Image, depth: f32, then: Access) -> Result<()> {
     ctx.one_shot(|cmd| {
-        cmd.barriers(&[Transition { image: img, from: Access::Undefined, to: Access::TransferDst }]);
+        cmd.discard(&[(img, Access::TransferDst)]);
         cmd.clear_depth(img, depth);
-        cmd.barriers(&[Transition { image: img, from: Access::TransferDst, to: then }]);
+        cmd.transition(&[(img, then)]);
         Ok(())
     })
 }
@@ -173,9 +173,9 @@ pub fn fill_depth(ctx: &Context, img: &Image, depth: f32, then: Access) -> Resul
 /// Fills a colour image with one colour and leaves it in `then`.
 pub fn fill(ctx: &Context, img: &Image, value: [f32; 4], then: Access) -> Result<()> {
     ctx.one_shot(|cmd| {
-        cmd.barriers(&[Transition { image: img, from: Access::Undefined, to: Access::TransferDst }]);
+        cmd.discard(&[(img, Access::TransferDst)]);
         cmd.clear_color(img, value);
-        cmd.barriers(&[Transition { image: img, from: Access::TransferDst, to: then }]);
+        cmd.transition(&[(img, then)]);
         Ok(())
     })
 }

@@ -17,7 +17,7 @@ use super::{Samplers, DEPTH_FORMAT, LIGHT_MAP_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
     Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineDesc,
-    Transition, VertexInput,
+    VertexInput,
 };
 use crate::scene::DilateMode;
 use crate::shaders;
@@ -63,17 +63,15 @@ pub struct BlurSettings {
 
 /// The images a blur reads and writes.
 pub struct BlurTargets<'a> {
-    /// Ping-pong A: holds the unblurred light map on entry ([`Access::FragmentSampled`]).
+    /// Ping-pong A: holds the unblurred light map on entry.
     pub light_a: &'a Image,
     /// Ping-pong B: holds a copy of it.
     pub light_b: &'a Image,
-    /// B's last use: [`Access::ColorAttachment`] straight after the lighting pass.
-    pub light_b_state: Access,
-    /// UV stretch ([`Access::FragmentSampled`]).
+    /// UV stretch (sampled).
     pub stretch: &'a Image,
-    /// The kernel-size map ([`Access::FragmentSampled`]).
+    /// The kernel-size map (sampled).
     pub kernel_size_map: &'a Image,
-    /// Texture-space culling depth ([`Access::DepthTestReadOnly`]).
+    /// Texture-space culling depth (tested, read-only, when culling).
     pub depth: &'a Image,
     /// The tap table (uniform buffer).
     pub taps: &'a Buffer,
@@ -145,21 +143,16 @@ impl BlurPass {
         mut on_pass: impl FnMut(u32),
     ) -> Result<bool> {
         let pipeline = self.pipeline(s.dilate, s.culling, t.light_a.format)?;
-        // Track the two targets' last use.
-        let mut state = [Access::FragmentSampled, t.light_b_state];
         let maps = [t.light_a, t.light_b];
+        cmd.transition(&[(t.stretch, Access::FragmentSampled), (t.kernel_size_map, Access::FragmentSampled)]);
+        if s.culling {
+            cmd.transition(&[(t.depth, Access::DepthTestReadOnly)]);
+        }
         for pass in 0..s.passes {
             let (src, dst) = ((pass % 2) as usize, ((pass + 1) % 2) as usize);
             cmd.begin_label(&format!("blur pass {pass}"));
-            let mut tr = vec![];
-            if state[src] != Access::FragmentSampled {
-                tr.push(Transition { image: maps[src], from: state[src], to: Access::FragmentSampled });
-                state[src] = Access::FragmentSampled;
-            }
-            // Never Undefined: culled texels must keep what they hold.
-            tr.push(Transition { image: maps[dst], from: state[dst], to: Access::ColorAttachment });
-            state[dst] = Access::ColorAttachment;
-            cmd.barriers(&tr);
+            // Never discarded: culled texels must keep what they hold.
+            cmd.transition(&[(maps[src], Access::FragmentSampled), (maps[dst], Access::ColorAttachment)]);
             let depth = s.culling.then_some((t.depth, Load::Load, false));
             cmd.begin_rendering(&[(maps[dst], Load::Load)], depth);
             cmd.bind_pipeline(&pipeline);
@@ -178,13 +171,7 @@ impl BlurPass {
             cmd.end_label();
             on_pass(pass);
         }
-        let mut tr = vec![];
-        for i in 0..2 {
-            if state[i] != Access::FragmentSampled {
-                tr.push(Transition { image: maps[i], from: state[i], to: Access::FragmentSampled });
-            }
-        }
-        cmd.barriers(&tr);
+        cmd.transition(&[(maps[0], Access::FragmentSampled), (maps[1], Access::FragmentSampled)]);
         Ok(s.passes % 2 == 1)
     }
 }

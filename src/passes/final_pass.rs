@@ -10,7 +10,8 @@ use ash::vk;
 use super::{GpuMesh, Samplers, COLOR_FORMAT, DEPTH_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
-    Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineDesc, VertexInput,
+    Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineDesc,
+    VertexInput,
 };
 use crate::shaders;
 
@@ -112,6 +113,13 @@ impl FinalPass {
     ) -> Result<()> {
         let pipeline = self.pipeline(variant, color.1, depth.1)?;
         let (color, depth) = (color.0, depth.0);
+        cmd.transition(&[
+            (light_map, Access::FragmentSampled),
+            (material.albedo, Access::FragmentSampled),
+            (material.normal, Access::FragmentSampled),
+            (material.specular, Access::FragmentSampled),
+            (material.exponent, Access::FragmentSampled),
+        ]);
         cmd.begin_label("final");
         let (cl, dl) = match clear {
             Some(c) => (Load::Clear(c), Load::ClearDepth(1.0)),

@@ -13,7 +13,7 @@ use super::{GpuMesh, DEPTH_FORMAT, LIGHT_MAP_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
     Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineDesc,
-    Transition, VertexInput,
+    VertexInput,
 };
 use crate::shaders;
 
@@ -111,11 +111,10 @@ impl ShadowPass {
     ) {
         cmd.begin_label("shadow");
         let with_color = !casters.is_empty();
-        let mut tr = vec![Transition { image: shadow_map, from: Access::Discard, to: Access::DepthAttachment }];
+        cmd.discard(&[(shadow_map, Access::DepthAttachment)]);
         if with_color {
-            tr.push(Transition { image: translucent_shadow, from: Access::Discard, to: Access::ColorAttachment });
+            cmd.discard(&[(translucent_shadow, Access::ColorAttachment)]);
         }
-        cmd.barriers(&tr);
         let colors: &[(&Image, Load)] =
             if with_color { &[(translucent_shadow, Load::Clear(TRANSLUCENT_CLEAR))] } else { &[] };
         cmd.begin_rendering(colors, Some((shadow_map, Load::ClearDepth(1.0), true)));
@@ -139,15 +138,10 @@ impl ShadowPass {
             cmd.end_label();
         }
         cmd.end_rendering();
-        let mut tr = vec![Transition { image: shadow_map, from: Access::DepthAttachment, to: Access::FragmentSampled }];
+        cmd.transition(&[(shadow_map, Access::FragmentSampled)]);
         if with_color {
-            tr.push(Transition {
-                image: translucent_shadow,
-                from: Access::ColorAttachment,
-                to: Access::FragmentSampled,
-            });
+            cmd.transition(&[(translucent_shadow, Access::FragmentSampled)]);
         }
-        cmd.barriers(&tr);
         cmd.end_label();
     }
 }

@@ -8,9 +8,7 @@ use ash::vk;
 
 use super::Samplers;
 use crate::error::Result;
-use crate::gpu::{
-    Access, Bind, BindingKind, Blend, Cmd, Context, Image, Load, Pipeline, PipelineDesc, Transition, VertexInput,
-};
+use crate::gpu::{Access, Bind, BindingKind, Blend, Cmd, Context, Image, Load, Pipeline, PipelineDesc, VertexInput};
 use crate::kernel::profile::DEON_GAUSSIANS;
 use crate::shaders;
 
@@ -127,25 +125,22 @@ impl SumOfGaussiansPass {
             taps: (taps.max(1) | 1) as i32,
             max_radius_texels: size as f32 * 0.125,
         };
-        cmd.barriers(&[
-            Transition { image: t.out, from: Access::Discard, to: Access::ColorAttachment },
-            Transition { image: t.tmp, from: Access::Discard, to: Access::ColorAttachment },
+        cmd.transition(&[
+            (t.light, Access::FragmentSampled),
+            (t.kernel_size_map, Access::FragmentSampled),
+            (t.stretch, Access::FragmentSampled),
         ]);
+        cmd.discard(&[(t.out, Access::ColorAttachment), (t.tmp, Access::ColorAttachment)]);
         cmd.begin_rendering(&[(t.out, Load::Clear([0.0, 0.0, 0.0, 1.0]))], None);
         cmd.end_rendering();
         let mut prev_v = 0.0f64;
         let mut src = t.light;
-        let mut g_state = Access::Discard;
         for (i, (v, w)) in DEON_GAUSSIANS.iter().enumerate() {
             let dv = (v - prev_v).max(0.0) as f32;
             prev_v = *v;
             // Horizontal: src -> tmp.
             if i > 0 {
-                cmd.barriers(&[Transition {
-                    image: t.tmp,
-                    from: Access::FragmentSampled,
-                    to: Access::ColorAttachment,
-                }]);
+                cmd.transition(&[(t.tmp, Access::ColorAttachment)]);
             }
             cmd.begin_rendering(&[(t.tmp, Load::Load)], None);
             cmd.bind_pipeline(gauss);
@@ -161,10 +156,12 @@ impl SumOfGaussiansPass {
             cmd.draw(3);
             cmd.end_rendering();
             // Vertical: tmp -> g.
-            cmd.barriers(&[
-                Transition { image: t.tmp, from: Access::ColorAttachment, to: Access::FragmentSampled },
-                Transition { image: t.g, from: g_state, to: Access::ColorAttachment },
-            ]);
+            cmd.transition(&[(t.tmp, Access::FragmentSampled)]);
+            if i == 0 {
+                cmd.discard(&[(t.g, Access::ColorAttachment)]);
+            } else {
+                cmd.transition(&[(t.g, Access::ColorAttachment)]);
+            }
             cmd.begin_rendering(&[(t.g, Load::Load)], None);
             cmd.push_bindings(
                 gauss,
@@ -178,10 +175,8 @@ impl SumOfGaussiansPass {
             cmd.draw(3);
             cmd.end_rendering();
             // Accumulate weight_i x g into out.
-            cmd.barriers(&[
-                Transition { image: t.g, from: Access::ColorAttachment, to: Access::FragmentSampled },
-                Transition { image: t.out, from: Access::ColorAttachment, to: Access::ColorAttachment },
-            ]);
+            // The accumulation blends into `out` again: a write-after-write barrier.
+            cmd.transition(&[(t.g, Access::FragmentSampled), (t.out, Access::ColorAttachment)]);
             cmd.begin_rendering(&[(t.out, Load::Load)], None);
             cmd.bind_pipeline(accumulate);
             cmd.push_bindings(
@@ -192,10 +187,9 @@ impl SumOfGaussiansPass {
             cmd.push_constants(accumulate, bytemuck::bytes_of(&wv));
             cmd.draw(3);
             cmd.end_rendering();
-            g_state = Access::FragmentSampled;
             src = t.g;
         }
-        cmd.barriers(&[Transition { image: t.out, from: Access::ColorAttachment, to: Access::FragmentSampled }]);
+        cmd.transition(&[(t.out, Access::FragmentSampled)]);
         cmd.end_label();
         Ok(())
     }

@@ -14,7 +14,7 @@ use super::{Samplers, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
     Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineDesc,
-    Transition, VertexInput,
+    VertexInput,
 };
 use crate::shaders;
 
@@ -120,11 +120,12 @@ impl TextureLightingPass {
     ) -> Result<()> {
         let pipeline = self.pipeline(variant, t.light_a.format)?;
         cmd.begin_label("texture_lighting");
-        cmd.barriers(&[
-            Transition { image: t.light_a, from: Access::Discard, to: Access::ColorAttachment },
-            Transition { image: t.light_b, from: Access::Discard, to: Access::ColorAttachment },
-            Transition { image: t.stretch, from: Access::Discard, to: Access::ColorAttachment },
-            Transition { image: t.depth, from: Access::Discard, to: Access::DepthAttachment },
+        cmd.transition(&[(shadow_map, Access::FragmentSampled), (translucent_shadow, Access::FragmentSampled)]);
+        cmd.discard(&[
+            (t.light_a, Access::ColorAttachment),
+            (t.light_b, Access::ColorAttachment),
+            (t.stretch, Access::ColorAttachment),
+            (t.depth, Access::DepthAttachment),
         ]);
         cmd.begin_rendering(
             &[(t.light_a, Load::Clear(OUTSIDE)), (t.light_b, Load::Clear(OUTSIDE)), (t.stretch, Load::Clear([0.0; 4]))],
@@ -144,10 +145,10 @@ impl TextureLightingPass {
         cmd.bind_mesh(&mesh.vertices, &mesh.indices);
         cmd.draw_indexed(mesh.index_count);
         cmd.end_rendering();
-        cmd.barriers(&[
-            Transition { image: t.light_a, from: Access::ColorAttachment, to: Access::FragmentSampled },
-            Transition { image: t.stretch, from: Access::ColorAttachment, to: Access::FragmentSampled },
-            Transition { image: t.depth, from: Access::DepthAttachment, to: Access::DepthTestReadOnly },
+        cmd.transition(&[
+            (t.light_a, Access::FragmentSampled),
+            (t.stretch, Access::FragmentSampled),
+            (t.depth, Access::DepthTestReadOnly),
         ]);
         cmd.end_label();
         Ok(())

@@ -162,7 +162,6 @@ impl Renderer {
             let targets = BlurTargets {
                 light_a: &t.light_a,
                 light_b: &t.light_b,
-                light_b_state: Access::ColorAttachment,
                 stretch: &t.stretch,
                 kernel_size_map: &self.material.kernel_size_map,
                 depth: &t.cull_depth,
@@ -203,12 +202,20 @@ impl Renderer {
             specular: &self.material.specular,
             exponent: &self.material.exponent,
         };
-        // The renderer's own target is just another target, with dermis's layouts.
+        // The renderer's own target is just another target: its images are dermis's, so the
+        // tracker moves them (cleared, then left sampled for readback); a host's get the
+        // transitions between the uses the host stated.
+        let (color_aspect, depth_aspect) = (vk::ImageAspectFlags::COLOR, vk::ImageAspectFlags::DEPTH);
         let own;
         let h = match output {
-            Output::Host(h) => h,
+            Output::Host(h) => {
+                cmd.host_image_barrier(h.color, color_aspect, h.color_before, Access::ColorAttachment);
+                cmd.host_image_barrier(h.depth, depth_aspect, h.depth_before, Access::DepthAttachment);
+                h
+            }
             Output::Own => {
                 let o = self.own.as_ref().expect("render() makes the own target first");
+                cmd.discard(&[(&o.color, Access::ColorAttachment), (&o.depth, Access::DepthAttachment)]);
                 own = HostTarget {
                     color: o.color.raw(),
                     color_view: o.color.view(),
@@ -217,18 +224,15 @@ impl Renderer {
                     depth_view: o.depth.view(),
                     depth_format: DEPTH_FORMAT,
                     extent: o.color.extent,
-                    color_before: Access::Discard,
-                    color_after: Access::FragmentSampled,
-                    depth_before: Access::Discard,
-                    depth_after: Access::FragmentSampled,
+                    color_before: Access::ColorAttachment,
+                    color_after: Access::ColorAttachment,
+                    depth_before: Access::DepthAttachment,
+                    depth_after: Access::DepthAttachment,
                     clear: Some(CLEAR_COLOR),
                 };
                 &own
             }
         };
-        let (color_aspect, depth_aspect) = (vk::ImageAspectFlags::COLOR, vk::ImageAspectFlags::DEPTH);
-        cmd.host_image_barrier(h.color, color_aspect, h.color_before, Access::ColorAttachment);
-        cmd.host_image_barrier(h.depth, depth_aspect, h.depth_before, Access::DepthAttachment);
         self.final_pass.record(
             cmd,
             h.extent,
@@ -243,8 +247,16 @@ impl Renderer {
             plan.final_variant,
             plan.draw,
         )?;
-        cmd.host_image_barrier(h.color, color_aspect, Access::ColorAttachment, h.color_after);
-        cmd.host_image_barrier(h.depth, depth_aspect, Access::DepthAttachment, h.depth_after);
+        match output {
+            Output::Host(h) => {
+                cmd.host_image_barrier(h.color, color_aspect, Access::ColorAttachment, h.color_after);
+                cmd.host_image_barrier(h.depth, depth_aspect, Access::DepthAttachment, h.depth_after);
+            }
+            Output::Own => {
+                let o = self.own.as_ref().expect("made above");
+                cmd.transition(&[(&o.color, Access::FragmentSampled), (&o.depth, Access::FragmentSampled)]);
+            }
+        }
         mark("final", names);
         Ok(in_b)
     }

@@ -6,6 +6,7 @@ use crate::gpu::Access;
 use crate::scene::Scene;
 
 /// Where a frame's final pass renders.
+#[derive(Clone, Copy)]
 pub(super) enum Output<'a> {
     /// The renderer's own colour and depth images.
     Own,

@@ -4,7 +4,7 @@ use ash::vk;
 use super::host::HostTarget;
 use super::Renderer;
 use crate::error::Result;
-use crate::gpu::{self, Access, Cmd, Image};
+use crate::gpu::{Access, Cmd, Image};
 use crate::passes::inspect::Colouring;
 use crate::scene::Scene;
 
@@ -82,14 +82,9 @@ impl Renderer {
         };
         let color_aspect = vk::ImageAspectFlags::COLOR;
         cmd.host_image_barrier(target.color, color_aspect, target.color_before, Access::ColorAttachment);
-        let depth_map = map == MapView::EarlyZMask;
-        if depth_map {
-            cmd.barriers(&[gpu::Transition {
-                image: img,
-                from: Access::DepthTestReadOnly,
-                to: Access::FragmentSampled,
-            }]);
-        }
+        // Whatever the map's last use (the culling depth was last tested by the blur), the
+        // view samples it; the next pass that needs it otherwise says so.
+        cmd.transition(&[(img, Access::FragmentSampled)]);
         self.inspect.record(
             cmd,
             (target.color_view, target.color_format),
@@ -98,13 +93,6 @@ impl Renderer {
             colouring,
             &self.samplers,
         )?;
-        if depth_map {
-            cmd.barriers(&[gpu::Transition {
-                image: img,
-                from: Access::FragmentSampled,
-                to: Access::DepthTestReadOnly,
-            }]);
-        }
         cmd.host_image_barrier(target.color, color_aspect, Access::ColorAttachment, target.color_after);
         Ok(caption)
     }

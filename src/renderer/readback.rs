@@ -32,7 +32,6 @@ impl Renderer {
             let targets = BlurTargets {
                 light_a: &t.light_a,
                 light_b: &t.light_b,
-                light_b_state: Access::FragmentSampled,
                 stretch: &t.stretch,
                 kernel_size_map: &self.material.kernel_size_map,
                 depth: &t.cull_depth,
@@ -78,16 +77,16 @@ impl Renderer {
     /// Reads a target of the last frame back as f32 channels (top row first).
     pub fn read(&self, target: Target) -> Result<(u32, u32, usize, Vec<f32>)> {
         let t = &self.targets;
-        let (img, access) = match target {
-            Target::ShadowMap => (&t.shadow, Access::FragmentSampled),
-            Target::TranslucentShadow => (&t.translucent_shadow, Access::FragmentSampled),
-            Target::LightMapA => (&t.light_a, Access::FragmentSampled),
-            Target::LightMapB => (&t.light_b, Access::FragmentSampled),
-            Target::Blurred => (self.blurred_image(self.result), Access::FragmentSampled),
-            Target::Stretch => (&t.stretch, Access::FragmentSampled),
-            Target::CullDepth => (&t.cull_depth, Access::DepthTestReadOnly),
+        let img = match target {
+            Target::ShadowMap => &t.shadow,
+            Target::TranslucentShadow => &t.translucent_shadow,
+            Target::LightMapA => &t.light_a,
+            Target::LightMapB => &t.light_b,
+            Target::Blurred => self.blurred_image(self.result),
+            Target::Stretch => &t.stretch,
+            Target::CullDepth => &t.cull_depth,
             Target::Final => match &self.own {
-                Some(o) => (&o.color, Access::FragmentSampled),
+                Some(o) => &o.color,
                 None => {
                     return Err(Error::invalid(
                         "read",
@@ -97,7 +96,7 @@ impl Renderer {
             },
         };
         let (_, ch) = gpu::format_info(img.format).expect("dermis formats are known");
-        let data = gpu::read_image(&self.ctx, img, access)?;
+        let data = gpu::read_image(&self.ctx, img)?;
         Ok((img.extent.width, img.extent.height, ch, data))
     }
 
