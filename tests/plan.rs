@@ -128,7 +128,7 @@ fn zero_kernel_or_no_blur_no_blur_passes() {
     let mut s = base();
     s.material.kernel_size_map = TextureData::constant(TexelFormat::R8, [0.0; 4]);
     let (a, b, tp, tf) = planned_vs_full(&ctx, &s);
-    assert_eq!(tp.plan.blur_passes, 0, "{}", tp.plan);
+    assert_eq!(tp.plan.blur_passes(), 0, "{}", tp.plan);
     assert!(!ran(&tp, "blur") && ran(&tf, "blur"));
     not_black(&a);
     let d = max_diff(&a, &b);
@@ -139,7 +139,7 @@ fn zero_kernel_or_no_blur_no_blur_passes() {
     let (_, _, tp, _) = planned_vs_full(&ctx, &s);
     assert!(!ran(&tp, "blur"));
     let (c, _, tc, _) = planned_vs_full(&ctx, &base());
-    assert_eq!(tc.plan.blur_passes, 2);
+    assert_eq!(tc.plan.blur_passes(), 2);
     assert!(max_diff(&a, &c) > 5, "the blur should change the image");
     common::assert_clean(&ctx);
 }
@@ -188,7 +188,7 @@ fn static_scene_reuses_the_light_map_and_camera_moves_blur_the_whole_map_once() 
         // Without culling the blurred map serves any camera. After a culled blur it does
         // not (culled texels were never blurred): relight and blur the whole map once.
         assert_eq!(ran(&t3, "texture_lighting"), culling, "culling {culling}: {}", t3.plan);
-        assert!(!t3.plan.cull_blur, "culling {culling}: {}", t3.plan);
+        assert!(!t3.plan.cull_blur(), "culling {culling}: {}", t3.plan);
         // Either way the image is exactly the unculled full pipeline's.
         let unculled_full = |scene: &Scene| {
             let mut plain = scene.clone();
@@ -210,7 +210,7 @@ fn static_scene_reuses_the_light_map_and_camera_moves_blur_the_whole_map_once() 
         lit.lights[0].radiance *= 0.5;
         let t4 = r.render(&lit, &FrameOptions::default()).unwrap();
         assert!(ran(&t4, "shadow") && ran(&t4, "texture_lighting") && ran(&t4, "blur"));
-        assert_eq!(t4.plan.cull_blur, culling, "{}", t4.plan);
+        assert_eq!(t4.plan.cull_blur(), culling, "{}", t4.plan);
     }
     common::assert_clean(&ctx);
 }

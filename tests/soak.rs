@@ -110,7 +110,7 @@ fn moving_light_culled() {
     soak("moving light, culled blur", &ctx, |i| {
         turn_key_light(&mut s, &base, i);
         let t = r.render(&s, &FrameOptions::default()).unwrap();
-        assert!(t.plan.lighting && t.plan.cull_blur, "frame {i}:\n{}", t.plan);
+        assert!(t.plan.lighting && t.plan.cull_blur(), "frame {i}:\n{}", t.plan);
     });
 }
 

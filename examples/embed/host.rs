@@ -461,7 +461,10 @@ unsafe fn run_inner(opts: &Options) -> Report {
                 .expect("dermis records");
             passes = Some(format!(
                 "shadow={} lighting={} blur={} cull={}",
-                plan.shadow, plan.lighting, plan.blur_passes, plan.cull_blur
+                plan.shadow,
+                plan.lighting,
+                plan.blur_passes(),
+                plan.cull_blur()
             ));
         } else {
             unsafe {

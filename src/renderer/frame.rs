@@ -3,7 +3,7 @@
 use ash::vk;
 
 use super::host::{HostTarget, Output};
-use super::plan::{self, FramePlan, PlanState};
+use super::plan::{self, BlurPath, FramePlan, PlanState};
 use super::targets::{make_targets, sizes_of, upload_mesh, Blurred};
 use super::uniforms::{cull_reach, FrameUniforms};
 use super::{FrameOptions, Renderer, Retired, CLEAR_COLOR, GUTTER_RADIUS_TEXELS, TIMESTAMPS};
@@ -63,21 +63,18 @@ impl Renderer {
         Ok(plan)
     }
 
-    pub(super) fn blur_settings_for(&self, scene: &Scene, plan: &FramePlan) -> BlurSettings {
-        let mut settings = blur_settings(scene);
-        settings.passes = plan.blur_passes;
-        settings.culling = plan.cull_blur;
-        settings
-    }
-
     pub(super) fn finish(&mut self, scene: &Scene, plan: &FramePlan, in_b: Blurred) {
         if plan.lighting {
             self.result = in_b;
             self.plan_state.last = Some((plan::LightMapKey::new(scene, plan.lighting_variant), scene.camera));
-            self.plan_state.complete = !plan.cull_blur;
-            // The sum-of-Gaussians peer reads A once and writes its own images.
-            let peer = scene.quality.kernel == crate::scene::KernelKind::Sog;
-            self.light_a_blur = if peer { plan.blur_passes.min(1) } else { plan.blur_passes };
+            self.plan_state.complete = !plan.cull_blur();
+            // Only the ping-pong blur writes A again (from its second pass on); the peer
+            // reads A once and writes its own images.
+            self.light_a_blur = match plan.blur {
+                BlurPath::Poisson { passes, .. } => passes,
+                BlurPath::SumOfGaussians => 1,
+                BlurPath::None => 0,
+            };
         }
         self.frame_counter += 1;
     }
@@ -94,13 +91,12 @@ impl Renderer {
         &mut self,
         cmd: &Cmd<'_>,
         scene: &Scene,
-        blur: &BlurSettings,
         plan: &FramePlan,
         slot: usize,
         output: Output<'_>,
     ) -> Result<Blurred> {
         let mut names = std::mem::take(&mut self.slots[slot].names);
-        let r = self.record_passes(cmd, scene, blur, plan, slot, output, &mut names);
+        let r = self.record_passes(cmd, scene, plan, slot, output, &mut names);
         self.slots[slot].names = names;
         r
     }
@@ -110,7 +106,6 @@ impl Renderer {
         &self,
         cmd: &Cmd<'_>,
         scene: &Scene,
-        blur: &BlurSettings,
         plan: &FramePlan,
         slot: usize,
         output: Output<'_>,
@@ -159,41 +154,48 @@ impl Renderer {
                 plan.lighting_variant,
             )?;
             mark("texture_lighting", names);
-            let targets = BlurTargets {
-                light_a: &t.light_a,
-                light_b: &t.light_b,
-                stretch: &t.stretch,
-                kernel_size_map: &self.material.kernel_size_map,
-                depth: &t.cull_depth,
-                taps: taps_ubo,
-            };
-            let peer = scene.quality.kernel == crate::scene::KernelKind::Sog && blur.passes > 0;
-            if peer {
-                // With 0 passes this records only the transitions that leave both maps sampled.
-                let none = BlurSettings { passes: 0, ..*blur };
-                self.blur.record(cmd, &targets, &self.samplers, &none, |_| {})?;
-                let sog = t.sog.as_ref().expect("sog targets exist with kernel = sog");
-                self.sog.record(
-                    cmd,
-                    &SogTargets {
-                        light: &t.light_a,
-                        tmp: &sog[0],
-                        g: &sog[1],
-                        out: &sog[2],
+            in_b = match plan.blur {
+                // The lighting pass left the unblurred light map in A.
+                BlurPath::None => Blurred::A,
+                BlurPath::Poisson { passes, culled } => {
+                    let targets = BlurTargets {
+                        light_a: &t.light_a,
+                        light_b: &t.light_b,
                         stretch: &t.stretch,
                         kernel_size_map: &self.material.kernel_size_map,
-                    },
-                    &self.samplers,
-                    scene.quality.blur_taps,
-                    scene.mm_per_unit,
-                )?;
-                mark("blur.sog", names);
-                in_b = Blurred::Sog;
-            } else {
-                // With 0 passes this records only the transitions that leave both maps sampled.
-                let b = self.blur.record(cmd, &targets, &self.samplers, blur, |p| mark(&format!("blur.{p}"), names))?;
-                in_b = if b { Blurred::B } else { Blurred::A };
-            }
+                        depth: &t.cull_depth,
+                        taps: taps_ubo,
+                    };
+                    let settings = BlurSettings { passes, culling: culled, ..blur_settings(scene) };
+                    let b = self
+                        .blur
+                        .record(cmd, &targets, &self.samplers, &settings, |p| mark(&format!("blur.{p}"), names))?;
+                    if b {
+                        Blurred::B
+                    } else {
+                        Blurred::A
+                    }
+                }
+                BlurPath::SumOfGaussians => {
+                    let sog = t.sog.as_ref().expect("sog targets exist with kernel = sog");
+                    self.sog.record(
+                        cmd,
+                        &SogTargets {
+                            light: &t.light_a,
+                            tmp: &sog[0],
+                            g: &sog[1],
+                            out: &sog[2],
+                            stretch: &t.stretch,
+                            kernel_size_map: &self.material.kernel_size_map,
+                        },
+                        &self.samplers,
+                        scene.quality.blur_taps,
+                        scene.mm_per_unit,
+                    )?;
+                    mark("blur.sog", names);
+                    Blurred::Sog
+                }
+            };
         }
         let light = self.blurred_image(in_b);
         let material = MaterialImages {

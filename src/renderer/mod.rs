@@ -27,7 +27,7 @@ pub use frame::blur_settings;
 use host::Output;
 pub use host::{HostFrame, HostTarget};
 pub use map_view::MapView;
-pub use plan::{FramePlan, PlanState};
+pub use plan::{BlurPath, FramePlan, PlanState};
 pub use readback::save_png_atomic;
 use targets::{make_targets, sizes_of, upload_geometry, upload_mesh, Blurred, GpuMaterial, OwnTarget, Targets};
 pub use uniforms::{cull_reach, CullTests, FrameUniforms};
@@ -257,9 +257,8 @@ impl Renderer {
         validate(scene)?;
         self.own_target(scene.output)?;
         let plan = self.prepare(scene, 0, scene.output[0] as f32 / scene.output[1].max(1) as f32, opts)?;
-        let settings = self.blur_settings_for(scene, &plan);
         let ctx = self.ctx.clone();
-        let in_b = ctx.one_shot(|cmd| self.record_frame(cmd, scene, &settings, &plan, 0, Output::Own))?;
+        let in_b = ctx.one_shot(|cmd| self.record_frame(cmd, scene, &plan, 0, Output::Own))?;
         self.finish(scene, &plan, in_b);
         self.timings(0)
     }
@@ -289,8 +288,7 @@ impl Renderer {
         validate(frame.scene)?;
         let e = frame.target.extent;
         let plan = self.prepare(frame.scene, frame.slot, e.width as f32 / e.height.max(1) as f32, &frame.options)?;
-        let settings = self.blur_settings_for(frame.scene, &plan);
-        let in_b = self.record_frame(cmd, frame.scene, &settings, &plan, frame.slot, Output::Host(&frame.target))?;
+        let in_b = self.record_frame(cmd, frame.scene, &plan, frame.slot, Output::Host(&frame.target))?;
         self.finish(frame.scene, &plan, in_b);
         Ok(plan)
     }

@@ -17,11 +17,8 @@ pub struct FramePlan {
     pub translucent_shadow: bool,
     /// Re-render the texture-space light map (and the culling depth).
     pub lighting: bool,
-    /// Blur passes to run (0: the final pass reads the light map as it is).
-    pub blur_passes: u32,
-    /// Early-Z cull this frame's blur (the scene asks for culling, and the blurred map need
-    /// not serve later camera moves).
-    pub cull_blur: bool,
+    /// How the light map is blurred this frame.
+    pub blur: BlurPath,
     /// Draw the mesh in the final pass (false: the mesh is out of view; only the clear).
     pub draw: bool,
     /// Lighting-pass shader variant.
@@ -32,18 +29,70 @@ pub struct FramePlan {
     pub reasons: Vec<String>,
 }
 
+/// How a frame blurs its light map: decided once, in the plan, and read by whoever records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BlurPath {
+    /// No blur: the final pass reads the light map as lit (blur off, zero kernel, or a
+    /// reused blurred map).
+    None,
+    /// The paper's Poisson-disc blur: ping-pong passes over light maps A and B.
+    Poisson {
+        /// Passes to run (at least 1).
+        passes: u32,
+        /// Early-Z cull them (the scene asks for culling, and the blurred map need not
+        /// serve later camera moves).
+        culled: bool,
+    },
+    /// The peer, d'Eon's separable sum of Gaussians: reads A, writes its own images; never
+    /// culled.
+    SumOfGaussians,
+}
+
+impl BlurPath {
+    /// Whether the blur is early-Z culled.
+    pub fn culled(self) -> bool {
+        matches!(self, BlurPath::Poisson { culled: true, .. })
+    }
+
+    /// The path a scene's kernel takes with `passes` passes (0: none), culled or not.
+    fn new(scene: &Scene, passes: u32, culled: bool) -> BlurPath {
+        match (passes, scene.quality.kernel) {
+            (0, _) => BlurPath::None,
+            (_, crate::scene::KernelKind::Sog) => BlurPath::SumOfGaussians,
+            (passes, _) => BlurPath::Poisson { passes, culled },
+        }
+    }
+}
+
+impl FramePlan {
+    /// Blur passes over the light map (the peer's whole separable blur counts as one).
+    pub fn blur_passes(&self) -> u32 {
+        match self.blur {
+            BlurPath::None => 0,
+            BlurPath::Poisson { passes, .. } => passes,
+            BlurPath::SumOfGaussians => 1,
+        }
+    }
+
+    /// Whether this frame's blur is early-Z culled.
+    pub fn cull_blur(&self) -> bool {
+        self.blur.culled()
+    }
+}
+
 impl std::fmt::Display for FramePlan {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let on = |b: bool| if b { "run" } else { "skip" };
         writeln!(f, "shadow pass:             {}", on(self.shadow))?;
         writeln!(f, "translucent shadow pass: {}", on(self.translucent_shadow))?;
         writeln!(f, "texture lighting pass:   {}", on(self.lighting))?;
-        writeln!(
-            f,
-            "blur passes:             {}{}",
-            self.blur_passes,
-            if self.cull_blur { " (early-Z culled)" } else { "" }
-        )?;
+        match self.blur {
+            BlurPath::None => writeln!(f, "blur passes:             0")?,
+            BlurPath::Poisson { passes, culled } => {
+                writeln!(f, "blur passes:             {passes}{}", if culled { " (early-Z culled)" } else { "" })?
+            }
+            BlurPath::SumOfGaussians => writeln!(f, "blur passes:             sum of Gaussians (the peer)")?,
+        }
         writeln!(f, "final pass:              {}", if self.draw { "draw" } else { "clear only" })?;
         writeln!(
             f,
@@ -161,8 +210,7 @@ pub fn plan(
             shadow: true,
             translucent_shadow: !scene.translucent.is_empty(),
             lighting: true,
-            blur_passes: scene.quality.blur_passes,
-            cull_blur: scene.quality.culling && scene.quality.kernel != crate::scene::KernelKind::Sog,
+            blur: BlurPath::new(scene, scene.quality.blur_passes, scene.quality.culling),
             draw: true,
             lighting_variant: LightingVariant {
                 translucent_shadow: !scene.translucent.is_empty(),
@@ -179,8 +227,7 @@ pub fn plan(
             shadow: false,
             translucent_shadow: false,
             lighting: false,
-            blur_passes: 0,
-            cull_blur: false,
+            blur: BlurPath::None,
             draw: false,
             lighting_variant: LightingVariant::default(),
             final_variant: requested,
@@ -243,8 +290,7 @@ pub fn plan(
     };
     let lighting_variant = LightingVariant { translucent_shadow: translucent, transmittance };
     let key_now = LightMapKey::new(scene, lighting_variant);
-    // The sum-of-Gaussians peer is never culled.
-    let culling = scene.quality.culling && blur_passes > 0 && scene.quality.kernel != crate::scene::KernelKind::Sog;
+    let culling = BlurPath::new(scene, blur_passes, scene.quality.culling).culled();
     let (mut lighting, mut shadow_run, mut blur, mut cull_blur) = (true, shadow, blur_passes, culling);
     if let Some((last_key, last_cam)) = &state.last {
         if *last_key == key_now {
@@ -277,8 +323,7 @@ pub fn plan(
         shadow: shadow_run,
         translucent_shadow: shadow_run && translucent,
         lighting,
-        blur_passes: blur,
-        cull_blur: cull_blur && blur > 0,
+        blur: BlurPath::new(scene, blur, cull_blur),
         draw: true,
         lighting_variant,
         final_variant: FinalVariant { rim, ..requested },

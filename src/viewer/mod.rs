@@ -273,7 +273,7 @@ impl App {
         }
         // The readback waits for this frame, so it runs only when the culling depth is new
         // (a relit frame with a culled blur), and at most every CULL_READ_EVERY.
-        if plan.lighting && plan.cull_blur && r.culled.map_or(true, |(at, _)| now - at >= CULL_READ_EVERY) {
+        if plan.lighting && plan.cull_blur() && r.culled.map_or(true, |(at, _)| now - at >= CULL_READ_EVERY) {
             r.culled = Some((now, r.renderer.culled_fraction()?));
         }
         if capture {
@@ -396,8 +396,8 @@ impl Running {
             run(plan.shadow),
             run(plan.translucent_shadow),
             run(plan.lighting),
-            plan.blur_passes,
-            if plan.cull_blur { " culled" } else { "" },
+            plan.blur_passes(),
+            if plan.cull_blur() { " culled" } else { "" },
             if plan.draw { "draw" } else { "clear only" }
         ));
         lines.extend(plan.reasons.iter().take(3).map(|r| format!("  - {r}")));
