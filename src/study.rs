@@ -138,7 +138,7 @@ fn reference(r: &mut Renderer, scene: &Scene, samples: usize, seed: u64) -> Resu
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
 
@@ -250,7 +250,7 @@ pub fn csv(ms: &[Measurement]) -> String {
 /// Markdown table, sorted by blur time, the Pareto front in bold.
 pub fn markdown(ms: &[Measurement], machine: &str) -> String {
     let mut v: Vec<&Measurement> = ms.iter().collect();
-    v.sort_by(|a, b| a.blur_ms.partial_cmp(&b.blur_ms).unwrap());
+    v.sort_by(|a, b| a.blur_ms.total_cmp(&b.blur_ms));
     let mut s = format!(
         "Machine: {machine}. Error against the float64 reference (d'Eon's profile), per channel; time is GPU time.\n\n"
     );
@@ -326,7 +326,7 @@ pub fn plot(ms: &[Measurement], path: &Path, title: &str) -> Result<()> {
                 .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
         }
         let mut front: Vec<(f64, f64)> = ms.iter().filter(|m| m.pareto).map(|m| (m.blur_ms, m.error())).collect();
-        front.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+        front.sort_by(|a, b| a.0.total_cmp(&b.0));
         chart
             .draw_series(LineSeries::new(front, BLACK.stroke_width(2)))
             .map_err(err)?

@@ -3,7 +3,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::builder::{PossibleValuesParser, TypedValueParser};
+use clap::{Parser, Subcommand, ValueEnum};
+use dermis::scene::View;
 use dermis::{Context, ContextDesc, FrameOptions, Renderer, Scene};
 
 #[derive(Parser)]
@@ -103,9 +105,9 @@ enum Command {
         /// Run every pass and variant, whatever the plan would skip.
         #[arg(long)]
         full: bool,
-        /// Camera: scene, front, profile, back, close or far.
-        #[arg(long, default_value = "scene")]
-        view: String,
+        /// Camera: the scene's, or a standard view around its target.
+        #[arg(long, default_value = "scene", value_parser = view_parser())]
+        view: View,
         /// Turn off the specular term.
         #[arg(long)]
         no_specular: bool,
@@ -118,9 +120,9 @@ enum Command {
         /// Turn off the blur (the final pass reads the unblurred light map).
         #[arg(long)]
         no_blur: bool,
-        /// Early-Z culling of the blur: on or off (default: the scene's).
-        #[arg(long)]
-        culling: Option<String>,
+        /// Early-Z culling of the blur (default: the scene's).
+        #[arg(long, value_enum)]
+        culling: Option<OnOff>,
     },
 }
 
@@ -139,6 +141,19 @@ fn main() -> ExitCode {
 }
 
 #[cfg(feature = "viewer")]
+/// On or off, for switches that default to the scene's setting.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum OnOff {
+    On,
+    Off,
+}
+
+/// `--view`: the names of [`View`], listed in `--help` and checked by clap.
+fn view_parser() -> impl TypedValueParser<Value = View> {
+    PossibleValuesParser::new(std::iter::once(View::Scene).chain(View::ALL).map(View::name))
+        .map(|s| View::parse(&s).expect("clap accepted only the listed names"))
+}
+
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
     let (w, h) = s.split_once('x').ok_or_else(|| format!("'{s}' is not WIDTHxHEIGHT"))?;
     let n = |v: &str| v.parse::<u32>().ok().filter(|v| (1..=16384).contains(v)).ok_or(format!("bad size '{s}'"));
@@ -316,9 +331,6 @@ fn run(cli: Cli) -> dermis::Result<()> {
             no_blur,
             culling,
         } => {
-            let view = dermis::scene::View::parse(&view).ok_or_else(|| {
-                dermis::Error::invalid("--view", format!("'{view}' (scene, front, profile, back, close, far)"))
-            })?;
             let mut scene = match (scene, mesh) {
                 (Some(s), _) => load(&s)?,
                 (None, Some(m)) => Scene::from_mesh(&m, mm_per_unit)?,
@@ -331,11 +343,8 @@ fn run(cli: Cli) -> dermis::Result<()> {
             if no_blur {
                 scene.quality.blur_passes = 0;
             }
-            match culling.as_deref() {
-                None => {}
-                Some("on") => scene.quality.culling = true,
-                Some("off") => scene.quality.culling = false,
-                Some(other) => return Err(dermis::Error::invalid("--culling", format!("'{other}' (on or off)"))),
+            if let Some(c) = culling {
+                scene.quality.culling = c == OnOff::On;
             }
             let mut opts = FrameOptions::default();
             opts.variant.specular = !no_specular;

@@ -324,3 +324,28 @@ impl Drop for Pipeline {
         }
     }
 }
+
+/// Pipelines built on first use and kept, by key (a pass's shader variant and target
+/// formats): the one cache every pass uses. `P` is a pipeline, or a pass's group of them.
+pub struct PipelineCache<K, P = Pipeline> {
+    map: std::sync::Mutex<std::collections::HashMap<K, std::sync::Arc<P>>>,
+}
+
+impl<K, P> Default for PipelineCache<K, P> {
+    fn default() -> Self {
+        PipelineCache { map: std::sync::Mutex::new(std::collections::HashMap::new()) }
+    }
+}
+
+impl<K: Eq + std::hash::Hash, P> PipelineCache<K, P> {
+    /// The pipeline for `key`, built by `build` the first time it is asked for.
+    pub fn get(&self, key: K, build: impl FnOnce() -> Result<std::sync::Arc<P>>) -> Result<std::sync::Arc<P>> {
+        let mut map = self.map.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(p) = map.get(&key) {
+            return Ok(p.clone());
+        }
+        let p = build()?;
+        map.insert(key, p.clone());
+        Ok(p)
+    }
+}

@@ -8,16 +8,13 @@
 //! texels never run the shader. The depth image stays in `DEPTH_READ_ONLY_OPTIMAL` for
 //! every pass.
 
-use std::collections::HashMap;
-use std::sync::Mutex;
-
 use ash::vk;
 
 use super::{Samplers, DEPTH_FORMAT, LIGHT_MAP_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
-    Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineDesc,
-    VertexInput,
+    Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineCache,
+    PipelineDesc, VertexInput,
 };
 use crate::scene::DilateMode;
 use crate::shaders;
@@ -80,55 +77,52 @@ pub struct BlurTargets<'a> {
 /// The blur pass and its pipeline variants (dilation mode × culled), built on first use.
 pub struct BlurPass {
     ctx: Context,
-    pipelines: Mutex<HashMap<(u32, bool, vk::Format), std::sync::Arc<Pipeline>>>,
+    pipelines: PipelineCache<(u32, bool, vk::Format)>,
 }
 
 impl BlurPass {
     /// Creates the pass; pipelines are built lazily per variant and cached.
     pub fn new(ctx: &Context) -> Result<Self> {
-        let p = BlurPass { ctx: ctx.clone(), pipelines: Mutex::new(HashMap::new()) };
+        let p = BlurPass { ctx: ctx.clone(), pipelines: PipelineCache::default() };
         p.pipeline(DilateMode::Coverage, false, LIGHT_MAP_FORMAT)?;
         Ok(p)
     }
 
     fn pipeline(&self, dilate: DilateMode, culled: bool, format: vk::Format) -> Result<std::sync::Arc<Pipeline>> {
         let key = (dilate.shader_value(), culled, format);
-        let mut map = self.pipelines.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(p) = map.get(&key) {
-            return Ok(p.clone());
-        }
-        let name = format!("dermis.blur.dilate{}{}.{:?}", key.0, if culled { ".culled" } else { "" }, format);
-        let p = std::sync::Arc::new(Pipeline::new(
-            &self.ctx,
-            &PipelineDesc {
-                name: &name,
-                vertex: shaders::FULLSCREEN_VERT,
-                fragment: Some(shaders::BLUR_FRAG),
-                vertex_input: VertexInput::None,
-                color_formats: &[format],
-                color_write_masks: &[],
-                blend: Blend::None,
-                depth: culled.then_some(DepthState {
-                    format: DEPTH_FORMAT,
-                    test: true,
-                    write: false,
-                    // Passes where the lighting pass's z is below CULL_TEST_Z.
-                    compare: vk::CompareOp::GREATER,
-                    dynamic_bias: false,
-                }),
-                cull: vk::CullModeFlags::NONE,
-                bindings: &[
-                    BindingKind::SampledImage,
-                    BindingKind::SampledImage,
-                    BindingKind::SampledImage,
-                    BindingKind::Uniform,
-                ],
-                push_constant_size: std::mem::size_of::<BlurPush>() as u32,
-                specialization: &[(0, key.0)],
-            },
-        )?);
-        map.insert(key, p.clone());
-        Ok(p)
+        self.pipelines.get(key, || {
+            let name = format!("dermis.blur.dilate{}{}.{:?}", key.0, if culled { ".culled" } else { "" }, format);
+            let p = std::sync::Arc::new(Pipeline::new(
+                &self.ctx,
+                &PipelineDesc {
+                    name: &name,
+                    vertex: shaders::FULLSCREEN_VERT,
+                    fragment: Some(shaders::BLUR_FRAG),
+                    vertex_input: VertexInput::None,
+                    color_formats: &[format],
+                    color_write_masks: &[],
+                    blend: Blend::None,
+                    depth: culled.then_some(DepthState {
+                        format: DEPTH_FORMAT,
+                        test: true,
+                        write: false,
+                        // Passes where the lighting pass's z is below CULL_TEST_Z.
+                        compare: vk::CompareOp::GREATER,
+                        dynamic_bias: false,
+                    }),
+                    cull: vk::CullModeFlags::NONE,
+                    bindings: &[
+                        BindingKind::SampledImage,
+                        BindingKind::SampledImage,
+                        BindingKind::SampledImage,
+                        BindingKind::Uniform,
+                    ],
+                    push_constant_size: std::mem::size_of::<BlurPush>() as u32,
+                    specialization: &[(0, key.0)],
+                },
+            )?);
+            Ok(p)
+        })
     }
 
     /// Records `settings.passes` passes. Returns which target holds the result

@@ -2,16 +2,15 @@
 //! specular with a per-pixel exponent dimmed by the blurred light's luminance, and the rim
 //! light when backlit; then exposure, tone map and sRGB encoding.
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use ash::vk;
 
 use super::{GpuMesh, Samplers, COLOR_FORMAT, DEPTH_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
-    Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineDesc,
-    VertexInput,
+    Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineCache,
+    PipelineDesc, VertexInput,
 };
 use crate::shaders;
 
@@ -41,55 +40,52 @@ pub struct MaterialImages<'a> {
 /// The final pass.
 pub struct FinalPass {
     ctx: Context,
-    pipelines: Mutex<HashMap<(FinalVariant, vk::Format, vk::Format), Arc<Pipeline>>>,
+    pipelines: PipelineCache<(FinalVariant, vk::Format, vk::Format)>,
 }
 
 impl FinalPass {
     /// Creates the pass; variants are built on first use and cached.
     pub fn new(ctx: &Context) -> Result<Self> {
-        let p = FinalPass { ctx: ctx.clone(), pipelines: Mutex::new(HashMap::new()) };
+        let p = FinalPass { ctx: ctx.clone(), pipelines: PipelineCache::default() };
         p.pipeline(FinalVariant { specular: true, rim: true, specular_only: false }, COLOR_FORMAT, DEPTH_FORMAT)?;
         Ok(p)
     }
 
     fn pipeline(&self, v: FinalVariant, color: vk::Format, depth: vk::Format) -> Result<Arc<Pipeline>> {
-        let mut map = self.pipelines.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(p) = map.get(&(v, color, depth)) {
-            return Ok(p.clone());
-        }
-        let name = format!("dermis.final.s{}r{}o{}", v.specular as u8, v.rim as u8, v.specular_only as u8);
-        let p = Arc::new(Pipeline::new(
-            &self.ctx,
-            &PipelineDesc {
-                name: &name,
-                vertex: shaders::FINAL_VERT,
-                fragment: Some(shaders::FINAL_FRAG),
-                vertex_input: VertexInput::Mesh(&[0, 1, 2, 3]),
-                color_formats: &[color],
-                color_write_masks: &[],
-                blend: Blend::None,
-                depth: Some(DepthState {
-                    format: depth,
-                    test: true,
-                    write: true,
-                    compare: vk::CompareOp::LESS,
-                    dynamic_bias: false,
-                }),
-                cull: vk::CullModeFlags::NONE,
-                bindings: &[
-                    BindingKind::Uniform,
-                    BindingKind::SampledImage,
-                    BindingKind::SampledImage,
-                    BindingKind::SampledImage,
-                    BindingKind::SampledImage,
-                    BindingKind::SampledImage,
-                ],
-                push_constant_size: 0,
-                specialization: &[(0, v.specular as u32), (1, v.rim as u32), (2, v.specular_only as u32)],
-            },
-        )?);
-        map.insert((v, color, depth), p.clone());
-        Ok(p)
+        self.pipelines.get((v, color, depth), || {
+            let name = format!("dermis.final.s{}r{}o{}", v.specular as u8, v.rim as u8, v.specular_only as u8);
+            let p = Arc::new(Pipeline::new(
+                &self.ctx,
+                &PipelineDesc {
+                    name: &name,
+                    vertex: shaders::FINAL_VERT,
+                    fragment: Some(shaders::FINAL_FRAG),
+                    vertex_input: VertexInput::Mesh(&[0, 1, 2, 3]),
+                    color_formats: &[color],
+                    color_write_masks: &[],
+                    blend: Blend::None,
+                    depth: Some(DepthState {
+                        format: depth,
+                        test: true,
+                        write: true,
+                        compare: vk::CompareOp::LESS,
+                        dynamic_bias: false,
+                    }),
+                    cull: vk::CullModeFlags::NONE,
+                    bindings: &[
+                        BindingKind::Uniform,
+                        BindingKind::SampledImage,
+                        BindingKind::SampledImage,
+                        BindingKind::SampledImage,
+                        BindingKind::SampledImage,
+                        BindingKind::SampledImage,
+                    ],
+                    push_constant_size: 0,
+                    specialization: &[(0, v.specular as u32), (1, v.rim as u32), (2, v.specular_only as u32)],
+                },
+            )?);
+            Ok(p)
+        })
     }
 
     /// Records the pass into colour and depth views already in attachment layouts

@@ -14,11 +14,12 @@ pub mod shadow;
 pub mod sum_of_gaussians;
 pub mod texture_lighting;
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use crate::error::Result;
-use crate::gpu::{BindingKind, Blend, Buffer, Context, Filter, Pipeline, PipelineDesc, Sampler, VertexInput};
+use crate::gpu::{
+    BindingKind, Blend, Buffer, Context, Filter, Pipeline, PipelineCache, PipelineDesc, Sampler, VertexInput,
+};
 
 /// Vertex and index buffers of a mesh on the GPU.
 pub struct GpuMesh {
@@ -74,7 +75,7 @@ pub(crate) struct FullscreenPipelines {
     blend: Blend,
     bindings: &'static [BindingKind],
     push_constant_size: u32,
-    cache: Mutex<HashMap<ash::vk::Format, Arc<Pipeline>>>,
+    cache: PipelineCache<ash::vk::Format>,
 }
 
 impl FullscreenPipelines {
@@ -93,34 +94,31 @@ impl FullscreenPipelines {
             blend,
             bindings,
             push_constant_size,
-            cache: Mutex::new(HashMap::new()),
+            cache: PipelineCache::default(),
         }
     }
 
     /// The pipeline for colour attachments of `format`.
     pub(crate) fn get(&self, format: ash::vk::Format) -> Result<Arc<Pipeline>> {
-        let mut map = self.cache.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(p) = map.get(&format) {
-            return Ok(p.clone());
-        }
-        let p = Arc::new(Pipeline::new(
-            &self.ctx,
-            &PipelineDesc {
-                name: self.name,
-                vertex: crate::shaders::FULLSCREEN_VERT,
-                fragment: Some(self.fragment),
-                vertex_input: VertexInput::None,
-                color_formats: &[format],
-                color_write_masks: &[],
-                blend: self.blend,
-                depth: None,
-                cull: ash::vk::CullModeFlags::NONE,
-                bindings: self.bindings,
-                push_constant_size: self.push_constant_size,
-                specialization: &[],
-            },
-        )?);
-        map.insert(format, p.clone());
-        Ok(p)
+        self.cache.get(format, || {
+            let p = Arc::new(Pipeline::new(
+                &self.ctx,
+                &PipelineDesc {
+                    name: self.name,
+                    vertex: crate::shaders::FULLSCREEN_VERT,
+                    fragment: Some(self.fragment),
+                    vertex_input: VertexInput::None,
+                    color_formats: &[format],
+                    color_write_masks: &[],
+                    blend: self.blend,
+                    depth: None,
+                    cull: ash::vk::CullModeFlags::NONE,
+                    bindings: self.bindings,
+                    push_constant_size: self.push_constant_size,
+                    specialization: &[],
+                },
+            )?);
+            Ok(p)
+        })
     }
 }

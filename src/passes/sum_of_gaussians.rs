@@ -8,7 +8,9 @@ use ash::vk;
 
 use super::Samplers;
 use crate::error::Result;
-use crate::gpu::{Access, Bind, BindingKind, Blend, Cmd, Context, Image, Load, Pipeline, PipelineDesc, VertexInput};
+use crate::gpu::{
+    Access, Bind, BindingKind, Blend, Cmd, Context, Image, Load, Pipeline, PipelineCache, PipelineDesc, VertexInput,
+};
 use crate::kernel::profile::DEON_GAUSSIANS;
 use crate::shaders;
 
@@ -51,7 +53,7 @@ pub struct SogTargets<'a> {
 /// The sum-of-Gaussians pass; its two pipelines are built per light-map format on first use.
 pub struct SumOfGaussiansPass {
     ctx: Context,
-    pipelines: std::sync::Mutex<std::collections::HashMap<vk::Format, std::sync::Arc<(Pipeline, Pipeline)>>>,
+    pipelines: PipelineCache<vk::Format, (Pipeline, Pipeline)>,
 }
 
 impl SumOfGaussiansPass {
@@ -61,47 +63,44 @@ impl SumOfGaussiansPass {
     }
 
     fn pipelines(&self, format: vk::Format) -> Result<std::sync::Arc<(Pipeline, Pipeline)>> {
-        let mut map = self.pipelines.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(p) = map.get(&format) {
-            return Ok(p.clone());
-        }
-        let formats = [format];
-        let desc = |name, fragment, blend, bindings: &'static [BindingKind], push| PipelineDesc {
-            name,
-            vertex: shaders::FULLSCREEN_VERT,
-            fragment: Some(fragment),
-            vertex_input: VertexInput::None,
-            color_formats: &formats,
-            color_write_masks: &[],
-            blend,
-            depth: None,
-            cull: vk::CullModeFlags::NONE,
-            bindings,
-            push_constant_size: push,
-            specialization: &[],
-        };
-        const THREE: &[BindingKind] =
-            &[BindingKind::SampledImage, BindingKind::SampledImage, BindingKind::SampledImage];
-        const TWO: &[BindingKind] = &[BindingKind::SampledImage, BindingKind::SampledImage];
-        let ctx = &self.ctx;
-        let p = std::sync::Arc::new((
-            Pipeline::new(
-                ctx,
-                &desc(
-                    "dermis.sog.gauss",
-                    shaders::GAUSS_FRAG,
-                    Blend::None,
-                    THREE,
-                    std::mem::size_of::<GaussPush>() as u32,
-                ),
-            )?,
-            Pipeline::new(
-                ctx,
-                &desc("dermis.sog.accumulate", shaders::GAUSS_ACCUMULATE_FRAG, Blend::AccumulateRgb, TWO, 16),
-            )?,
-        ));
-        map.insert(format, p.clone());
-        Ok(p)
+        self.pipelines.get(format, || {
+            let formats = [format];
+            let desc = |name, fragment, blend, bindings: &'static [BindingKind], push| PipelineDesc {
+                name,
+                vertex: shaders::FULLSCREEN_VERT,
+                fragment: Some(fragment),
+                vertex_input: VertexInput::None,
+                color_formats: &formats,
+                color_write_masks: &[],
+                blend,
+                depth: None,
+                cull: vk::CullModeFlags::NONE,
+                bindings,
+                push_constant_size: push,
+                specialization: &[],
+            };
+            const THREE: &[BindingKind] =
+                &[BindingKind::SampledImage, BindingKind::SampledImage, BindingKind::SampledImage];
+            const TWO: &[BindingKind] = &[BindingKind::SampledImage, BindingKind::SampledImage];
+            let ctx = &self.ctx;
+            let p = std::sync::Arc::new((
+                Pipeline::new(
+                    ctx,
+                    &desc(
+                        "dermis.sog.gauss",
+                        shaders::GAUSS_FRAG,
+                        Blend::None,
+                        THREE,
+                        std::mem::size_of::<GaussPush>() as u32,
+                    ),
+                )?,
+                Pipeline::new(
+                    ctx,
+                    &desc("dermis.sog.accumulate", shaders::GAUSS_ACCUMULATE_FRAG, Blend::AccumulateRgb, TWO, 16),
+                )?,
+            ));
+            Ok(p)
+        })
     }
 
     /// Records the 18 passes. `taps` per 1-D pass (odd; 3σ each side).

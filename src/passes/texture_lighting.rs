@@ -13,8 +13,8 @@ use super::GpuMesh;
 use super::{Samplers, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
-    Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineDesc,
-    VertexInput,
+    Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineCache,
+    PipelineDesc, VertexInput,
 };
 use crate::shaders;
 
@@ -37,7 +37,7 @@ pub struct LightingVariant {
 /// The texture-space lighting pass and its variants, built on first use and cached.
 pub struct TextureLightingPass {
     ctx: Context,
-    pipelines: std::sync::Mutex<std::collections::HashMap<(LightingVariant, vk::Format), std::sync::Arc<Pipeline>>>,
+    pipelines: PipelineCache<(LightingVariant, vk::Format)>,
 }
 
 /// The images this pass writes.
@@ -61,42 +61,41 @@ impl TextureLightingPass {
     }
 
     fn pipeline(&self, v: LightingVariant, format: vk::Format) -> Result<std::sync::Arc<Pipeline>> {
-        let mut map = self.pipelines.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(p) = map.get(&(v, format)) {
-            return Ok(p.clone());
-        }
-        let name =
-            format!("dermis.texture_lighting.t{}x{}.{:?}", v.translucent_shadow as u8, v.transmittance as u8, format);
-        let p = std::sync::Arc::new(Pipeline::new(
-            &self.ctx,
-            &PipelineDesc {
-                name: &name,
-                vertex: shaders::TEXLIGHT_VERT,
-                fragment: Some(shaders::TEXLIGHT_FRAG),
-                vertex_input: VertexInput::Mesh(&[0, 1, 2, 4, 5]),
-                color_formats: &[format, format, STRETCH_FORMAT],
-                color_write_masks: &[],
-                blend: Blend::None,
-                depth: Some(DepthState {
-                    format: DEPTH_FORMAT,
-                    test: true,
-                    write: true,
-                    compare: vk::CompareOp::ALWAYS,
-                    dynamic_bias: false,
-                }),
-                cull: vk::CullModeFlags::NONE,
-                bindings: &[
-                    BindingKind::Uniform,
-                    BindingKind::SampledImage,
-                    BindingKind::SampledImage,
-                    BindingKind::SampledImage,
-                ],
-                push_constant_size: 0,
-                specialization: &[(0, v.translucent_shadow as u32), (1, v.transmittance as u32)],
-            },
-        )?);
-        map.insert((v, format), p.clone());
-        Ok(p)
+        self.pipelines.get((v, format), || {
+            let name = format!(
+                "dermis.texture_lighting.t{}x{}.{:?}",
+                v.translucent_shadow as u8, v.transmittance as u8, format
+            );
+            let p = std::sync::Arc::new(Pipeline::new(
+                &self.ctx,
+                &PipelineDesc {
+                    name: &name,
+                    vertex: shaders::TEXLIGHT_VERT,
+                    fragment: Some(shaders::TEXLIGHT_FRAG),
+                    vertex_input: VertexInput::Mesh(&[0, 1, 2, 4, 5]),
+                    color_formats: &[format, format, STRETCH_FORMAT],
+                    color_write_masks: &[],
+                    blend: Blend::None,
+                    depth: Some(DepthState {
+                        format: DEPTH_FORMAT,
+                        test: true,
+                        write: true,
+                        compare: vk::CompareOp::ALWAYS,
+                        dynamic_bias: false,
+                    }),
+                    cull: vk::CullModeFlags::NONE,
+                    bindings: &[
+                        BindingKind::Uniform,
+                        BindingKind::SampledImage,
+                        BindingKind::SampledImage,
+                        BindingKind::SampledImage,
+                    ],
+                    push_constant_size: 0,
+                    specialization: &[(0, v.translucent_shadow as u32), (1, v.transmittance as u32)],
+                },
+            )?);
+            Ok(p)
+        })
     }
 
     /// Records the pass. Afterwards `light_a` and `stretch` are in
