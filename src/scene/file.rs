@@ -3,15 +3,13 @@
 //! wrong types and out-of-range values are errors that name the file; a file with several
 //! problems gets them all at once, each with its line. Paths are relative to the scene file.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::Vec3;
 
-use super::bake::{bake, FloatMap};
-use super::builtin_head;
-use super::texture::{TexelFormat, TextureData};
+use super::quality::{Quality, PRESETS};
 use super::validate::{self, Problem};
-use super::{Camera, Light, LightKind, Material, Mesh, Scene};
+use super::{Camera, Light, LightKind};
 use crate::error::{Error, Result};
 
 /// Millimetres per mesh unit when a scene leaves `mm_per_unit` out: the built-in head's
@@ -88,7 +86,7 @@ pub enum ValueOrRgb {
 }
 
 impl ValueOrRgb {
-    fn rgb(self) -> [f32; 3] {
+    pub(super) fn rgb(self) -> [f32; 3] {
         match self {
             ValueOrRgb::Scalar(v) => [v; 3],
             ValueOrRgb::Rgb(c) => c,
@@ -355,154 +353,6 @@ impl CameraFile {
     }
 }
 
-/// How the blur treats texels outside the mesh.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum DilateMode {
-    /// No dilation: a plain blur.
-    Off,
-    /// The slides' rule: if any sample has alpha 1.0, copy the sample with the lowest alpha.
-    /// Texels next to a seam then stay unblurred, which leaves a thin line along the scan's
-    /// back-of-head cut.
-    Slides,
-    /// Coverage-weighted blur: outside samples get no weight and outside texels stay
-    /// outside. It needs no dilation, because the final pass divides by coverage too, and it
-    /// lets early-Z culling skip the gutters. No seam line; the default.
-    #[default]
-    Coverage,
-}
-
-impl DilateMode {
-    /// Every mode, as a scene file names it.
-    pub const NAMES: [(&'static str, DilateMode); 3] =
-        [("coverage", DilateMode::Coverage), ("slides", DilateMode::Slides), ("off", DilateMode::Off)];
-
-    /// The name a scene file uses.
-    pub fn name(self) -> &'static str {
-        Self::NAMES.iter().find(|(_, m)| *m == self).map_or("coverage", |(n, _)| n)
-    }
-
-    /// Whether texels outside the mesh must run the blur (to be dilated into).
-    pub fn blurs_gutter(self) -> bool {
-        self == DilateMode::Slides
-    }
-
-    /// The specialization constant value of the blur shader.
-    pub fn shader_value(self) -> u32 {
-        match self {
-            DilateMode::Off => 0,
-            DilateMode::Slides => 1,
-            DilateMode::Coverage => 2,
-        }
-    }
-}
-
-/// Blur kernel shape.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum KernelKind {
-    /// The seed's uniform Poisson disc, radius = kernel size × `max_radius_mm`.
-    #[default]
-    Uniform,
-    /// Taps and weights importance-sampled from d'Eon's profile (per channel), scaled by
-    /// the kernel size (1 = the profile itself); `max_radius_mm` does not apply.
-    Profile,
-    /// The peer: d'Eon's separable sum of six Gaussians (18 passes; `blur_taps` per 1-D
-    /// pass; `blur_passes` > 0 turns it on).
-    Sog,
-}
-
-impl KernelKind {
-    /// Every kernel, as a scene file names it.
-    pub const NAMES: [(&'static str, KernelKind); 3] =
-        [("uniform", KernelKind::Uniform), ("profile", KernelKind::Profile), ("sog", KernelKind::Sog)];
-
-    /// The name a scene file uses.
-    pub fn name(self) -> &'static str {
-        Self::NAMES.iter().find(|(_, k)| *k == self).map_or("uniform", |(n, _)| n)
-    }
-}
-
-/// The `[quality]` table.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Quality {
-    /// Light-map side, texels.
-    pub light_map: u32,
-    /// Shadow-map side, texels.
-    pub shadow_map: u32,
-    /// Poisson taps per blur pass (including the centre).
-    pub blur_taps: u32,
-    /// Blur passes.
-    pub blur_passes: u32,
-    /// Dilation rule.
-    pub dilate: DilateMode,
-    /// Kernel shape.
-    pub kernel: KernelKind,
-    /// PCF radius, shadow-map texels.
-    pub pcf_radius: f32,
-    /// PCF taps: an n × n grid of bilinear compares over ± the radius (1..=8; 3 = 9 taps).
-    pub pcf_grid: u32,
-    /// Early-Z culling of the blur.
-    pub culling: bool,
-    /// Culling margin, in blur reaches (the disc radius, or the profile kernel's farthest
-    /// tap): the early-Z tests are widened so that texels up to this many reaches outside
-    /// the visible set still run the blur (0: none).
-    pub cull_margin: f32,
-    /// Seed of the Poisson tap table.
-    pub seed: u64,
-    /// RGBA32F light maps instead of RGBA16F (twice the memory and bandwidth).
-    pub fp32_light_map: bool,
-}
-
-/// The names [`Quality::preset`] takes.
-pub const PRESETS: [&str; 3] = ["fast", "default", "high"];
-
-impl Quality {
-    /// Applies a named preset: `fast`, `default` or `high`, picked from the Pareto front
-    /// of `dermis sweep` on both heads (bench/RESULTS.md): the profile-matched kernel, one
-    /// pass, 8 / 16 / 32 taps, light map 512 / 512 / 1024.
-    pub fn preset(mut self, name: &str) -> Option<Quality> {
-        let (light_map, taps) = match name {
-            "fast" => (512, 8),
-            "default" => (512, 16),
-            "high" => (1024, 32),
-            _ => return None,
-        };
-        self.light_map = light_map;
-        self.blur_taps = taps;
-        self.blur_passes = 1;
-        self.kernel = KernelKind::Profile;
-        Some(self)
-    }
-
-    /// The seed's blur: a uniform Poisson disc of 16 taps in two passes over a 1024² light
-    /// map (the paper's setting, and the default scene's). [`Scene::with_mesh`] uses it.
-    pub fn seed_blur() -> Quality {
-        Quality { light_map: 1024, blur_taps: 16, blur_passes: 2, kernel: KernelKind::Uniform, ..Quality::default() }
-    }
-}
-
-impl Default for Quality {
-    /// What a scene's `[quality]` leaves out reads as: the `default` preset (light map 512,
-    /// the profile-matched kernel, 16 taps, one pass) and, for the keys the preset leaves
-    /// alone, the default scene's settings.
-    fn default() -> Self {
-        let base = Quality {
-            light_map: 1024,
-            shadow_map: 1024,
-            blur_taps: 16,
-            blur_passes: 2,
-            dilate: DilateMode::Coverage,
-            kernel: KernelKind::Uniform,
-            pcf_radius: 1.5,
-            pcf_grid: 3,
-            culling: false,
-            cull_margin: 1.0,
-            seed: 1,
-            fp32_light_map: false,
-        };
-        base.preset("default").unwrap_or(base)
-    }
-}
-
 /// The `[output]` table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OutputFile {
@@ -603,168 +453,6 @@ impl SceneFile {
             ));
         }
         notes
-    }
-
-    /// Resolves the file into a [`Scene`]: loads or bakes every map. `base` is the folder
-    /// relative paths start from; `path` names the file in errors. A file with no light gets
-    /// [`LightFile::default_key`] (see [`SceneFile::notes`]).
-    pub fn resolve(&self, base: &Path, path: &Path) -> Result<Scene> {
-        let problems = self.validate();
-        if !problems.is_empty() {
-            return Err(validate::problems_error(path, &problems));
-        }
-        let bad = |msg: String| Error::asset(path, msg);
-        let quality = self.effective_quality().ok_or_else(|| bad("unknown preset".into()))?;
-        let m = &self.material;
-
-        let builtin = self.mesh == "builtin";
-        let head = builtin.then(|| builtin_head::build(1));
-        let mut mesh = match &head {
-            Some(h) => h.mesh.clone(),
-            None => Mesh::load_obj(&base.join(&self.mesh))?,
-        };
-        if self.scale != 1.0 {
-            mesh.scale(self.scale);
-        }
-        let maps = head.as_ref().map(|h| builtin_head::bake_maps(h, m.bake_size));
-        let unscaled = |v: [f32; 3]| Vec3::from(v) * self.scale;
-        let load = |src: &Option<MapSource>,
-                    fmt: TexelFormat,
-                    default: [f32; 4],
-                    builtin_map: Option<&FloatMap>,
-                    mtl: &Option<PathBuf>|
-         -> Result<TextureData> {
-            let is_builtin = match src {
-                None => true,
-                Some(MapSource::Named(s)) => s == "builtin",
-                Some(MapSource::Value { .. }) => false,
-            };
-            match src {
-                _ if is_builtin => {
-                    if let Some(map) = builtin_map {
-                        Ok(TextureData::from_map(map, fmt))
-                    } else if let Some(p) = mtl {
-                        TextureData::load(p, fmt)
-                    } else {
-                        Ok(TextureData::constant(fmt, default))
-                    }
-                }
-                None => unreachable!("None is builtin"),
-                Some(MapSource::Named(file)) => TextureData::load(&base.join(file), fmt),
-                Some(MapSource::Value { value, regions }) => {
-                    let base_v = value.rgb();
-                    if regions.is_empty() {
-                        return Ok(TextureData::constant(fmt, [base_v[0], base_v[1], base_v[2], 1.0]));
-                    }
-                    let regions: Vec<(Vec3, f32, f32)> = regions
-                        .iter()
-                        .map(|r| (unscaled(r.center), r.radius.max(1e-6) * self.scale, r.value))
-                        .collect();
-                    let map = bake(&mesh, m.bake_size, m.bake_size, 1, 8, |s, out| {
-                        let mut v = base_v[0];
-                        for (c, r, val) in &regions {
-                            let t = ((s.pos - *c).length() / r).clamp(0.0, 1.0);
-                            let w = 1.0 - t * t * (3.0 - 2.0 * t);
-                            v = v + (val - v) * w;
-                        }
-                        out[0] = v;
-                    });
-                    Ok(TextureData::from_map(&map, fmt))
-                }
-            }
-        };
-        let paths = mesh.material_paths.clone();
-        let bm = maps.as_ref();
-        let material = Material {
-            albedo: load(&m.albedo, TexelFormat::Srgba8, [0.62, 0.4, 0.32, 1.0], bm.map(|b| &b.albedo), &paths.albedo)?,
-            normal: load(&m.normal, TexelFormat::Rgba8, [0.5, 0.5, 1.0, 1.0], bm.map(|b| &b.normal), &paths.normal)?,
-            specular: load(&m.specular, TexelFormat::R8, [0.5; 4], bm.map(|b| &b.specular), &paths.specular)?,
-            exponent: load(&m.exponent, TexelFormat::R8, [0.5; 4], bm.map(|b| &b.exponent), &None)?,
-            kernel_size_map: load(&m.kernel_size, TexelFormat::R8, [0.5; 4], bm.map(|b| &b.kernel_size), &None)?,
-            max_radius_mm: m.max_radius_mm,
-            exponent_range: m.exponent_range,
-            specular_scale: m.specular_scale,
-            rim: m.rim,
-            f0: m.f0,
-            transmittance: m.transmittance.max(0.0),
-        };
-        let mut translucent = vec![];
-        for t in &self.translucent {
-            let color = Vec3::from(t.color);
-            let caster = match &t.mesh {
-                Some(file) => {
-                    let mut m = Mesh::load_obj(&base.join(file))?;
-                    m.scale(self.scale);
-                    super::Translucent { mesh: m, color, opacity: t.opacity }
-                }
-                None => super::Translucent::pane(
-                    unscaled(t.center),
-                    Vec3::from(t.normal),
-                    [t.size[0] * self.scale, t.size[1] * self.scale],
-                    color,
-                    t.opacity,
-                ),
-            };
-            translucent.push(caster);
-        }
-
-        let key = [LightFile::default_key()];
-        let written = if self.lights.is_empty() { &key[..] } else { &self.lights[..] };
-        let mut lights = Vec::new();
-        for (i, l) in written.iter().enumerate() {
-            lights.push(l.to_light(i, self.scale).map_err(|p| validate::problems_error(path, &p))?);
-        }
-        let (centre, radius) = mesh.bounding_sphere();
-        let camera = self.camera.camera(centre, radius, self.scale);
-        Ok(Scene {
-            mesh,
-            mm_per_unit: self.mm_per_unit / self.scale,
-            material,
-            lights,
-            translucent,
-            camera,
-            quality,
-            output: [self.output.width, self.output.height],
-            exposure: self.output.exposure,
-        })
-    }
-}
-
-impl Scene {
-    /// Loads a scene file. What [`SceneFile::notes`] says goes to the log as warnings; see
-    /// [`Scene::load_with_notes`] to show it yourself.
-    pub fn load(path: &Path) -> Result<Scene> {
-        let (scene, notes) = Scene::load_with_notes(path)?;
-        for n in notes {
-            log::warn!("{}: {n}", path.display());
-        }
-        Ok(scene)
-    }
-
-    /// Loads a scene file, and returns with it what the file left to dermis that a user
-    /// should hear about ([`SceneFile::notes`]).
-    pub fn load_with_notes(path: &Path) -> Result<(Scene, Vec<String>)> {
-        let f = SceneFile::load(path)?;
-        let scene = f.resolve(path.parent().unwrap_or(Path::new(".")), path)?;
-        Ok((scene, f.notes()))
-    }
-
-    /// The default scene: the built-in head, a warm key light from the upper left front,
-    /// and a cool fill. Same as `assets/default.toml`.
-    pub fn builtin_default() -> Result<Scene> {
-        let p = Path::new("assets/default.toml");
-        SceneFile::parse(DEFAULT_SCENE, p)?.resolve(Path::new("."), p)
-    }
-
-    /// Any OBJ with its MTL's textures (default skin where absent), framed automatically,
-    /// lit by the default lights.
-    pub fn from_mesh(obj: &Path, mm_per_unit: f32) -> Result<Scene> {
-        let mut f = SceneFile::parse(DEFAULT_SCENE, Path::new("assets/default.toml"))?;
-        f.mesh = obj.display().to_string();
-        f.mm_per_unit = mm_per_unit;
-        f.camera = CameraFile::default();
-        f.material = MaterialFile::default();
-        f.resolve(Path::new("."), obj)
     }
 }
 

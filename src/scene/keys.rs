@@ -9,8 +9,9 @@ use std::sync::OnceLock;
 
 use super::file::{
     CameraFile, LightFile, MapSource, MaterialFile, OutputFile, SceneFile, TranslucentFile, DEFAULT_MM_PER_UNIT,
-    MAX_BAKE_SIZE, MAX_SIZE, PRESETS,
+    MAX_BAKE_SIZE, MAX_SIZE,
 };
+use super::quality::PRESETS;
 use super::validate::{MAX_BLUR_PASSES, MAX_PCF_GRID};
 use super::{DilateMode, KernelKind, MAX_LIGHTS};
 

@@ -5,18 +5,21 @@ pub mod builtin_head;
 mod file;
 pub mod keys;
 mod mesh;
+mod quality;
 pub mod raster;
 mod read;
+mod resolve;
 pub mod texture;
 mod validate;
 
 use glam::{Mat4, Vec3};
 
 pub use file::{
-    CameraFile, DilateMode, KernelKind, LightFile, MapSource, MaterialFile, OutputFile, Quality, Region, SceneFile,
-    TranslucentFile, ValueOrRgb, DEFAULT_MM_PER_UNIT, DEFAULT_SCENE, MAX_BAKE_SIZE, MAX_SIZE, PRESETS,
+    CameraFile, LightFile, MapSource, MaterialFile, OutputFile, Region, SceneFile, TranslucentFile, ValueOrRgb,
+    DEFAULT_MM_PER_UNIT, DEFAULT_SCENE, MAX_BAKE_SIZE, MAX_SIZE,
 };
 pub use mesh::{MaterialPaths, Mesh, Vertex, MAX_OBJ_BYTES};
+pub use quality::{DilateMode, KernelKind, Quality, PRESETS};
 pub use texture::{TexelFormat, TextureData};
 pub use validate::{format_problems, Problem, MAX_BLUR_PASSES, MAX_PCF_GRID};
 

@@ -8,7 +8,8 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::file::{Quality, MAX_SIZE};
+use super::file::MAX_SIZE;
+use super::quality::Quality;
 use super::{Scene, MAX_LIGHTS};
 use crate::error::Error;
 

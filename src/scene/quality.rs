@@ -1,0 +1,150 @@
+//! The quality settings: what the renderer runs at (sizes, taps, passes, kernel,
+//! dilation, culling), its defaults and the presets from the sweep's Pareto front.
+
+/// How the blur treats texels outside the mesh.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DilateMode {
+    /// No dilation: a plain blur.
+    Off,
+    /// The slides' rule: if any sample has alpha 1.0, copy the sample with the lowest alpha.
+    /// Texels next to a seam then stay unblurred, which leaves a thin line along the scan's
+    /// back-of-head cut.
+    Slides,
+    /// Coverage-weighted blur: outside samples get no weight and outside texels stay
+    /// outside. It needs no dilation, because the final pass divides by coverage too, and it
+    /// lets early-Z culling skip the gutters. No seam line; the default.
+    #[default]
+    Coverage,
+}
+
+impl DilateMode {
+    /// Every mode, as a scene file names it.
+    pub const NAMES: [(&'static str, DilateMode); 3] =
+        [("coverage", DilateMode::Coverage), ("slides", DilateMode::Slides), ("off", DilateMode::Off)];
+
+    /// The name a scene file uses.
+    pub fn name(self) -> &'static str {
+        Self::NAMES.iter().find(|(_, m)| *m == self).map_or("coverage", |(n, _)| n)
+    }
+
+    /// Whether texels outside the mesh must run the blur (to be dilated into).
+    pub fn blurs_gutter(self) -> bool {
+        self == DilateMode::Slides
+    }
+
+    /// The specialization constant value of the blur shader.
+    pub fn shader_value(self) -> u32 {
+        match self {
+            DilateMode::Off => 0,
+            DilateMode::Slides => 1,
+            DilateMode::Coverage => 2,
+        }
+    }
+}
+
+/// Blur kernel shape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum KernelKind {
+    /// The seed's uniform Poisson disc, radius = kernel size × `max_radius_mm`.
+    #[default]
+    Uniform,
+    /// Taps and weights importance-sampled from d'Eon's profile (per channel), scaled by
+    /// the kernel size (1 = the profile itself); `max_radius_mm` does not apply.
+    Profile,
+    /// The peer: d'Eon's separable sum of six Gaussians (18 passes; `blur_taps` per 1-D
+    /// pass; `blur_passes` > 0 turns it on).
+    Sog,
+}
+
+impl KernelKind {
+    /// Every kernel, as a scene file names it.
+    pub const NAMES: [(&'static str, KernelKind); 3] =
+        [("uniform", KernelKind::Uniform), ("profile", KernelKind::Profile), ("sog", KernelKind::Sog)];
+
+    /// The name a scene file uses.
+    pub fn name(self) -> &'static str {
+        Self::NAMES.iter().find(|(_, k)| *k == self).map_or("uniform", |(n, _)| n)
+    }
+}
+
+/// The `[quality]` table.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Quality {
+    /// Light-map side, texels.
+    pub light_map: u32,
+    /// Shadow-map side, texels.
+    pub shadow_map: u32,
+    /// Poisson taps per blur pass (including the centre).
+    pub blur_taps: u32,
+    /// Blur passes.
+    pub blur_passes: u32,
+    /// Dilation rule.
+    pub dilate: DilateMode,
+    /// Kernel shape.
+    pub kernel: KernelKind,
+    /// PCF radius, shadow-map texels.
+    pub pcf_radius: f32,
+    /// PCF taps: an n × n grid of bilinear compares over ± the radius (1..=8; 3 = 9 taps).
+    pub pcf_grid: u32,
+    /// Early-Z culling of the blur.
+    pub culling: bool,
+    /// Culling margin, in blur reaches (the disc radius, or the profile kernel's farthest
+    /// tap): the early-Z tests are widened so that texels up to this many reaches outside
+    /// the visible set still run the blur (0: none).
+    pub cull_margin: f32,
+    /// Seed of the Poisson tap table.
+    pub seed: u64,
+    /// RGBA32F light maps instead of RGBA16F (twice the memory and bandwidth).
+    pub fp32_light_map: bool,
+}
+
+/// The names [`Quality::preset`] takes.
+pub const PRESETS: [&str; 3] = ["fast", "default", "high"];
+
+impl Quality {
+    /// Applies a named preset: `fast`, `default` or `high`, picked from the Pareto front
+    /// of `dermis sweep` on both heads (bench/RESULTS.md): the profile-matched kernel, one
+    /// pass, 8 / 16 / 32 taps, light map 512 / 512 / 1024.
+    pub fn preset(mut self, name: &str) -> Option<Quality> {
+        let (light_map, taps) = match name {
+            "fast" => (512, 8),
+            "default" => (512, 16),
+            "high" => (1024, 32),
+            _ => return None,
+        };
+        self.light_map = light_map;
+        self.blur_taps = taps;
+        self.blur_passes = 1;
+        self.kernel = KernelKind::Profile;
+        Some(self)
+    }
+
+    /// The seed's blur: a uniform Poisson disc of 16 taps in two passes over a 1024² light
+    /// map (the paper's setting, and the default scene's). [`Scene::with_mesh`] uses it.
+    pub fn seed_blur() -> Quality {
+        Quality { light_map: 1024, blur_taps: 16, blur_passes: 2, kernel: KernelKind::Uniform, ..Quality::default() }
+    }
+}
+
+impl Default for Quality {
+    /// What a scene's `[quality]` leaves out reads as: the `default` preset (light map 512,
+    /// the profile-matched kernel, 16 taps, one pass) and, for the keys the preset leaves
+    /// alone, the default scene's settings.
+    fn default() -> Self {
+        let base = Quality {
+            light_map: 1024,
+            shadow_map: 1024,
+            blur_taps: 16,
+            blur_passes: 2,
+            dilate: DilateMode::Coverage,
+            kernel: KernelKind::Uniform,
+            pcf_radius: 1.5,
+            pcf_grid: 3,
+            culling: false,
+            cull_margin: 1.0,
+            seed: 1,
+            fp32_light_map: false,
+        };
+        base.preset("default").unwrap_or(base)
+    }
+}
