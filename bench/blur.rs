@@ -7,8 +7,11 @@
 //! is printed and written to `target/bench/RESULTS.md`, with per view:
 //! the culled fraction of covered texels, unculled and culled blur time, their ratio, and
 //! the culling efficiency (unculled − culled) / (unculled × culled fraction): 1.0 when the
-//! time saved is exactly proportional to the texels culled. Last, a whole frame at the
-//! default settings with its per-pass breakdown.
+//! time saved is exactly proportional to the texels culled. The culled blur also skips the
+//! gutter outside the mesh, which the unculled blur shades, so a second fraction counts
+//! every texel skipped over every texel the unculled blur shades (the whole map), with the
+//! efficiency computed on it: the honest figure. Last, a whole frame at the default
+//! settings with its per-pass breakdown.
 //!
 //! Times are medians over repeats measured in this one run; compare ratios, not absolute
 //! times, across machines. `DERMIS_BENCH_QUICK=1` shortens everything (fewer repeats).
@@ -19,7 +22,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
 use dermis::passes::blur::BlurSettings;
-use dermis::renderer::blur_settings;
+use dermis::renderer::{blur_settings, CullCounts};
 use dermis::scene::View;
 use dermis::{Context, ContextDesc, FrameOptions, Renderer, Scene};
 
@@ -55,7 +58,7 @@ struct Prepared {
     settings: BlurSettings,
     taps: u32,
     seed: u64,
-    culled_fraction: f64,
+    cull: CullCounts,
 }
 
 fn prepare(ctx: &Context, base: &Scene, view: View) -> Prepared {
@@ -64,13 +67,13 @@ fn prepare(ctx: &Context, base: &Scene, view: View) -> Prepared {
     scene.quality.culling = true;
     let mut renderer = Renderer::new(ctx, &scene).expect("renderer");
     renderer.render(&scene, &FrameOptions::default()).expect("frame");
-    let culled_fraction = renderer.culled_fraction().expect("readback");
+    let cull = renderer.cull_counts().expect("readback");
     Prepared {
         settings: blur_settings(&scene),
         taps: scene.quality.blur_taps,
         seed: scene.quality.seed,
         renderer,
-        culled_fraction,
+        cull,
     }
 }
 
@@ -108,8 +111,8 @@ fn bench(c: &mut Criterion) {
         Scene::builtin_default().unwrap().quality.blur_passes
     )
     .unwrap();
-    writeln!(table, "| head | view | culled fraction | unculled ms | culled ms | culled/unculled | culling efficiency | 1-tap ms | (unculled − 1-tap)/unculled |").unwrap();
-    writeln!(table, "|---|---|---:|---:|---:|---:|---:|---:|---:|").unwrap();
+    writeln!(table, "| head | view | culled fraction (covered) | skipped fraction (all shaded) | unculled ms | culled ms | culled/unculled | efficiency (covered) | efficiency (all shaded) | 1-tap ms | (unculled − 1-tap)/unculled |").unwrap();
+    writeln!(table, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|").unwrap();
 
     for case in cases() {
         let mut group = c.benchmark_group(format!("blur/{}", case.head));
@@ -137,18 +140,20 @@ fn bench(c: &mut Criterion) {
                 one.push(time(&mut p, Variant::OneTap));
             }
             let (un, cu, one) = (median(un), median(cu), median(one));
-            let f = p.culled_fraction;
-            let eff = if f > 0.0 { (un - cu) / (un * f) } else { f64::NAN };
+            let (f, all) = (p.cull.culled_fraction(), p.cull.skipped_fraction());
+            let eff = |f: f64| if f > 0.0 { (un - cu) / (un * f) } else { f64::NAN };
             writeln!(
                 table,
-                "| {} | {} | {:.3} | {:.2} | {:.2} | {:.3} | {:.2} | {:.2} | {:.3} |",
+                "| {} | {} | {:.3} | {:.3} | {:.2} | {:.2} | {:.3} | {:.2} | {:.2} | {:.2} | {:.3} |",
                 case.head,
                 view.name(),
                 f,
+                all,
                 un,
                 cu,
                 cu / un,
-                eff,
+                eff(f),
+                eff(all),
                 one,
                 (un - one) / un
             )

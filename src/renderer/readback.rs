@@ -11,6 +11,33 @@ use crate::gpu::{self, Access};
 use crate::kernel::{taps, MAX_TAPS};
 use crate::passes::blur::{BlurSettings, BlurTargets};
 
+/// Texel counts of a frame's early-Z culling depth ([`Renderer::cull_counts`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CullCounts {
+    /// Every texel of the light map: what an unculled blur pass shades.
+    pub texels: usize,
+    /// Texels the mesh covers.
+    pub covered: usize,
+    /// Covered texels the culled blur skips.
+    pub culled: usize,
+    /// Every texel the culled blur skips: the culled covered ones and the gutter outside the
+    /// mesh (unless the dilation needs the gutter blurred).
+    pub skipped: usize,
+}
+
+impl CullCounts {
+    /// Culled share of the covered texels.
+    pub fn culled_fraction(&self) -> f64 {
+        self.culled as f64 / self.covered.max(1) as f64
+    }
+
+    /// Skipped share of every texel the unculled blur shades: what the time saved should
+    /// follow.
+    pub fn skipped_fraction(&self) -> f64 {
+        self.skipped as f64 / self.texels.max(1) as f64
+    }
+}
+
 impl Renderer {
     /// Re-runs only the blur of the last frame with `settings` and returns its GPU time in
     /// milliseconds (benchmarks). The culling depth is the last frame's, so the view is the
@@ -51,14 +78,25 @@ impl Renderer {
 
     /// Of the texels the mesh covers, the fraction the blur culls in the last frame.
     pub fn culled_fraction(&self) -> Result<f64> {
+        self.cull_counts().map(|c| c.culled_fraction())
+    }
+
+    /// What the last frame's early-Z culling depth says about every light-map texel.
+    pub fn cull_counts(&self) -> Result<CullCounts> {
         let (_, _, _, depth) = self.read(Target::CullDepth)?;
-        let (mut covered, mut culled) = (0usize, 0usize);
-        // The lighting pass writes z in [0.01, 0.99] on covered texels; the clear is 0 or 1.
-        for z in depth.iter().filter(|z| **z > 0.0 && **z < 1.0) {
-            covered += 1;
-            culled += (*z >= crate::passes::texture_lighting::CULL_TEST_Z) as usize;
+        let test = crate::passes::texture_lighting::CULL_TEST_Z;
+        let mut c = CullCounts { texels: depth.len(), ..CullCounts::default() };
+        // The lighting pass writes z in [0.01, 0.99] on covered texels; the clear is 0 (the
+        // gutter runs the blur: slides' dilation) or 1 (it does not).
+        for &z in &depth {
+            let skipped = z >= test;
+            if z > 0.0 && z < 1.0 {
+                c.covered += 1;
+                c.culled += skipped as usize;
+            }
+            c.skipped += skipped as usize;
         }
-        Ok(culled as f64 / covered.max(1) as f64)
+        Ok(c)
     }
 
     /// Fills every colour target with NaN (tests: whatever a pass fails to write shows).
