@@ -23,7 +23,7 @@ layout(std140, set = 0, binding = 0) uniform FrameUniforms {
     vec4 exponent_range;    // x: min exponent, y: max exponent
     vec4 light_map;         // x: size (texels), y: 1 / size, z: PCF grid side
     vec4 shadow_depth;      // x: near, y: far, z: 1 if orthographic, w: transmittance scale
-    ivec4 counts;           // x: number of lights
+    ivec4 counts;           // x: number of lights, y: the key (shadowed) light or -1
     Light lights[MAX_LIGHTS];
 } frame;
 
@@ -45,9 +45,14 @@ float luminance(vec3 c) {
 }
 
 // Direction to light `i` from `p` and its distance attenuation (1 for directional lights).
+// Whether any light may be a spot (specialization constant 15; true unless a pipeline says
+// otherwise). lavapipe runs both sides of a data-dependent `if` for every fragment, so a
+// scene with directional lights only should not pay for the spot cone.
+layout(constant_id = 15) const bool SPOT_LIGHTS = true;
+
 void light_at(int i, vec3 p, out vec3 L, out float atten) {
     Light l = frame.lights[i];
-    if (l.position.w < 0.5) {
+    if (!SPOT_LIGHTS || l.position.w < 0.5) {
         L = safe_normalize(l.position.xyz, vec3(0.0, 1.0, 0.0));
         atten = 1.0;
     } else {

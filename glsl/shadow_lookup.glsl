@@ -10,8 +10,9 @@ vec3 shadow_lookup_point(vec3 p, vec3 N, vec3 L) {
     return p + N * frame.shadow_params.y * (1.0 + 2.0 * sin_t);
 }
 
-// 1 = lit, 0 = shadowed.
-float shadow_pcf(sampler2DShadow map, vec3 p, vec3 N, vec3 L) {
+// 1 = lit, 0 = shadowed. `n`: the PCF grid's side, a specialization constant at the call so
+// that the driver unrolls the grid.
+float shadow_pcf(sampler2DShadow map, vec3 p, vec3 N, vec3 L, int n) {
     if (frame.shadow_params.w < 0.5) return 1.0;
     vec3 q = shadow_lookup_point(p, N, L);
     vec4 c = frame.shadow_view_proj * vec4(q, 1.0);
@@ -22,7 +23,6 @@ float shadow_pcf(sampler2DShadow map, vec3 p, vec3 N, vec3 L) {
     float texel = frame.shadow_params.x;
     float r = frame.shadow_params.z;
     // An n x n grid of bilinear-compare taps spread over +-r texels (n = quality.pcf_grid).
-    int n = max(int(frame.light_map.z), 1);
     float sum = 0.0;
     for (int y = 0; y < n; ++y) {
         for (int x = 0; x < n; ++x) {

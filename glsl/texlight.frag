@@ -10,6 +10,8 @@
 // Variants: the frame plan turns off what the scene does not call for.
 layout(constant_id = 0) const bool TRANSLUCENT_SHADOW = false;
 layout(constant_id = 1) const bool TRANSMITTANCE = false;
+// quality.pcf_grid (1..=8): the side of the PCF grid, constant so that the grid unrolls.
+layout(constant_id = 2) const int PCF_GRID = 3;
 
 layout(set = 0, binding = 1) uniform sampler2DShadow shadow_map;
 // RGB: summed absorbance of translucent casters; A: opaque depth (slides).
@@ -25,26 +27,29 @@ layout(location = 2) out vec4 out_stretch;
 
 void main() {
     vec3 N = safe_normalize(v_normal, vec3(0.0, 0.0, 1.0));
-    vec3 E = vec3(0.0);
-    for (int i = 0; i < frame.counts.x; ++i) {
+    // The key light's shadow, translucent filter and transmittance are computed once, before
+    // the light loop. lavapipe runs the body of a data-dependent `if` for every fragment
+    // (masked SIMD), so inside the loop they cost once per light, shadowed or not.
+    int key = frame.counts.y;  // the shadowed light, -1 for none
+    float key_vis = 1.0;
+    vec3 key_filter = vec3(1.0);
+    vec3 key_transmitted = vec3(0.0);
+    if (key >= 0) {
         vec3 L;
         float atten;
-        light_at(i, v_pos, L, atten);
+        light_at(key, v_pos, L, atten);
         float ndl = max(dot(N, L), 0.0);
-        bool key = frame.lights[i].radiance.w > 0.5;
-        float vis = key && ndl > 0.0 ? shadow_pcf(shadow_map, v_pos, N, L) : 1.0;
-        vec3 lit = vec3(ndl * atten * vis);
-        if (TRANSLUCENT_SHADOW && key && ndl > 0.0) {
+        key_vis = ndl > 0.0 ? shadow_pcf(shadow_map, v_pos, N, L, max(PCF_GRID, 1)) : 1.0;
+        if (TRANSLUCENT_SHADOW && ndl > 0.0) {
             // Non-shadowed light is multiplied by what the translucent casters let through.
             // Nearest texel at the offset lookup point: filtering would bleed the casters'
             // colour across the mesh's own silhouette (seen from the light), where the
             // depth test kept them out.
             vec4 sc = shadow_coord(shadow_lookup_point(v_pos, N, L));
             vec3 absorbed = sc.w > 0.0 ? texture(translucent_shadow, sc.xy).rgb : vec3(0.0);
-            lit *= clamp(vec3(1.0) - absorbed, 0.0, 1.0);
+            key_filter = clamp(vec3(1.0) - absorbed, 0.0, 1.0);
         }
-        E += frame.lights[i].radiance.rgb * lit;
-        if (TRANSMITTANCE && key) {
+        if (TRANSMITTANCE) {
             // Light through thin parts (d'Eon's translucent shadow maps, Jimenez 2010): the
             // thickness between the surface nearest the light and this point, from the
             // shadow map, attenuated by the profile's transmittance. A slight inset along
@@ -58,8 +63,25 @@ void main() {
                 // Only surfaces facing away from the light receive it through the body; no
                 // wrap past the terminator, where shadow-map aliasing would show.
                 float wrap = clamp(-dot(N, L), 0.0, 1.0);
-                E += frame.lights[i].radiance.rgb * transmittance(thickness_mm) * (wrap * atten * frame.shadow_depth.w);
+                key_transmitted = frame.lights[key].radiance.rgb * transmittance(thickness_mm)
+                    * (wrap * atten * frame.shadow_depth.w);
             }
+        }
+    }
+    vec3 E = vec3(0.0);
+    for (int i = 0; i < frame.counts.x; ++i) {
+        vec3 L;
+        float atten;
+        light_at(i, v_pos, L, atten);
+        float ndl = max(dot(N, L), 0.0);
+        bool is_key = i == key;
+        vec3 lit = vec3(ndl * atten * (is_key ? key_vis : 1.0));
+        if (TRANSLUCENT_SHADOW && is_key && ndl > 0.0) {
+            lit *= key_filter;
+        }
+        E += frame.lights[i].radiance.rgb * lit;
+        if (TRANSMITTANCE && is_key) {
+            E += key_transmitted;
         }
     }
     // Guard: fp16 overflows at 65504; clamp so the light map stays finite.

@@ -26,12 +26,23 @@ pub use crate::shader_constants::CULL_TEST_Z;
 pub const OUTSIDE: [f32; 4] = [0.0, 0.0, 0.0, 1.0];
 
 /// Shader variant of the lighting pass (specialization constants).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct LightingVariant {
     /// Multiply the key light by the translucent shadow buffer.
     pub translucent_shadow: bool,
     /// Add the light transmitted through thin parts.
     pub transmittance: bool,
+    /// The PCF grid's side (`quality.pcf_grid`), a constant so that the grid unrolls.
+    pub pcf_grid: u32,
+    /// Any light is a spot (false: the spot cone is compiled out).
+    pub spot_lights: bool,
+}
+
+impl Default for LightingVariant {
+    /// Nothing optional, directional lights, and the default 3 × 3 PCF grid.
+    fn default() -> Self {
+        LightingVariant { translucent_shadow: false, transmittance: false, pcf_grid: 3, spot_lights: false }
+    }
 }
 
 /// The texture-space lighting pass and its variants, built on first use and cached.
@@ -91,7 +102,12 @@ impl TextureLightingPass {
                         BindingKind::SampledImage,
                     ],
                     push_constant_size: 0,
-                    specialization: &[(0, v.translucent_shadow as u32), (1, v.transmittance as u32)],
+                    specialization: &[
+                        (0, v.translucent_shadow as u32),
+                        (1, v.transmittance as u32),
+                        (2, v.pcf_grid),
+                        (15, v.spot_lights as u32),
+                    ],
                 },
             )?);
             Ok(p)

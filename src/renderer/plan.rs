@@ -215,6 +215,8 @@ pub fn plan(
             lighting_variant: LightingVariant {
                 translucent_shadow: !scene.translucent.is_empty(),
                 transmittance: true,
+                pcf_grid: scene.quality.pcf_grid.clamp(1, 8),
+                spot_lights: true,
             },
             final_variant: FinalVariant { rim: requested.rim, ..requested },
             reasons: vec!["forced: every pass and variant".into()],
@@ -288,7 +290,12 @@ pub fn plan(
     } else {
         scene.quality.blur_passes
     };
-    let lighting_variant = LightingVariant { translucent_shadow: translucent, transmittance };
+    let lighting_variant = LightingVariant {
+        translucent_shadow: translucent,
+        transmittance,
+        pcf_grid: scene.quality.pcf_grid.clamp(1, 8),
+        spot_lights: scene.lights.iter().any(|l| matches!(l.kind, LightKind::Spot { .. })),
+    };
     let key_now = LightMapKey::new(scene, lighting_variant);
     let culling = BlurPath::new(scene, blur_passes, scene.quality.culling).culled();
     let (mut lighting, mut shadow_run, mut blur, mut cull_blur) = (true, shadow, blur_passes, culling);

@@ -42,7 +42,7 @@ pub struct FrameUniforms {
     pub light_map: [f32; 4],
     /// x: shadow near, y: far, z: orthographic, w: transmittance scale.
     pub shadow_depth: [f32; 4],
-    /// x: light count.
+    /// x: light count, y: the key (shadowed) light's index or -1.
     pub counts: [i32; 4],
     /// Lights.
     pub lights: [GpuLight; MAX_LIGHTS],
@@ -213,7 +213,7 @@ impl FrameUniforms {
                 Some(s) => [s.near, s.far, if s.ortho { 1.0 } else { 0.0 }, m.transmittance],
                 None => [0.0, 1.0, 1.0, 0.0],
             },
-            counts: [scene.lights.len().min(MAX_LIGHTS) as i32, 0, 0, 0],
+            counts: [scene.lights.len().min(MAX_LIGHTS) as i32, key.map_or(-1, |k| k as i32), 0, 0],
             lights,
         }
     }
