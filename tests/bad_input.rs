@@ -216,5 +216,11 @@ fn api_settings_are_validated_like_scene_files() {
     let e = r.render(&bad, &dermis::FrameOptions::default()).expect_err("refused").to_string();
     assert!(e.contains("3 problems") && e.contains("pcf_grid") && e.contains("mm_per_unit"), "{e}");
     r.render(&s, &dermis::FrameOptions::default()).unwrap();
+    // The setter too: a material with a NaN radius is refused and the old one stays.
+    let mut m = s.material.clone();
+    m.max_radius_mm = f32::NAN;
+    let e = r.set_material(&m).expect_err("a NaN radius").to_string();
+    assert!(e.contains("material.max_radius_mm"), "{e}");
+    r.render(&s, &dermis::FrameOptions::default()).unwrap();
     common::assert_clean(&ctx);
 }

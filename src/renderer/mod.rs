@@ -318,6 +318,10 @@ impl Renderer {
     /// Replaces the material maps (same mesh). The old images are retired, not destroyed,
     /// until no frame in flight can read them.
     pub fn set_material(&mut self, material: &crate::scene::Material) -> Result<()> {
+        let problems = material.validate();
+        if !problems.is_empty() {
+            return Err(Error::invalid("material", crate::scene::format_problems(&problems)));
+        }
         let new = GpuMaterial::upload(&self.ctx, material)?;
         let old = std::mem::replace(&mut self.material, new);
         self.retired.push((self.frame_counter, Retired::Material(Box::new(old))));

@@ -10,7 +10,7 @@ use glam::Vec3;
 
 use super::file::MAX_SIZE;
 use super::quality::Quality;
-use super::{Scene, MAX_LIGHTS};
+use super::{Material, Scene, MAX_LIGHTS};
 use crate::error::Error;
 
 /// Most blur passes a scene may ask for.
@@ -87,6 +87,16 @@ impl Quality {
     }
 }
 
+impl Material {
+    /// Every problem with the material's values: a finite, non-negative `max_radius_mm` and
+    /// exponent range. Keys are named `material.*`. `Renderer::set_material` runs it.
+    pub fn validate(&self) -> Vec<Problem> {
+        let mut p = vec![];
+        material(self.max_radius_mm, self.exponent_range, &mut p);
+        p
+    }
+}
+
 impl Scene {
     /// Every problem with the scene's values, without a device: [`Quality::validate`], the
     /// output size, a positive `mm_per_unit`, the material's radius and exponent range, at
@@ -97,7 +107,7 @@ impl Scene {
         let mut p = self.quality.validate();
         output(self.output[0], self.output[1], &mut p);
         positive("mm_per_unit", self.mm_per_unit, &mut p);
-        material(self.material.max_radius_mm, self.material.exponent_range, &mut p);
+        p.extend(self.material.validate());
         light_count(self.lights.len(), &mut p);
         for (i, l) in self.lights.iter().enumerate() {
             radiance(i, l.radiance, &mut p);
