@@ -12,6 +12,9 @@ layout(constant_id = 0) const bool TRANSLUCENT_SHADOW = false;
 layout(constant_id = 1) const bool TRANSMITTANCE = false;
 // quality.pcf_grid (1..=8): the side of the PCF grid, constant so that the grid unrolls.
 layout(constant_id = 2) const int PCF_GRID = 3;
+// The scene's light count (frame.counts.x), constant so that the light loop unrolls: a loop
+// with a trip count read from memory costs lavapipe about a fifth of this pass.
+layout(constant_id = 3) const int LIGHT_COUNT = 1;
 
 layout(set = 0, binding = 1) uniform sampler2DShadow shadow_map;
 // RGB: summed absorbance of translucent casters; A: opaque depth (slides).
@@ -69,7 +72,7 @@ void main() {
         }
     }
     vec3 E = vec3(0.0);
-    for (int i = 0; i < frame.counts.x; ++i) {
+    for (int i = 0; i < LIGHT_COUNT; ++i) {
         vec3 L;
         float atten;
         light_at(i, v_pos, L, atten);

@@ -36,12 +36,14 @@ pub struct LightingVariant {
     pub pcf_grid: u32,
     /// Any light is a spot (false: the spot cone is compiled out).
     pub spot_lights: bool,
+    /// The number of lights (0..=`MAX_LIGHTS`), a constant so that the light loop unrolls.
+    pub lights: u32,
 }
 
 impl Default for LightingVariant {
-    /// Nothing optional, directional lights, and the default 3 × 3 PCF grid.
+    /// Nothing optional, one directional light, and the default 3 × 3 PCF grid.
     fn default() -> Self {
-        LightingVariant { translucent_shadow: false, transmittance: false, pcf_grid: 3, spot_lights: false }
+        LightingVariant { translucent_shadow: false, transmittance: false, pcf_grid: 3, spot_lights: false, lights: 1 }
     }
 }
 
@@ -74,8 +76,8 @@ impl TextureLightingPass {
     fn pipeline(&self, v: LightingVariant, format: vk::Format) -> Result<std::sync::Arc<Pipeline>> {
         self.pipelines.get((v, format), || {
             let name = format!(
-                "dermis.texture_lighting.t{}x{}.{:?}",
-                v.translucent_shadow as u8, v.transmittance as u8, format
+                "dermis.texture_lighting.t{}x{}p{}s{}l{}.{:?}",
+                v.translucent_shadow as u8, v.transmittance as u8, v.pcf_grid, v.spot_lights as u8, v.lights, format
             );
             let p = std::sync::Arc::new(Pipeline::new(
                 &self.ctx,
@@ -106,6 +108,7 @@ impl TextureLightingPass {
                         (0, v.translucent_shadow as u32),
                         (1, v.transmittance as u32),
                         (2, v.pcf_grid),
+                        (3, v.lights),
                         (15, v.spot_lights as u32),
                     ],
                 },

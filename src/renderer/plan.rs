@@ -217,6 +217,7 @@ pub fn plan(
                 transmittance: true,
                 pcf_grid: scene.quality.pcf_grid.clamp(1, 8),
                 spot_lights: true,
+                lights: scene.lights.len().min(crate::scene::MAX_LIGHTS) as u32,
             },
             final_variant: FinalVariant { rim: requested.rim, ..requested },
             reasons: vec!["forced: every pass and variant".into()],
@@ -295,6 +296,7 @@ pub fn plan(
         transmittance,
         pcf_grid: scene.quality.pcf_grid.clamp(1, 8),
         spot_lights: scene.lights.iter().any(|l| matches!(l.kind, LightKind::Spot { .. })),
+        lights: scene.lights.len().min(crate::scene::MAX_LIGHTS) as u32,
     };
     let key_now = LightMapKey::new(scene, lighting_variant);
     let culling = BlurPath::new(scene, blur_passes, scene.quality.culling).culled();
