@@ -12,6 +12,7 @@ pub mod passes;
 pub mod process;
 pub mod reference;
 pub mod renderer;
+pub mod scaling;
 pub mod scene;
 /// Constants the shaders share with the Rust side, passed to glslang by `build.rs`.
 pub mod shader_constants;

@@ -285,14 +285,23 @@ pub fn markdown(ms: &[Measurement], machine: &str) -> String {
 /// Font for plot labels (Debian's fonts-dejavu-core); plots are skipped without it.
 const FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 
+/// Registers the plots' label font once per process (plots are skipped without it).
+pub(crate) fn register_font() -> Result<()> {
+    static DONE: std::sync::OnceLock<std::result::Result<(), String>> = std::sync::OnceLock::new();
+    DONE.get_or_init(|| {
+        let font = std::fs::read(FONT).map_err(|e| format!("{e} (apt-get install fonts-dejavu-core)"))?;
+        let font: &'static [u8] = Box::leak(font.into_boxed_slice());
+        plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, font)
+            .map_err(|_| "not a usable font".to_string())
+    })
+    .clone()
+    .map_err(|e| Error::asset(FONT, e))
+}
+
 /// PNG plot of error (log) against blur time, the Pareto front joined.
 pub fn plot(ms: &[Measurement], path: &Path, title: &str) -> Result<()> {
     use plotters::prelude::*;
-    let font =
-        std::fs::read(FONT).map_err(|e| Error::asset(FONT, format!("{e} (apt-get install fonts-dejavu-core)")))?;
-    let font: &'static [u8] = Box::leak(font.into_boxed_slice());
-    plotters::style::register_font("sans-serif", FontStyle::Normal, font)
-        .map_err(|_| Error::asset(FONT, "not a usable font"))?;
+    register_font()?;
     let (w, h) = (900u32, 600u32);
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {

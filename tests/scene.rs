@@ -76,3 +76,26 @@ fn real_head_scene_resolves() {
     assert_eq!(s.mesh.triangle_count(), 17_684);
     assert_eq!(s.material.albedo.width, 1024);
 }
+
+/// Midpoint subdivision (for the scaling study): 4× the triangles, the same surface (every
+/// new vertex is an edge midpoint, so the bounds and the UV range do not move), the seams
+/// kept (vertices split across a seam get separate midpoints), and finite tangent frames.
+#[test]
+fn subdivision_keeps_the_surface() {
+    let m = dermis::scene::builtin_head::build(1).mesh;
+    let s = m.subdivided();
+    assert_eq!(s.triangle_count(), 4 * m.triangle_count());
+    let (a, b) = (m.bounds(), s.bounds());
+    assert!((a.0 - b.0).abs().max_element() < 1e-5 && (a.1 - b.1).abs().max_element() < 1e-5, "{a:?} {b:?}");
+    // Euler: each old edge adds one vertex; count distinct undirected edges of the input.
+    let mut edges = std::collections::HashSet::new();
+    for t in m.indices.chunks_exact(3) {
+        for (x, y) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            edges.insert((x.min(y), x.max(y)));
+        }
+    }
+    assert_eq!(s.vertices.len(), m.vertices.len() + edges.len());
+    assert!(s.vertices.iter().all(|v| v.tangent.iter().chain(&v.normal).all(|c| c.is_finite())));
+    let uv_in = |v: &dermis::scene::Vertex| v.uv.iter().all(|c| (-1e-6..=1.0 + 1e-6).contains(c));
+    assert_eq!(m.vertices.iter().all(uv_in), s.vertices.iter().all(uv_in));
+}

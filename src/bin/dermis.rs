@@ -36,6 +36,22 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         repeats: usize,
     },
+    /// How cost grows with work: frame and per-pass GPU time against light-map size, mesh
+    /// triangles, lights and output size, one at a time, with fitted exponents (time ∝
+    /// size^k), GPU memory, scaling.csv, scaling.md and a log-log plot scaling.png.
+    BenchScale {
+        /// Scene file (TOML). Default: the built-in head.
+        scene: Option<PathBuf>,
+        /// Output folder.
+        #[arg(short, long, default_value = "scaling")]
+        output: PathBuf,
+        /// Fewer points (light maps to 2048², two subdivisions).
+        #[arg(long)]
+        quick: bool,
+        /// Frames per point for the median time.
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+    },
     /// Print the Vulkan devices, the one dermis picks, its driver and the limits dermis uses.
     Info,
     /// Write a scene with every key at its default, commented (a scene needs only `mesh` and
@@ -212,6 +228,23 @@ fn run(cli: Cli) -> dermis::Result<()> {
                     report.validation.len()
                 )));
             }
+            Ok(())
+        }
+        Command::BenchScale { scene, output, quick, repeats } => {
+            let scene = match scene {
+                Some(s) => load(&s)?,
+                None => Scene::builtin_default()?,
+            };
+            let ctx = Context::new(&ContextDesc::default())?;
+            let bar = indicatif::ProgressBar::new(dermis::scaling::point_count(quick) as u64);
+            let points = dermis::scaling::run(&ctx, &scene, repeats, quick, |p| {
+                bar.set_message(format!("{} {}: {:.0} ms", p.axis.name(), p.size, p.frame_ms));
+                bar.inc(1);
+            })?;
+            bar.finish_and_clear();
+            let (_, driver) = ctx.driver_info();
+            dermis::scaling::write(&points, &output, &format!("{} ({driver})", ctx.device_name()))?;
+            println!("wrote {}/scaling.csv, scaling.md, scaling.png", output.display());
             Ok(())
         }
         Command::Sweep { scene, output, quick, samples, repeats } => {

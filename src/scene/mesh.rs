@@ -209,6 +209,39 @@ impl Mesh {
         self.compute_normal_cones();
     }
 
+    /// Midpoint subdivision: every triangle becomes four, the new vertices at the edges'
+    /// midpoints with the mean of their ends' attributes (normal renormalized), so the surface,
+    /// its UV layout and its seams stay where they were. Tangents, stretch and cones are
+    /// recomputed. For scaling studies (4× the triangles per call).
+    pub fn subdivided(&self) -> Mesh {
+        let mut vertices = self.vertices.clone();
+        let mut mid = std::collections::HashMap::new();
+        let mut midpoint = |a: u32, b: u32, vertices: &mut Vec<Vertex>| -> u32 {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                let (va, vb) = (vertices[a as usize], vertices[b as usize]);
+                let avg = |x: &[f32], y: &[f32], i: usize| 0.5 * (x[i] + y[i]);
+                let n = (Vec3::from(va.normal) + Vec3::from(vb.normal)).try_normalize().unwrap_or(Vec3::Z);
+                let v = Vertex::new(
+                    [avg(&va.pos, &vb.pos, 0), avg(&va.pos, &vb.pos, 1), avg(&va.pos, &vb.pos, 2)],
+                    n.into(),
+                    [avg(&va.uv, &vb.uv, 0), avg(&va.uv, &vb.uv, 1)],
+                );
+                vertices.push(v);
+                (vertices.len() - 1) as u32
+            })
+        };
+        let mut indices = Vec::with_capacity(self.indices.len() * 4);
+        for t in self.indices.chunks_exact(3) {
+            let (a, b, c) = (t[0], t[1], t[2]);
+            let (ab, bc, ca) =
+                (midpoint(a, b, &mut vertices), midpoint(b, c, &mut vertices), midpoint(c, a, &mut vertices));
+            indices.extend_from_slice(&[a, ab, ca, ab, b, bc, ca, bc, c, ab, bc, ca]);
+        }
+        let mut m = Mesh { vertices, indices, material_paths: self.material_paths.clone() };
+        m.compute_tangents();
+        m
+    }
+
     /// Per-vertex normal cones at radius 0 (see [`Mesh::normal_cones`]).
     pub fn compute_normal_cones(&mut self) {
         let cones = self.normal_cones(0.0);
