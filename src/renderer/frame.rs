@@ -10,7 +10,7 @@ use super::{FrameOptions, Renderer, Retired, CLEAR_COLOR, GUTTER_RADIUS_TEXELS, 
 use crate::error::Result;
 use crate::gpu::{Access, Cmd};
 use crate::kernel::{taps, MAX_TAPS};
-use crate::passes::blur::{BlurPush, BlurSettings, BlurTargets};
+use crate::passes::blur::{BlurPush, BlurSettings};
 use crate::passes::final_pass::MaterialImages;
 use crate::passes::shadow::TranslucentCaster;
 use crate::passes::sum_of_gaussians::SogTargets;
@@ -158,14 +158,7 @@ impl Renderer {
                 // The lighting pass left the unblurred light map in A.
                 BlurPath::None => Blurred::A,
                 BlurPath::Poisson { passes, culled } => {
-                    let targets = BlurTargets {
-                        light_a: &t.light_a,
-                        light_b: &t.light_b,
-                        stretch: &t.stretch,
-                        kernel_size_map: &self.material.kernel_size_map,
-                        depth: &t.cull_depth,
-                        taps: taps_ubo,
-                    };
+                    let targets = self.blur_targets(taps_ubo);
                     let settings = BlurSettings { passes, culling: culled, ..blur_settings(scene) };
                     let b = self
                         .blur

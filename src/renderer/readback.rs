@@ -9,7 +9,7 @@ use super::{Renderer, Target};
 use crate::error::{Error, Result};
 use crate::gpu::{self, Access};
 use crate::kernel::{taps, MAX_TAPS};
-use crate::passes::blur::{BlurSettings, BlurTargets};
+use crate::passes::blur::BlurSettings;
 
 /// Texel counts of a frame's early-Z culling depth ([`Renderer::cull_counts`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -50,20 +50,12 @@ impl Renderer {
     /// As [`Renderer::time_blur`], with a given tap table.
     pub fn time_blur_with(&mut self, settings: &BlurSettings, table: &[taps::Tap]) -> Result<f64> {
         self.slots[0].taps.write(0, bytemuck::cast_slice(&taps::pack(table, MAX_TAPS)))?;
-        let t = &self.targets;
         let ts = &self.timestamps;
         let taps_ubo = &self.slots[0].taps;
         let in_b = self.ctx.one_shot(|cmd| {
             cmd.reset_queries(ts, 0, 2);
             cmd.timestamp(ts, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
-            let targets = BlurTargets {
-                light_a: &t.light_a,
-                light_b: &t.light_b,
-                stretch: &t.stretch,
-                kernel_size_map: &self.material.kernel_size_map,
-                depth: &t.cull_depth,
-                taps: taps_ubo,
-            };
+            let targets = self.blur_targets(taps_ubo);
             let r = self.blur.record(cmd, &targets, &self.samplers, settings, |_| {})?;
             cmd.timestamp(ts, 1, vk::PipelineStageFlags2::ALL_COMMANDS);
             Ok(r)

@@ -6,6 +6,7 @@ use super::uniforms::cull_reach;
 use super::Renderer;
 use crate::error::{Error, Result};
 use crate::gpu::{self, Access, Buffer, Context, Image, ImageKind};
+use crate::passes::blur::BlurTargets;
 use crate::passes::shadow::{TRANSLUCENT_CLEAR, TRANSLUCENT_SHADOW_FORMAT};
 use crate::passes::{GpuMesh, COLOR_FORMAT, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT};
 use crate::scene::{Scene, TexelFormat, TextureData};
@@ -153,4 +154,19 @@ pub(super) fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
         stretch: Image::new(ctx, "dermis.stretch_map", ImageKind::ColorTarget, STRETCH_FORMAT, l, l)?,
         cull_depth: Image::new(ctx, "dermis.cull_depth", ImageKind::Depth, DEPTH_FORMAT, l, l)?,
     })
+}
+
+impl Renderer {
+    /// What the blur reads and writes, with the tap table in `taps`.
+    pub(super) fn blur_targets<'a>(&'a self, taps: &'a Buffer) -> BlurTargets<'a> {
+        let t = &self.targets;
+        BlurTargets {
+            light_a: &t.light_a,
+            light_b: &t.light_b,
+            stretch: &t.stretch,
+            kernel_size_map: &self.material.kernel_size_map,
+            depth: &t.cull_depth,
+            taps,
+        }
+    }
 }
