@@ -7,6 +7,7 @@
 pub mod color;
 pub mod error;
 pub mod gpu;
+pub mod image_io;
 pub mod kernel;
 pub mod passes;
 pub mod process;
@@ -18,6 +19,7 @@ pub mod scene;
 pub mod shader_constants;
 pub mod shaders;
 pub mod study;
+pub mod truth;
 #[cfg(feature = "viewer")]
 pub mod viewer;
 

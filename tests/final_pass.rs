@@ -100,6 +100,7 @@ fn final_pass_matches_reference() {
                 exponent_t: m.exponent.bytes[0] as f64 / 255.0,
                 lights: &scene.lights,
                 key: scene.key_light(),
+                visibility: None,
                 params: [scene.exposure as f64, m.specular_scale as f64, m.rim as f64, m.f0 as f64],
                 exponent_range: [m.exponent_range[0] as f64, m.exponent_range[1] as f64],
                 specular: true,

@@ -35,6 +35,15 @@ enum Command {
         /// Frames per setting for the median time.
         #[arg(long, default_value_t = 3)]
         repeats: usize,
+        /// Measure the final image against the ground truth (`dermis truth`) over every
+        /// quality knob, instead of the blur alone against the light map's convolution:
+        /// sweep_truth.csv, sweep_truth.md (with the default preset's error decomposed),
+        /// sweep_truth.png and the default preset's heat maps.
+        #[arg(long)]
+        truth: bool,
+        /// With --truth: the image size, WIDTHxHEIGHT.
+        #[arg(long, value_parser = parse_size, default_value = "512x512")]
+        size: [u32; 2],
     },
     /// How cost grows with work: frame and per-pass GPU time against light-map size, mesh
     /// triangles, lights and output size, one at a time, with fitted exponents (time ∝
@@ -51,6 +60,29 @@ enum Command {
         /// Frames per point for the median time.
         #[arg(long, default_value_t = 3)]
         repeats: usize,
+    },
+    /// The ground truth: the scene rendered on the CPU in float64 (exact visibility by ray
+    /// casting, diffusion integrated over the surface), written as truth_diffuse.exr,
+    /// truth_full.exr and their PNGs; then the GPU path's image of the same scene measured
+    /// against it (error.txt, heat_map.png, flip.png, gpu.png). Cached by a hash of the scene.
+    Truth {
+        /// Scene file (TOML). Default: the built-in head.
+        scene: Option<PathBuf>,
+        /// Output folder.
+        #[arg(short, long, default_value = "truth")]
+        output: PathBuf,
+        /// Output size, WIDTHxHEIGHT (default: the scene's).
+        #[arg(long, value_parser = parse_size)]
+        size: Option<[u32; 2]>,
+        /// Camera: the scene's, or a standard view around its target.
+        #[arg(long, default_value = "scene", value_parser = view_parser())]
+        view: View,
+        /// Surface sample spacing, in standard deviations of each Gaussian of the profile.
+        #[arg(long, default_value_t = 0.5)]
+        spacing: f64,
+        /// Only the truth: no GPU render, no error.
+        #[arg(long)]
+        no_compare: bool,
     },
     /// Print the Vulkan devices, the one dermis picks, its driver and the limits dermis uses.
     Info,
@@ -247,11 +279,26 @@ fn run(cli: Cli) -> dermis::Result<()> {
             println!("wrote {}/scaling.csv, scaling.md, scaling.png", output.display());
             Ok(())
         }
-        Command::Sweep { scene, output, quick, samples, repeats } => {
-            let scene = match scene {
+        Command::Truth { scene, output, size, view, spacing, no_compare } => {
+            let mut scene = match scene {
                 Some(s) => load(&s)?,
                 None => Scene::builtin_default()?,
             };
+            if let Some(s) = size {
+                scene.output = s;
+            }
+            scene.set_view(view);
+            truth_command(&scene, &output, spacing, !no_compare)
+        }
+        Command::Sweep { scene, output, quick, samples, repeats, truth, size } => {
+            let mut scene = match scene {
+                Some(s) => load(&s)?,
+                None => Scene::builtin_default()?,
+            };
+            if truth {
+                scene.output = size;
+                return truth_sweep(&scene, &output, quick, samples, repeats);
+            }
             let ctx = Context::new(&ContextDesc::default())?;
             let grid = dermis::study::default_grid(&scene, quick);
             let bar = indicatif::ProgressBar::new(grid.len() as u64);
@@ -413,6 +460,146 @@ fn run(cli: Cli) -> dermis::Result<()> {
 
 /// Loads a scene file and tells the user what it left to dermis (no light: the default key
 /// light), whatever RUST_LOG says.
+/// `dermis sweep --truth`.
+fn truth_sweep(scene: &Scene, output: &std::path::Path, quick: bool, samples: usize, repeats: usize) -> dermis::Result<()> {
+    use dermis::study::truth as st;
+    use dermis::truth::{self, output as out};
+    truth::check_size(scene)?;
+    let bar = indicatif::ProgressBar::new(scene.output[1] as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("truth {bar:40} {pos}/{len} rows, {elapsed} (eta {eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let (t, cached) = out::render_cached(scene, &Default::default(), &|d, n| {
+        bar.set_length(n);
+        bar.set_position(d);
+    })?;
+    bar.finish_and_clear();
+    println!("truth: {:.1} s{}", t.seconds, if cached { " (from the cache)" } else { "" });
+    std::fs::create_dir_all(output).map_err(|e| dermis::Error::Io { path: output.to_path_buf(), source: e })?;
+    out::save(&t, output, scene.exposure as f64, [5, 5, 6])?;
+    let ctx = Context::new(&ContextDesc::default())?;
+    let rows = st::grid(quick);
+    let bar = indicatif::ProgressBar::new(rows.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let ms = st::run(&ctx, scene, &t, &rows, samples, repeats, |_, m| {
+        bar.set_message(format!("{}: image {:.4}", st::describe(&m.row.quality), m.image.rel_l2_all));
+        bar.inc(1);
+    })?;
+    bar.finish();
+    let machine = format!("{} ({})", ctx.device_name(), ctx.driver_info().1);
+    let write = |name: &str, text: String| -> dermis::Result<()> {
+        let p = output.join(name);
+        std::fs::write(&p, text).map_err(|e| dermis::Error::Io { path: p.clone(), source: e })?;
+        println!("wrote {}", p.display());
+        Ok(())
+    };
+    write("sweep_truth.csv", st::csv(&ms))?;
+    let mut md = st::markdown(&ms, &machine, t.seconds);
+    md.push_str("\n## The default preset's error, decomposed\n\n");
+    md.push_str(&st::decomposition(&ms));
+    print!("{}", st::decomposition(&ms));
+    write("sweep_truth.md", md)?;
+    match st::plot(&ms, &output.join("sweep_truth.png"), "dermis: image error against the truth vs GPU time") {
+        Ok(()) => println!("wrote {}", output.join("sweep_truth.png").display()),
+        Err(e) => eprintln!("dermis: no plot: {e}"),
+    }
+    // The default preset's heat maps.
+    let mut s = scene.clone();
+    s.quality = dermis::scene::Quality::default();
+    let mut r = Renderer::new(&ctx, &s)?;
+    let c = dermis::study::compare_with_truth(&mut r, &s, &t)?;
+    let (w, h) = (t.width, t.height);
+    for (name, px) in [
+        ("gpu_default.png", c.gpu_rgb8.clone()),
+        ("heat_map_default.png", truth::compare::heat_map(&t, &c.relative, 0.2)),
+        ("flip_default.png", truth::compare::heat_map(&t, &c.flip, 0.5)),
+    ] {
+        dermis::image_io::save_png_atomic(&output.join(name), w, h, image::ColorType::Rgb8, &px)?;
+        println!("wrote {}", output.join(name).display());
+    }
+    Ok(())
+}
+
+/// `dermis truth`: the truth (cached), its files, and the GPU image's error against it.
+fn truth_command(scene: &Scene, output: &std::path::Path, spacing: f64, compare: bool) -> dermis::Result<()> {
+    use dermis::truth::{self, output as out};
+    let settings = truth::TruthSettings { spacing, ..Default::default() };
+    truth::check_size(scene)?;
+    let bar = indicatif::ProgressBar::new(scene.output[1] as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("truth {bar:40} {pos}/{len} rows, {elapsed} (eta {eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let (t, cached) = out::render_cached(scene, &settings, &|done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+    })?;
+    bar.finish_and_clear();
+    let skin = t.skin.iter().filter(|s| **s).count();
+    if cached {
+        println!("truth from the cache ({}), {skin} skin pixels (it took {:.1} s)", out::cache_dir().display(), t.seconds);
+    } else {
+        println!("truth: {}x{}, {skin} skin pixels, {:.1} s", t.width, t.height, t.seconds);
+    }
+    let bg = [5, 5, 6];
+    for name in out::save(&t, output, scene.exposure as f64, bg)? {
+        println!("wrote {}", output.join(name).display());
+    }
+    if !compare {
+        return Ok(());
+    }
+    let ctx = Context::new(&ContextDesc::default())?;
+    let mut r = Renderer::new(&ctx, scene)?;
+    let c = dermis::study::compare_with_truth(&mut r, scene, &t)?;
+    let (w, h) = (t.width, t.height);
+    let png = |name: &str, px: &[u8]| -> dermis::Result<()> {
+        dermis::image_io::save_png_atomic(&output.join(name), w, h, image::ColorType::Rgb8, px)?;
+        println!("wrote {}", output.join(name).display());
+        Ok(())
+    };
+    png("gpu.png", &c.gpu_rgb8)?;
+    png("heat_map.png", &truth::compare::heat_map(&t, &c.relative, 0.2))?;
+    png("flip.png", &truth::compare::heat_map(&t, &c.flip, 0.5))?;
+    let q = &scene.quality;
+    let e = &c.error;
+    let text = format!(
+        "scene quality: light map {}, {} taps x {} passes, kernel {}, shadow map {}, PCF {}x{} r {}, culling {}\n\
+         machine: {} ({})\n\
+         skin pixels: {}\n\
+         diffuse relative L2: {:.4} (R {:.4}, G {:.4}, B {:.4})\n\
+         diffuse p99 relative error: {:.4}\n\
+         FLIP (mean over skin): {:.4}\n\
+         truth time: {:.1} s\n",
+        q.light_map,
+        q.blur_taps,
+        q.blur_passes,
+        q.kernel.name(),
+        q.shadow_map,
+        q.pcf_grid,
+        q.pcf_grid,
+        q.pcf_radius,
+        q.culling,
+        ctx.device_name(),
+        ctx.driver_info().1,
+        e.pixels,
+        e.rel_l2_all,
+        e.rel_l2[0],
+        e.rel_l2[1],
+        e.rel_l2[2],
+        e.p99,
+        e.flip.unwrap_or(f64::NAN),
+        t.seconds
+    );
+    print!("{text}");
+    let p = output.join("error.txt");
+    std::fs::write(&p, text).map_err(|e| dermis::Error::Io { path: p.clone(), source: e })?;
+    Ok(())
+}
+
 fn load(path: &std::path::Path) -> dermis::Result<Scene> {
     let (scene, notes) = Scene::load_with_notes(path)?;
     for n in notes {

@@ -31,6 +31,9 @@ pub struct ShadeInput<'a> {
     pub lights: &'a [Light],
     /// Index of the key light.
     pub key: Option<usize>,
+    /// Exact visibility per light (rgb), replacing the key light's dimming by the blurred
+    /// light's luminance: the ground truth's specular (`truth`). None: the GPU path's rule.
+    pub visibility: Option<&'a [DVec3]>,
     /// Exposure, specular scale, rim scale, F0.
     pub params: [f64; 4],
     /// Exponent range.
@@ -82,8 +85,11 @@ pub fn shade(s: &ShadeInput<'_>) -> DVec3 {
                 let ndh = n.dot(h).max(0.0);
                 let d = (expo + 8.0) / (8.0 * std::f64::consts::PI) * ndh.max(1e-6).powf(expo.max(1e-3));
                 let f = fresnel(s.params[3], h.dot(v).max(0.0));
-                let shadow = if Some(i) == s.key { dim } else { 1.0 };
-                spec += rad * (s.ks * s.params[1] * d * f * ndl * shadow);
+                let shadow = match s.visibility {
+                    Some(v) => v[i],
+                    None => DVec3::splat(if Some(i) == s.key { dim } else { 1.0 }),
+                };
+                spec += rad * shadow * (s.ks * s.params[1] * d * f * ndl);
             }
             if s.rim {
                 let back = (-ll).dot(v).max(0.0);

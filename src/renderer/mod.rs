@@ -28,7 +28,8 @@ use host::Output;
 pub use host::{HostFrame, HostTarget};
 pub use map_view::MapView;
 pub use plan::{BlurPath, FramePlan, PlanState};
-pub use readback::{save_png_atomic, CullCounts};
+pub use crate::image_io::save_png_atomic;
+pub use readback::CullCounts;
 use targets::{make_targets, sizes_of, upload_geometry, upload_mesh, Blurred, GpuMaterial, OwnTarget, Targets};
 pub use uniforms::{cull_reach, CullTests, FrameUniforms};
 

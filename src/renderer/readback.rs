@@ -7,6 +7,7 @@ use super::plan::PlanState;
 use super::targets::Blurred;
 use super::{Renderer, Target};
 use crate::error::{Error, Result};
+use crate::image_io::save_png_atomic;
 use crate::gpu::{self, Access};
 use crate::kernel::{taps, MAX_TAPS};
 use crate::passes::blur::BlurSettings;
@@ -141,17 +142,4 @@ impl Renderer {
         let (w, h, px) = self.read_final_rgba8()?;
         save_png_atomic(path, w, h, image::ColorType::Rgba8, &px)
     }
-}
-
-/// Writes a PNG through a temporary file in the same folder, then renames it, so an
-/// existing file is never left half-written.
-pub fn save_png_atomic(path: &Path, w: u32, h: u32, ct: image::ColorType, px: &[u8]) -> Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let tmp =
-        dir.join(format!(".{}.tmp-{}", path.file_name().and_then(|n| n.to_str()).unwrap_or("out"), std::process::id()));
-    image::save_buffer_with_format(&tmp, px, w, h, ct, image::ImageFormat::Png).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::asset(path, e)
-    })?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })
 }

@@ -92,8 +92,10 @@ pub fn default_grid(scene: &Scene, quick: bool) -> Vec<Setting> {
     v
 }
 
+pub mod truth;
+
 /// The reference for one light-map size: sample texels and their reference values.
-struct Reference {
+pub(crate) struct Reference {
     texels: Vec<usize>,
     values: Vec<[f64; 3]>,
 }
@@ -111,7 +113,7 @@ fn scene_for(base: &Scene, s: &Setting) -> Scene {
 }
 
 /// Renders `scene` unblurred and returns the reference at `samples` seeded covered texels.
-fn reference(r: &mut Renderer, scene: &Scene, samples: usize, seed: u64) -> Result<Reference> {
+pub(crate) fn reference(r: &mut Renderer, scene: &Scene, samples: usize, seed: u64) -> Result<Reference> {
     let mut plain = scene.clone();
     plain.quality.blur_passes = 0;
     r.render(&plain, &FrameOptions::default())?;
@@ -137,7 +139,7 @@ fn reference(r: &mut Renderer, scene: &Scene, samples: usize, seed: u64) -> Resu
     Ok(Reference { texels, values })
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
@@ -170,23 +172,11 @@ pub fn run(
             blur.push(t.sum("blur"));
             frame.push(t.total_ms());
         }
-        let (_, _, _, blurred) = r.read(Target::Blurred)?;
-        let (mut num, mut den, mut mx, mut top) = ([0.0f64; 3], [0.0f64; 3], [0.0f64; 3], [0.0f64; 3]);
-        for (&t, want) in reference.texels.iter().zip(&reference.values) {
-            let cov = (1.0 - blurred[t * 4 + 3] as f64).max(1e-6);
-            for c in 0..3 {
-                let got = blurred[t * 4 + c] as f64 / cov;
-                let d = got - want[c];
-                num[c] += d * d;
-                den[c] += want[c] * want[c];
-                mx[c] = mx[c].max(d.abs());
-                top[c] = top[c].max(want[c].abs());
-            }
-        }
+        let (rel_l2, max_err) = blur_error(&r, reference)?;
         let m = Measurement {
             setting: *s,
-            rel_l2: [0, 1, 2].map(|c| (num[c] / den[c].max(1e-30)).sqrt()),
-            max_err: [0, 1, 2].map(|c| mx[c] / top[c].max(1e-30)),
+            rel_l2,
+            max_err,
             blur_ms: median(blur),
             frame_ms: median(frame),
             memory,
@@ -199,6 +189,26 @@ pub fn run(
     Ok(out)
 }
 
+/// The last frame's blurred light map against the reference: relative L2 and max error
+/// per channel.
+pub(crate) fn blur_error(r: &Renderer, reference: &Reference) -> Result<([f64; 3], [f64; 3])> {
+    let (_, _, _, blurred) = r.read(Target::Blurred)?;
+    check_finite("blurred light map", &blurred)?;
+    let (mut num, mut den, mut mx, mut top) = ([0.0f64; 3], [0.0f64; 3], [0.0f64; 3], [0.0f64; 3]);
+    for (&t, want) in reference.texels.iter().zip(&reference.values) {
+        let cov = (1.0 - blurred[t * 4 + 3] as f64).max(1e-6);
+        for c in 0..3 {
+            let got = blurred[t * 4 + c] as f64 / cov;
+            let d = got - want[c];
+            num[c] += d * d;
+            den[c] += want[c] * want[c];
+            mx[c] = mx[c].max(d.abs());
+            top[c] = top[c].max(want[c].abs());
+        }
+    }
+    Ok(([0, 1, 2].map(|c| (num[c] / den[c].max(1e-30)).sqrt()), [0, 1, 2].map(|c| mx[c] / top[c].max(1e-30))))
+}
+
 /// Marks the settings no other setting beats in both error and blur time.
 pub fn mark_pareto(ms: &mut [Measurement]) {
     let snapshot: Vec<(f64, f64)> = ms.iter().map(|m| (m.error(), m.blur_ms)).collect();
@@ -209,7 +219,7 @@ pub fn mark_pareto(ms: &mut [Measurement]) {
     }
 }
 
-fn kernel_name(k: KernelKind) -> &'static str {
+pub(crate) fn kernel_name(k: KernelKind) -> &'static str {
     match k {
         KernelKind::Uniform => "uniform",
         KernelKind::Profile => "profile",
@@ -386,4 +396,54 @@ pub fn heat_map(ctx: &Context, base: &Scene, setting: Setting, samples: usize, p
     }
     crate::renderer::save_png_atomic(path, n as u32, n as u32, image::ColorType::Rgb8, &px)?;
     Ok(path.to_path_buf())
+}
+
+/// The GPU path's image of `scene` against its truth.
+pub struct TruthComparison {
+    /// The figures.
+    pub error: crate::truth::compare::ImageError,
+    /// Per-pixel relative diffuse error.
+    pub relative: Vec<f32>,
+    /// Per-pixel ꟻLIP.
+    pub flip: Vec<f32>,
+    /// The GPU's final image, RGB8.
+    pub gpu_rgb8: Vec<u8>,
+    /// The truth's full image, tone-mapped, RGB8 (background from the GPU's).
+    pub truth_rgb8: Vec<u8>,
+}
+
+/// Renders `scene` with `r` as configured (its quality, culling and all) and measures the
+/// image against `truth` (crate::truth::compare).
+pub fn compare_with_truth(r: &mut Renderer, scene: &Scene, truth: &crate::truth::Truth) -> Result<TruthComparison> {
+    use crate::truth::{compare, output};
+    if scene.output != [truth.width, truth.height] {
+        return Err(Error::invalid(
+            "truth",
+            format!("the truth is {}×{}, the scene renders {:?}", truth.width, truth.height, scene.output),
+        ));
+    }
+    r.render(scene, &FrameOptions::default())?;
+    let (size, _, _, blurred) = r.read(Target::Blurred)?;
+    check_finite("blurred light map", &blurred)?;
+    let gpu = compare::diffuse_from_light_map(truth, &blurred, size);
+    let (_, _, rgba) = r.read_final_rgba8()?;
+    let gpu_rgb8: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    let bg = [gpu_rgb8[0], gpu_rgb8[1], gpu_rgb8[2]];
+    let mut truth_rgb8 = output::encode_rgb8(truth, &truth.full, scene.exposure as f64, bg);
+    for (i, skin) in truth.skin.iter().enumerate() {
+        if !skin {
+            truth_rgb8[i * 3..i * 3 + 3].copy_from_slice(&gpu_rgb8[i * 3..i * 3 + 3]);
+        }
+    }
+    let (error, relative) = compare::compare(truth, &gpu, Some((&truth_rgb8, &gpu_rgb8)));
+    let flip = compare::flip_map(truth, &truth_rgb8, &gpu_rgb8);
+    Ok(TruthComparison { error, relative, flip, gpu_rgb8, truth_rgb8 })
+}
+
+/// Fails on a NaN or an infinity in a GPU output.
+pub fn check_finite(what: &'static str, v: &[f32]) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(Error::invalid(what, format!("value {i} is {} (not finite)", v[i]))),
+        None => Ok(()),
+    }
 }
