@@ -31,8 +31,17 @@ struct Case {
     scene: Scene,
 }
 
+/// The built-in head at the paper's blur (a uniform disc, 16 taps × 2 passes, 1024²): what
+/// bench/RESULTS.md measures culling on, as the real-head scene does. The default scene itself
+/// runs the `default` preset.
+fn builtin_paper() -> Scene {
+    let mut s = Scene::builtin_default().expect("default scene");
+    s.quality = dermis::scene::Quality { shadow_map: 1024, ..dermis::scene::Quality::seed_blur() };
+    s
+}
+
 fn cases() -> Vec<Case> {
-    let mut v = vec![Case { head: "builtin", scene: Scene::builtin_default().expect("default scene") }];
+    let mut v = vec![Case { head: "builtin", scene: builtin_paper() }];
     let real = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/lee-perry-smith.toml");
     let obj = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/assets/lee-perry-smith/LeePerrySmith.obj");
     if obj.exists() {
@@ -108,7 +117,7 @@ fn bench(c: &mut Criterion) {
     writeln!(
         table,
         "Device: {device}. Blur: {} passes; medians of {repeats} runs; GPU time from timestamps.\n",
-        Scene::builtin_default().unwrap().quality.blur_passes
+        builtin_paper().quality.blur_passes
     )
     .unwrap();
     writeln!(table, "| head | view | culled fraction (covered) | skipped fraction (all shaded) | unculled ms | culled ms | culled/unculled | efficiency (covered) | efficiency (all shaded) | 1-tap ms | (unculled − 1-tap)/unculled |").unwrap();
@@ -162,8 +171,8 @@ fn bench(c: &mut Criterion) {
         group.finish();
     }
 
-    // A whole frame at the default settings, per pass.
-    let scene = Scene::builtin_default().unwrap();
+    // A whole frame at the paper's settings, per pass.
+    let scene = builtin_paper();
     let mut r = Renderer::new(&ctx, &scene).unwrap();
     let mut frames = vec![];
     // Forced full: with the plan, frames after the first reuse the static scene's light map.

@@ -207,7 +207,10 @@ fn check_views(name: &str, mut scene: Scene) {
 
 #[test]
 fn culled_image_matches_unculled_builtin_head() {
-    check_views("builtin", Scene::builtin_default().unwrap());
+    // The paper's uniform disc (its reach is max_radius_mm, the widest of the kernels).
+    let mut s = Scene::builtin_default().unwrap();
+    s.quality = dermis::scene::Quality { shadow_map: 1024, ..dermis::scene::Quality::seed_blur() };
+    check_views("builtin", s);
 }
 
 /// The margin follows the kernel: with the profile-matched preset the reach is its

@@ -73,10 +73,11 @@ fn defaults_are_the_default_scenes_values() {
     assert_eq!(d.material, MaterialFile::default(), "material defaults = assets/default.toml's");
     assert_eq!(d.lights[0], LightFile::default_key(), "the default key light = assets/default.toml's");
     assert_eq!(d.mm_per_unit, DEFAULT_MM_PER_UNIT);
-    // The default scene keeps the seed's blur, written out, so the figures do not move.
-    let q = Quality::seed_blur();
+    // The default scene runs the `default` preset (it leaves the blur out).
+    let q = Quality::default();
     assert_eq!(d.quality, q);
     assert_eq!(Scene::builtin_default().unwrap().quality, q);
+    assert_eq!(q, q.preset("default").unwrap());
 }
 
 #[test]
@@ -311,7 +312,7 @@ fn minimal_scene_renders_like_every_default_written_out() {
     let small = [
         ("bake_size = 512", "bake_size = 64"),
         ("light_map = 512", "light_map = 128"),
-        ("shadow_map = 1024", "shadow_map = 256"),
+        ("shadow_map = 2048", "shadow_map = 256"),
         ("width = 768", "width = 96"),
         ("height = 768", "height = 96"),
     ];

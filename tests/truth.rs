@@ -74,7 +74,7 @@ fn phi(x: f64, v: f64) -> f64 {
 }
 
 fn point(x: f64, y: f64) -> Point {
-    Point { pos: DVec3::new(x, y, 0.0), normal: DVec3::Z, face_normal: DVec3::Z }
+    Point { pos: DVec3::new(x, y, 0.0), normal: DVec3::Z, face_normal: DVec3::Z, shadow_origin: DVec3::new(x, y, 0.0) }
 }
 
 /// M along a line across the edge, against Σ wᵢ Φ(d/σᵢ) with d the signed distance to the
@@ -304,4 +304,12 @@ fn a_truth_past_the_limit_is_refused_with_the_limit_named() {
     scene.output = [4096, 4096];
     let e = truth::render(&scene, &TruthSettings::default(), &|_, _| {}).unwrap_err().to_string();
     assert!(e.contains("limit") && e.contains("triangles × output pixels"), "{e}");
+    // Too many triangles at any size: refused before anything is built.
+    let mut big = Scene::builtin_default().unwrap();
+    big.output = [8, 8];
+    while big.mesh.triangle_count() <= truth::MAX_TRUTH_TRIANGLES {
+        big.mesh = big.mesh.subdivided();
+    }
+    let e = truth::render(&big, &TruthSettings::default(), &|_, _| {}).unwrap_err().to_string();
+    assert!(e.contains("triangles, past the limit"), "{e}");
 }

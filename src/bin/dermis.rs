@@ -44,6 +44,10 @@ enum Command {
         /// With --truth: the image size, WIDTHxHEIGHT.
         #[arg(long, value_parser = parse_size, default_value = "512x512")]
         size: [u32; 2],
+        /// With --truth: redraw sweep_truth.png from the sweep_truth.csv already in the
+        /// output folder (nothing is rendered).
+        #[arg(long)]
+        replot: bool,
     },
     /// How cost grows with work: frame and per-pass GPU time against light-map size, mesh
     /// triangles, lights and output size, one at a time, with fitted exponents (time ∝
@@ -290,7 +294,16 @@ fn run(cli: Cli) -> dermis::Result<()> {
             scene.set_view(view);
             truth_command(&scene, &output, spacing, !no_compare)
         }
-        Command::Sweep { scene, output, quick, samples, repeats, truth, size } => {
+        Command::Sweep { scene, output, quick, samples, repeats, truth, size, replot } => {
+            if truth && replot {
+                let p = output.join("sweep_truth.csv");
+                let text = std::fs::read_to_string(&p).map_err(|e| dermis::Error::Io { path: p.clone(), source: e })?;
+                let ms = dermis::study::truth::from_csv(&text)?;
+                let png = output.join("sweep_truth.png");
+                dermis::study::truth::plot(&ms, &png, "dermis: image error against the truth vs GPU time")?;
+                println!("wrote {}", png.display());
+                return Ok(());
+            }
             let mut scene = match scene {
                 Some(s) => load(&s)?,
                 None => Scene::builtin_default()?,

@@ -84,6 +84,9 @@ pub struct Quality {
     pub kernel: KernelKind,
     /// PCF radius, shadow-map texels.
     pub pcf_radius: f32,
+    /// Normal offset of the shadow lookup against acne, in shadow-map texels (it grows to
+    /// 3 × toward grazing light). Larger values detach shadows from their casters.
+    pub shadow_normal_offset: f32,
     /// PCF taps: an n × n grid of bilinear compares over ± the radius (1..=8; 3 = 9 taps).
     pub pcf_grid: u32,
     /// Early-Z culling of the blur.
@@ -102,17 +105,20 @@ pub struct Quality {
 pub const PRESETS: [&str; 3] = ["fast", "default", "high"];
 
 impl Quality {
-    /// Applies a named preset: `fast`, `default` or `high`, picked from the Pareto front
-    /// of `dermis sweep` on both heads (bench/RESULTS.md): the profile-matched kernel, one
-    /// pass, 8 / 16 / 32 taps, light map 512 / 512 / 1024.
+    /// Applies a named preset: `fast`, `default` or `high`, picked from the front of the
+    /// image error against the ground truth (`dermis sweep --truth`, bench/RESULTS.md): the
+    /// profile-matched kernel, one pass, 8 / 16 / 32 taps, light map 256 / 512 / 1024 and
+    /// shadow map 2048 / 2048 / 4096. The truth showed the shadow map, not the blur, to
+    /// hold most of the image's error, and a larger shadow map to cost little time.
     pub fn preset(mut self, name: &str) -> Option<Quality> {
-        let (light_map, taps) = match name {
-            "fast" => (512, 8),
-            "default" => (512, 16),
-            "high" => (1024, 32),
+        let (light_map, taps, shadow_map) = match name {
+            "fast" => (256, 8, 2048),
+            "default" => (512, 16, 2048),
+            "high" => (1024, 32, 4096),
             _ => return None,
         };
         self.light_map = light_map;
+        self.shadow_map = shadow_map;
         self.blur_taps = taps;
         self.blur_passes = 1;
         self.kernel = KernelKind::Profile;
@@ -139,6 +145,7 @@ impl Default for Quality {
             dilate: DilateMode::Coverage,
             kernel: KernelKind::Uniform,
             pcf_radius: 1.5,
+            shadow_normal_offset: 1.5,
             pcf_grid: 3,
             culling: false,
             cull_margin: 1.0,

@@ -82,6 +82,7 @@ impl Quality {
         in_range("quality.blur_passes", self.blur_passes, 0, MAX_BLUR_PASSES, &mut p);
         in_range("quality.pcf_grid", self.pcf_grid, 1, MAX_PCF_GRID, &mut p);
         non_negative("quality.pcf_radius", self.pcf_radius, &mut p);
+        non_negative("quality.shadow_normal_offset", self.shadow_normal_offset, &mut p);
         non_negative("quality.cull_margin", self.cull_margin, &mut p);
         p
     }

@@ -60,6 +60,8 @@ fn converge_light_map(q: Quality) -> Quality {
     Quality { light_map: 2048, ..q }
 }
 fn converge_shadows(q: Quality) -> Quality {
+    // The offset stays at its default: smaller ones lower the L2 but draw acne (see
+    // the "shadow offset" rows).
     Quality { shadow_map: 4096, pcf_grid: 4, pcf_radius: 0.75, ..q }
 }
 fn converge_precision(q: Quality) -> Quality {
@@ -112,6 +114,9 @@ pub fn grid(quick: bool) -> Vec<Row> {
     for shadow_map in [512, 1024, 2048, 4096] {
         add("shadow map", None, Quality { shadow_map, ..base });
     }
+    for shadow_normal_offset in [0.25, 0.5, 1.0, 3.0] {
+        add("shadow offset", None, Quality { shadow_normal_offset, ..base });
+    }
     for pcf_grid in [1, 2, 3, 5] {
         add("pcf", None, Quality { pcf_grid, ..base });
     }
@@ -139,13 +144,13 @@ pub fn grid(quick: bool) -> Vec<Row> {
     rows
 }
 
-/// What the unblurred light map depends on: light map, shadow map, PCF grid and radius
-/// (bits), fp32.
-type UnblurredKey = (u32, u32, u32, u32, bool);
+/// What the unblurred light map depends on: light map, shadow map, PCF grid, PCF radius and
+/// normal offset (bits), fp32.
+type UnblurredKey = (u32, u32, u32, u32, u32, bool);
 
 /// The key of the unblurred light map a quality produces (the kernel-only reference).
 fn unblurred_key(q: &Quality) -> UnblurredKey {
-    (q.light_map, q.shadow_map, q.pcf_grid, q.pcf_radius.to_bits(), q.fp32_light_map)
+    (q.light_map, q.shadow_map, q.pcf_grid, q.pcf_radius.to_bits(), q.shadow_normal_offset.to_bits(), q.fp32_light_map)
 }
 
 /// Runs the grid on `base` (its mesh, material, lights, camera and output) against
@@ -207,13 +212,14 @@ pub fn run(
 /// A row's settings in a few words.
 pub fn describe(q: &Quality) -> String {
     format!(
-        "lm {}{} {} {}x{} sm {} pcf {}/{} {} {}",
+        "lm {}{} {} {}x{} sm {} off {} pcf {}/{} {} {}",
         q.light_map,
         if q.fp32_light_map { " fp32" } else { "" },
         kernel_name(q.kernel),
         q.blur_taps,
         q.blur_passes,
         q.shadow_map,
+        q.shadow_normal_offset,
         q.pcf_grid,
         q.pcf_radius,
         q.dilate.name(),
@@ -224,7 +230,7 @@ pub fn describe(q: &Quality) -> String {
 /// CSV of every row.
 pub fn csv(ms: &[Measured]) -> String {
     let mut s = String::from(
-        "groups,marks,light_map,fp32,kernel,taps,passes,shadow_map,pcf_grid,pcf_radius,dilate,culling,cull_margin,\
+        "groups,marks,light_map,fp32,kernel,taps,passes,shadow_map,shadow_normal_offset,pcf_grid,pcf_radius,dilate,culling,cull_margin,\
          image_rel_l2,image_rel_l2_r,image_rel_l2_g,image_rel_l2_b,image_p99,image_flip,kernel_rel_l2,frame_ms,memory_bytes,pareto\n",
     );
     for m in ms {
@@ -232,7 +238,7 @@ pub fn csv(ms: &[Measured]) -> String {
         let e = &m.image;
         writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.6},{:.3},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.6},{:.3},{},{}",
             m.row.groups.join(";"),
             m.row.marks.join(";"),
             q.light_map,
@@ -241,6 +247,7 @@ pub fn csv(ms: &[Measured]) -> String {
             q.blur_taps,
             q.blur_passes,
             q.shadow_map,
+            q.shadow_normal_offset,
             q.pcf_grid,
             q.pcf_radius,
             q.dilate.name(),
@@ -260,6 +267,77 @@ pub fn csv(ms: &[Measured]) -> String {
         .expect("writing to a String");
     }
     s
+}
+
+/// Reads back what [`csv`] wrote (to re-plot or re-tabulate a saved sweep).
+pub fn from_csv(text: &str) -> Result<Vec<Measured>> {
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| {
+        head.iter().position(|h| *h == name).ok_or_else(|| Error::invalid("sweep csv", format!("no column {name}")))
+    };
+    let names = [
+        "groups", "marks", "light_map", "fp32", "kernel", "taps", "passes", "shadow_map", "shadow_normal_offset",
+        "pcf_grid", "pcf_radius", "dilate", "culling", "cull_margin", "image_rel_l2", "image_rel_l2_r",
+        "image_rel_l2_g", "image_rel_l2_b", "image_p99", "image_flip", "kernel_rel_l2", "frame_ms", "memory_bytes",
+        "pareto",
+    ];
+    let idx: Vec<usize> = names.iter().map(|n| col(n)).collect::<Result<_>>()?;
+    let mut out = vec![];
+    for (n, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let bad = |what: &str| Error::invalid("sweep csv", format!("line {}: bad {what}", n + 2));
+        let get = |k: usize| f.get(idx[k]).copied().ok_or_else(|| bad(names[k]));
+        let num = |k: usize| get(k)?.parse::<f64>().map_err(|_| bad(names[k]));
+        let group = |g: &str| -> &'static str {
+            [
+                "preset", "kernel", "light map", "floor", "shadow map", "shadow offset", "pcf", "dilation", "culling",
+                "precision", "decomposition",
+            ]
+            .into_iter()
+            .find(|k| *k == g)
+            .unwrap_or("other")
+        };
+        let pick = |names: &[(&'static str, KernelKind)], v: &str| names.iter().find(|(k, _)| *k == v).map(|x| x.1);
+        let kernel = pick(&KernelKind::NAMES, get(4)?).ok_or_else(|| bad("kernel"))?;
+        let dilate =
+            DilateMode::NAMES.iter().find(|(k, _)| *k == get(11).unwrap_or("")).map(|x| x.1).ok_or_else(|| bad("dilate"))?;
+        let quality = Quality {
+            light_map: num(2)? as u32,
+            fp32_light_map: get(3)? == "true",
+            kernel,
+            blur_taps: num(5)? as u32,
+            blur_passes: num(6)? as u32,
+            shadow_map: num(7)? as u32,
+            shadow_normal_offset: num(8)? as f32,
+            pcf_grid: num(9)? as u32,
+            pcf_radius: num(10)? as f32,
+            dilate,
+            culling: get(12)? == "true",
+            cull_margin: num(13)? as f32,
+            ..Quality::default()
+        };
+        let flip = num(19)?;
+        out.push(Measured {
+            row: Row {
+                groups: get(0)?.split(';').filter(|g| !g.is_empty()).map(group).collect(),
+                marks: get(1)?.split(';').filter(|m| !m.is_empty()).map(String::from).collect(),
+                quality,
+            },
+            image: ImageError {
+                rel_l2: [num(15)?, num(16)?, num(17)?],
+                rel_l2_all: num(14)?,
+                p99: num(18)?,
+                flip: (!flip.is_nan()).then_some(flip),
+                pixels: 0,
+            },
+            kernel_l2: num(20)?,
+            frame_ms: num(21)?,
+            memory: num(22)? as u64,
+            pareto: get(23)? == "true",
+        });
+    }
+    Ok(out)
 }
 
 /// Markdown table sorted by frame time, the Pareto front in bold, marks named.
@@ -340,16 +418,21 @@ pub fn plot(ms: &[Measured], path: &Path, title: &str) -> Result<()> {
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(70)
-            .build_cartesian_2d(0.0..tmax * 1.1, (emin * 0.8..emax * 1.25).log_scale())
+            .build_cartesian_2d(0.0..tmax * 1.1, (emin * 0.9).log10()..(emax * 1.1).log10())
             .map_err(err)?;
+        // A log axis drawn on log10 values: plotters labels a log axis only at powers of ten,
+        // and the errors here span less than one decade.
         chart
             .configure_mesh()
             .x_desc("frame GPU time (ms)")
-            .y_desc("image relative L2 against the truth")
+            .y_desc("image relative L2 against the truth (log)")
+            .y_labels(10)
+            .y_label_formatter(&|v| format!("{:.2} %", 10f64.powf(*v) * 100.0))
             .label_style(("sans-serif", 15))
             .draw()
             .map_err(err)?;
-        let groups: [(&str, RGBColor); 9] = [
+        let groups: [(&str, RGBColor); 10] = [
+            ("shadow offset", RGBColor(0, 100, 0)),
             ("kernel", BLUE),
             ("light map", RED),
             ("floor", BLACK),
@@ -365,7 +448,7 @@ pub fn plot(ms: &[Measured], path: &Path, title: &str) -> Result<()> {
                 .draw_series(
                     ms.iter()
                         .filter(|m| m.row.groups[0] == g)
-                        .map(|m| Circle::new((m.frame_ms, m.image.rel_l2_all), 4, color.filled())),
+                        .map(|m| Circle::new((m.frame_ms, m.image.rel_l2_all.log10()), 4, color.filled())),
                 )
                 .map_err(err)?
                 .label(g)
@@ -374,7 +457,7 @@ pub fn plot(ms: &[Measured], path: &Path, title: &str) -> Result<()> {
         for m in ms.iter().filter(|m| m.row.groups.contains(&"preset")) {
             let name: Vec<&str> =
                 m.row.marks.iter().filter(|k| PRESETS.contains(&k.as_str()) || *k == "paper").map(|k| k.as_str()).collect();
-            let at = (m.frame_ms, m.image.rel_l2_all);
+            let at = (m.frame_ms, m.image.rel_l2_all.log10());
             chart
                 .draw_series([
                     Cross::new(at, 7, BLACK.stroke_width(2)).into_dyn(),
@@ -383,7 +466,7 @@ pub fn plot(ms: &[Measured], path: &Path, title: &str) -> Result<()> {
                 .map_err(err)?;
         }
         let mut front: Vec<(f64, f64)> =
-            ms.iter().filter(|m| m.pareto).map(|m| (m.frame_ms, m.image.rel_l2_all)).collect();
+            ms.iter().filter(|m| m.pareto).map(|m| (m.frame_ms, m.image.rel_l2_all.log10())).collect();
         front.sort_by(|a, b| a.0.total_cmp(&b.0));
         chart
             .draw_series(LineSeries::new(front, BLACK.stroke_width(2)))

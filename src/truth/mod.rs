@@ -110,8 +110,23 @@ impl Lookup {
     }
 }
 
-/// Refuses a truth past [`MAX_TRUTH_WORK`], with the figures.
+/// The most triangles a truth takes: its per-triangle sample cache can reach about 4 KB a
+/// triangle, so this bounds it near 4 GB (with the BVH and the mesh in f64 beside it).
+pub const MAX_TRUTH_TRIANGLES: usize = 1_000_000;
+
+/// Refuses a truth past [`MAX_TRUTH_WORK`] or [`MAX_TRUTH_TRIANGLES`], with the figures.
 pub fn check_size(scene: &Scene) -> Result<()> {
+    let tris = scene.mesh.triangle_count();
+    if tris > MAX_TRUTH_TRIANGLES {
+        return Err(Error::invalid(
+            "truth",
+            format!(
+                "{tris} triangles, past the limit of {MAX_TRUTH_TRIANGLES} (the sample cache would need up to \
+                 {:.1} GB): use a coarser mesh",
+                tris as f64 * 4096.0 / 1e9
+            ),
+        ));
+    }
     let work = scene.mesh.triangle_count() as f64 * scene.output[0] as f64 * scene.output[1] as f64;
     if work > MAX_TRUTH_WORK {
         return Err(Error::invalid(

@@ -50,6 +50,9 @@ pub struct Point {
     pub normal: DVec3,
     /// Unit geometric normal of its triangle.
     pub face_normal: DVec3,
+    /// Where its shadow rays start: the point lifted onto the smooth surface its vertex
+    /// normals describe (see [`Surface::point`]).
+    pub shadow_origin: DVec3,
 }
 
 impl Surface {
@@ -68,13 +71,25 @@ impl Surface {
     }
 
     /// The point at barycentric `b` of triangle `tri`.
+    ///
+    /// Its shadow rays start from the smooth surface that the vertex normals describe, not
+    /// from the flat triangle (Hanika, "Hacking the shadow terminator", Ray Tracing Gems II,
+    /// 2021): p' = p − Σ bᵢ min(0, (p − pᵢ)·nᵢ) nᵢ. From the flat triangle, a point that its
+    /// interpolated normal turns toward the light is shadowed by the neighbouring facets
+    /// along every terminator of a coarse mesh; a real head, which the normals stand for,
+    /// has no such facets.
     pub fn point(&self, tri: usize, b: [f64; 3]) -> Point {
         let t = self.tris[tri].map(|i| i as usize);
         let pos = self.pos[t[0]] * b[0] + self.pos[t[1]] * b[1] + self.pos[t[2]] * b[2];
         let face_normal =
             (self.pos[t[1]] - self.pos[t[0]]).cross(self.pos[t[2]] - self.pos[t[0]]).try_normalize().unwrap_or(DVec3::Z);
         let n = self.normal[t[0]] * b[0] + self.normal[t[1]] * b[1] + self.normal[t[2]] * b[2];
-        Point { pos, normal: n.try_normalize().unwrap_or(face_normal), face_normal }
+        let mut lift = DVec3::ZERO;
+        for k in 0..3 {
+            let nk = self.normal[t[k]];
+            lift -= nk * ((pos - self.pos[t[k]]).dot(nk).min(0.0) * b[k]);
+        }
+        Point { pos, normal: n.try_normalize().unwrap_or(face_normal), face_normal, shadow_origin: pos + lift }
     }
 
     /// UV at barycentric `b`.
@@ -159,7 +174,7 @@ impl<'a> Lighting<'a> {
     /// side), direction, and the farthest distance to test.
     fn ray_to(&self, i: usize, p: &Point, l_dir: DVec3) -> (DVec3, f64) {
         let side = if p.face_normal.dot(l_dir) >= 0.0 { 1.0 } else { -1.0 };
-        let o = p.pos + p.face_normal * (side * RAY_OFFSET_MM);
+        let o = p.shadow_origin + p.face_normal * (side * RAY_OFFSET_MM);
         let tmax = self.lights[i].position.map_or(f64::INFINITY, |q| (q - o).length());
         (o, tmax)
     }
