@@ -139,7 +139,8 @@ fn zero_kernel_or_no_blur_no_blur_passes() {
     let (_, _, tp, _) = planned_vs_full(&ctx, &s);
     assert!(!ran(&tp, "blur"));
     let (c, _, tc, _) = planned_vs_full(&ctx, &base());
-    assert_eq!(tc.plan.blur_passes(), 2);
+    assert_eq!(tc.plan.blur_passes(), base().quality.blur_passes);
+    assert!(tc.plan.blur_passes() > 0);
     assert!(max_diff(&a, &c) > 5, "the blur should change the image");
     common::assert_clean(&ctx);
 }

@@ -218,9 +218,9 @@ fn each_toggle_changes_the_image_where_expected() {
     assert!(d.len() > 50, "rim off changed only {} pixels when backlit", d.len());
     assert!(d.iter().all(|&(x, y)| backlit_no_rim.luma(x, y) <= backlit.luma(x, y)), "rim off brightened a pixel");
 
-    // p: the fast preset (512² light map, 8-tap profile kernel).
+    // p: the fast preset (256² light map, 8-tap profile kernel).
     let fast = view(&x, "preset_fast", &["--size", SIZE, "--screenshot-after", "3", "--keys", "h,p"]);
-    assert!(fast.stdout.contains("light map 512^2"), "{}", fast.stdout);
+    assert!(fast.stdout.contains("light map 256^2"), "{}", fast.stdout);
     assert!(!differing(&base, &fast, 2).is_empty(), "the preset changed nothing");
 }
 
@@ -345,8 +345,9 @@ fn three_hundred_frames_with_the_light_turning_do_not_grow_memory() {
     let Some(x) = xvfb() else { return };
     let dir = common::out_dir("viewer");
     let default = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/default.toml")).unwrap();
-    let small = default.replace("light_map = 1024", "light_map = 64").replace("shadow_map = 1024", "shadow_map = 64");
-    assert_ne!(small, default, "assets/default.toml no longer sets the map sizes this test shrinks");
+    // The default scene leaves the map sizes to the preset; this scene sets them small.
+    let small = default.replacen("[quality]\n", "[quality]\nlight_map = 64\nshadow_map = 64\n", 1);
+    assert_ne!(small, default, "assets/default.toml has no [quality] table to shrink the maps in");
     let scene = dir.join("soak.toml");
     std::fs::write(&scene, small).unwrap();
     let scene = scene.to_str().unwrap();

@@ -161,10 +161,11 @@ mod tests {
 
     #[test]
     fn shared_edge_is_watertight() {
-        // Two triangles of a unit square; rays exactly through the diagonal hit.
+        // Two triangles of a unit square; rays exactly through the shared diagonal (not its
+        // ends, the mesh's outer corners) hit.
         let p = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y];
         let t = Tracer::new(vec![[p[0], p[1], p[2]], [p[0], p[2], p[3]]]);
-        for i in 0..=100 {
+        for i in 1..100 {
             let s = i as f64 / 100.0;
             let o = DVec3::new(s, s, 1.0);
             assert!(t.closest(o, DVec3::NEG_Z, 0.0, 10.0).is_some(), "ray at {s} leaked");
