@@ -1,7 +1,8 @@
 //! The peer technique, in the same harness: d'Eon & Luebke's texture-space sum of
 //! Gaussians (GPU Gems 3, ch. 14) with separable passes. The light map is blurred by each of
 //! the profile's six Gaussians in turn, each step adding only the variance the previous one
-//! lacks (v_i − v_{i−1}), with a horizontal and a vertical pass; each result is added into
+//! lacks, with a horizontal and a vertical pass (the variance it adds on the texel grid, bilinear
+//! spread included, is measured: glsl/gauss.frag); each result is added into
 //! the output with its per-channel weight. 6 × 3 = 18 passes, no early-Z culling.
 
 use ash::vk;
@@ -20,18 +21,21 @@ use crate::shaders;
 struct GaussPush {
     dir: [f32; 2],
     inv_size: [f32; 2],
-    variance_mm2: f32,
+    /// The previous Gaussian's variance at kernel size 1, mm² (0 for the light map).
+    variance_from: f32,
     mm_per_unit: f32,
     taps: i32,
     max_radius_texels: f32,
+    /// This Gaussian's variance at kernel size 1, mm².
+    variance_to: f32,
 }
 
 // The push-constant block of glsl/gauss.frag.
 const _: () = {
     use std::mem::{offset_of, size_of};
-    assert!(offset_of!(GaussPush, inv_size) == 8 && offset_of!(GaussPush, variance_mm2) == 16);
+    assert!(offset_of!(GaussPush, inv_size) == 8 && offset_of!(GaussPush, variance_from) == 16);
     assert!(offset_of!(GaussPush, taps) == 24 && offset_of!(GaussPush, max_radius_texels) == 28);
-    assert!(size_of::<GaussPush>() == 32);
+    assert!(offset_of!(GaussPush, variance_to) == 32 && size_of::<GaussPush>() == 36);
 };
 
 /// The images the peer reads and writes.
@@ -119,10 +123,11 @@ impl SumOfGaussiansPass {
         let base = GaussPush {
             dir: [1.0, 0.0],
             inv_size: [1.0 / size as f32; 2],
-            variance_mm2: 0.0,
+            variance_from: 0.0,
             mm_per_unit,
             taps: (taps.max(1) | 1) as i32,
             max_radius_texels: size as f32 * 0.125,
+            variance_to: 0.0,
         };
         cmd.transition(&[
             (t.light, Access::FragmentSampled),
@@ -135,7 +140,7 @@ impl SumOfGaussiansPass {
         let mut prev_v = 0.0f64;
         let mut src = t.light;
         for (i, (v, w)) in DEON_GAUSSIANS.iter().enumerate() {
-            let dv = (v - prev_v).max(0.0) as f32;
+            let step = GaussPush { variance_from: prev_v as f32, variance_to: *v as f32, ..base };
             prev_v = *v;
             // Horizontal: src -> tmp.
             if i > 0 {
@@ -151,7 +156,7 @@ impl SumOfGaussiansPass {
                     Bind::Sampled(t.stretch, &samplers.nearest),
                 ],
             );
-            cmd.push_constants(gauss, bytemuck::bytes_of(&GaussPush { variance_mm2: dv, ..base }));
+            cmd.push_constants(gauss, bytemuck::bytes_of(&step));
             cmd.draw(3);
             cmd.end_rendering();
             // Vertical: tmp -> g.
@@ -170,7 +175,7 @@ impl SumOfGaussiansPass {
                     Bind::Sampled(t.stretch, &samplers.nearest),
                 ],
             );
-            cmd.push_constants(gauss, bytemuck::bytes_of(&GaussPush { dir: [0.0, 1.0], variance_mm2: dv, ..base }));
+            cmd.push_constants(gauss, bytemuck::bytes_of(&GaussPush { dir: [0.0, 1.0], ..step }));
             cmd.draw(3);
             cmd.end_rendering();
             // Accumulate weight_i x g into out.
