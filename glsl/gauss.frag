@@ -14,6 +14,10 @@
 // spread is larger than the Gaussian itself, and grows with the number of taps. So the pass
 // measures the variance its taps realise (spread included) and mixes in the centre texel
 // until it is exactly delta.
+//
+// Texels outside the mesh have no stretch, but the incremental chain needs Gaussian i-1 there
+// too (the light it spilled into the gutter comes back in later passes), so they take the
+// stretch and kernel size of the nearest covered texel along the pass direction.
 #include "common.glsl"
 
 layout(set = 0, binding = 0) uniform sampler2D src;
@@ -53,9 +57,23 @@ float box_variance(float s) {
 
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
+    int size = textureSize(stretch_map, 0).x;
     vec4 c = texelFetch(src, p, 0);
+    // The texel whose stretch and kernel size this pass uses: its own, or outside the mesh
+    // the nearest covered one among +-1, 2, 4, ... texels along the pass direction.
+    ivec2 q = p;
     float stretch = texelFetch(stretch_map, p, 0).r;
-    float k = textureLod(kernel_size_map, (vec2(p) + 0.5) * pc.inv_size, 0.0).r;
+    for (int d = 1; stretch <= 0.0 && float(d) <= pc.max_radius_texels; d *= 2) {
+        for (int sgn = -1; sgn <= 1 && stretch <= 0.0; sgn += 2) {
+            ivec2 r = clamp(p + sgn * d * ivec2(pc.dir), ivec2(0), ivec2(size - 1));
+            float st = texelFetch(stretch_map, r, 0).r;
+            if (st > 0.0) {
+                stretch = st;
+                q = r;
+            }
+        }
+    }
+    float k = textureLod(kernel_size_map, (vec2(q) + 0.5) * pc.inv_size, 0.0).r;
     float texels_per_mm = stretch > 1e-30 ? k / (stretch * pc.mm_per_unit) : 0.0;
     float sigma_from = min(sqrt(pc.variance_from) * texels_per_mm, pc.max_radius_texels / 3.0);
     float sigma_to = min(sqrt(pc.variance_to) * texels_per_mm, pc.max_radius_texels / 3.0);
