@@ -175,9 +175,10 @@ impl Renderer {
                         cmd,
                         &SogTargets {
                             light: &t.light_a,
-                            tmp: &sog[0],
+                            num: &sog[0],
                             g: &sog[1],
                             out: &sog[2],
+                            den: &sog[3],
                             stretch: &t.stretch,
                             kernel_size_map: &self.material.kernel_size_map,
                         },

@@ -97,7 +97,8 @@ impl Renderer {
         self.own_target(self.own_size)?;
         let t = &self.targets;
         let own = self.own.as_ref().map(|o| &o.color);
-        for img in [&t.light_a, &t.light_b, &t.stretch].into_iter().chain(own) {
+        let sog = t.sog.iter().flat_map(|s| s.iter());
+        for img in [&t.light_a, &t.light_b, &t.stretch].into_iter().chain(sog).chain(own) {
             gpu::poison(&self.ctx, img, f32::NAN, Access::FragmentSampled)?;
         }
         self.plan_state = PlanState::default();

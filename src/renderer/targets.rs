@@ -21,8 +21,9 @@ pub(super) enum Blurred {
 }
 
 pub(super) struct Targets {
-    /// The peer's scratch, current Gaussian and output (only with `kernel = "sog"`).
-    pub(super) sog: Option<Box<[Image; 3]>>,
+    /// The peer's numerator, current Gaussian, output and denominator (only with
+    /// `kernel = "sog"`).
+    pub(super) sog: Option<Box<[Image; 4]>>,
     pub(super) shadow: Image,
     pub(super) translucent_shadow: Image,
     pub(super) light_a: Image,
@@ -130,7 +131,12 @@ pub(super) fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
     let light_format = if q.fp32_light_map { vk::Format::R32G32B32A32_SFLOAT } else { LIGHT_MAP_FORMAT };
     let sog = if q.kernel == crate::scene::KernelKind::Sog {
         let img = |n: &str| Image::new(ctx, n, ImageKind::ColorTarget, light_format, l, l);
-        Some(Box::new([img("dermis.sog.tmp")?, img("dermis.sog.gaussian")?, img("dermis.sog.out")?]))
+        Some(Box::new([
+            img("dermis.sog.numerator")?,
+            img("dermis.sog.gaussian")?,
+            img("dermis.sog.out")?,
+            img("dermis.sog.denominator")?,
+        ]))
     } else {
         None
     };
