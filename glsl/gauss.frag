@@ -85,6 +85,17 @@ void main() {
     // Taps span +-3 sigma of a Gaussian 2 % wider than delta asks, so that what they realise
     // (the cut at 3 sigma takes 2.7 % of the variance) is never less than delta.
     float sigma = 1.02 * sqrt(delta);
+    vec4 centre = vec4(c.rgb, 1.0 - c.a);
+    if (3.0 * sigma <= 1.0) {
+        // Every tap would lie within one texel of the centre, so whatever they are, the kernel
+        // they realise on the grid is (delta/2, 1 - delta, delta/2): three texel reads give it.
+        ivec2 d = ivec2(pc.dir);
+        vec4 a = texelFetch(src, clamp(p - d, ivec2(0), ivec2(size - 1)), 0);
+        vec4 b = texelFetch(src, clamp(p + d, ivec2(0), ivec2(size - 1)), 0);
+        vec4 r = (1.0 - delta) * centre + 0.5 * delta * (vec4(a.rgb, 1.0 - a.a) + vec4(b.rgb, 1.0 - b.a));
+        out_color = vec4(r.rgb, 1.0 - r.a);
+        return;
+    }
     int half_taps = pc.taps / 2;
     float step_texels = 3.0 * sigma / float(half_taps);
     vec2 uv = (vec2(p) + 0.5) * pc.inv_size;
@@ -103,7 +114,6 @@ void main() {
     // Mix with the centre texel (variance 0) so the kernel's variance is delta.
     float a = min(1.0, delta * wsum / realised);
     vec4 blurred = sum / wsum;
-    vec4 centre = vec4(c.rgb, 1.0 - c.a);
     vec4 r = mix(centre, blurred, a);
     out_color = vec4(r.rgb, 1.0 - r.a);
 }
