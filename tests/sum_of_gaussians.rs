@@ -12,6 +12,10 @@
 //!   R / G / B at 5 taps here, and more with more taps.
 //! - On the built-in head at 128², the peer's relative L2 error (the sweep's metric) does not
 //!   grow from 5 to 9 to 13 taps (2 % slack per step), and stays under 1 % per channel.
+//! - On the built-in head at 128², the GPU's output is within 1e-4 (relative L2 per channel,
+//!   covered texels) of `reference::sum_of_gaussians`, the shaders in f64, with fp32 light
+//!   maps (measured: 2e-6), and within 3e-3 with fp16 ones (measured: 1.6e-3: what fp16
+//!   storage costs over the 19 passes).
 //! - Every map read back (light map, stretch, the peer's output) is finite; the targets are
 //!   poisoned with NaN first.
 
@@ -19,6 +23,7 @@ mod common;
 
 use dermis::kernel::profile::DEON_GAUSSIANS;
 use dermis::reference::convolution::{convolve, erf, ConvolutionInput};
+use dermis::reference::sum_of_gaussians::{sum_of_gaussians, SogInput};
 use dermis::scene::{KernelKind, Light, Mesh, Scene, TexelFormat, TextureData, Vertex};
 use dermis::study::{run, Setting};
 use dermis::{FrameOptions, Renderer, Target};
@@ -225,6 +230,59 @@ fn peer_error_does_not_grow_with_taps_on_the_head() {
         for target in [Target::LightMapA, Target::Stretch, Target::Blurred, Target::Final] {
             let (_, _, _, d) = r.read(target).unwrap();
             common::assert_finite(&format!("{t} taps: {target:?}"), &d);
+        }
+    }
+    common::assert_clean(&ctx);
+}
+
+#[test]
+fn peer_matches_its_float64_model() {
+    let ctx = common::ctx();
+    let mut s = Scene::builtin_default().unwrap();
+    s.quality.shadow_map = 256;
+    s.quality.light_map = SIZE;
+    s.quality.kernel = KernelKind::Sog;
+    s.quality.culling = false;
+    s.output = [32, 32];
+    for fp32 in [true, false] {
+        s.quality.fp32_light_map = fp32;
+        let mut r = Renderer::new(&ctx, &s).unwrap();
+        for taps in [5u32, 13] {
+            s.quality.blur_taps = taps;
+            r.poison_targets().unwrap();
+            r.render(&s, &FrameOptions { force_full: true, ..FrameOptions::default() }).unwrap();
+            let (_, _, _, light) = r.read(Target::LightMapA).unwrap();
+            let (_, _, _, stretch) = r.read(Target::Stretch).unwrap();
+            let (_, _, _, blurred) = r.read(Target::Blurred).unwrap();
+            for (what, d) in [("light map", &light), ("stretch", &stretch), ("blurred", &blurred)] {
+                common::assert_finite(&format!("fp32 {fp32}, {taps} taps: {what}"), d);
+            }
+            let k = &s.material.kernel_size_map;
+            let want = sum_of_gaussians(&SogInput {
+                light: &light,
+                size: SIZE,
+                stretch: &stretch,
+                kernel: (&k.bytes, k.width, k.height),
+                mm_per_unit: s.mm_per_unit as f64,
+                taps,
+            });
+            let (mut num, mut den) = ([0.0f64; 3], [0.0f64; 3]);
+            for t in (0..(SIZE * SIZE) as usize).filter(|&t| light[t * 4 + 3] < 1.0) {
+                assert_eq!(blurred[t * 4 + 3], light[t * 4 + 3], "texel {t}: coverage changed");
+                let cov = 1.0 - light[t * 4 + 3] as f64;
+                for c in 0..3 {
+                    let (g, w) = (blurred[t * 4 + c] as f64 / cov, want[t * 4 + c] / cov);
+                    num[c] += (g - w).powi(2);
+                    den[c] += w * w;
+                }
+            }
+            let rel = [0, 1, 2].map(|c| (num[c] / den[c]).sqrt());
+            println!(
+                "fp32 light maps {fp32}, {taps} taps: GPU against the float64 model, rel. L2 {:.2e} {:.2e} {:.2e}",
+                rel[0], rel[1], rel[2]
+            );
+            let tol = if fp32 { 1e-4 } else { 3e-3 };
+            assert!(rel.iter().all(|e| *e < tol), "fp32 {fp32}, {taps} taps: {rel:?} (tolerance {tol})");
         }
     }
     common::assert_clean(&ctx);

@@ -3,3 +3,4 @@ pub mod blur;
 pub mod convolution;
 pub mod final_pass;
 pub mod irradiance;
+pub mod sum_of_gaussians;
