@@ -11,34 +11,10 @@
 mod common;
 
 use dermis::renderer::CullTests;
-use dermis::scene::{Camera, Light, Mesh, Scene, Vertex, View};
+use dermis::scene::{Camera, Light, Mesh, Scene, View};
 use dermis::{FrameOptions, Renderer, Target};
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 
-/// A tessellated plane through `centre` with normal `n` (UVs over [0.05, 0.95]²).
-fn plane(centre: Vec3, n: Vec3, half: f32, cells: u32) -> Mesh {
-    let n = n.normalize();
-    let t = n.any_orthonormal_vector();
-    let b = n.cross(t);
-    let mut m = Mesh::default();
-    for j in 0..=cells {
-        for i in 0..=cells {
-            let (u, v) = (i as f32 / cells as f32, j as f32 / cells as f32);
-            let p = centre + t * (u * 2.0 - 1.0) * half + b * (v * 2.0 - 1.0) * half;
-            let uv = Vec2::new(0.05 + 0.9 * u, 0.05 + 0.9 * v);
-            m.vertices.push(Vertex::new(p.into(), n.into(), uv.into()));
-        }
-    }
-    let w = cells + 1;
-    for j in 0..cells {
-        for i in 0..cells {
-            let a = j * w + i;
-            m.indices.extend_from_slice(&[a, a + 1, a + w + 1, a, a + w + 1, a + w]);
-        }
-    }
-    m.compute_tangents();
-    m
-}
 
 /// (covered texels, culled texels, mask, positions of covered texels).
 fn mask(scene: &Scene, cull: CullTests) -> (usize, usize, Vec<(Vec3, bool)>) {
@@ -76,13 +52,13 @@ fn synthetic(mesh: Mesh, camera: Camera) -> Scene {
 #[test]
 fn plane_facing_away_is_culled() {
     let cam = Camera { position: Vec3::new(0.0, 0.0, 5.0), target: Vec3::ZERO, fov_deg: 40.0, near: 0.1, far: 20.0 };
-    let s = synthetic(plane(Vec3::ZERO, Vec3::NEG_Z, 1.0, 8), cam);
+    let s = synthetic(common::plane(Vec3::ZERO, Vec3::NEG_Z, 1.0, 8), cam);
     let (cov, culled, _) = mask(&s, CullTests::default());
     assert!(cov > 5000);
     assert_eq!(culled, cov, "every texel of a plane facing away must be culled");
     let (_, culled, _) = mask(&s, CullTests { backface: false, ..CullTests::default() });
     assert_eq!(culled, 0, "with the back-face test off nothing is culled");
-    let s = synthetic(plane(Vec3::ZERO, Vec3::Z, 1.0, 8), cam);
+    let s = synthetic(common::plane(Vec3::ZERO, Vec3::Z, 1.0, 8), cam);
     let (_, culled, _) = mask(&s, CullTests::default());
     assert_eq!(culled, 0, "a plane facing the camera is kept");
 }
@@ -97,7 +73,7 @@ fn mesh_half_outside_the_frustum() {
         near: 0.1,
         far: 20.0,
     };
-    let s = synthetic(plane(Vec3::ZERO, Vec3::Z, 3.0, 48), cam);
+    let s = synthetic(common::plane(Vec3::ZERO, Vec3::Z, 3.0, 48), cam);
     let edge = 3.0 - 3.0 * 20f32.to_radians().tan();
     let (cov, culled, m) = mask(&s, CullTests::default());
     // Visible: x > edge and |y| < 3 tan 20° (the plane's top and bottom are off-screen too).
@@ -121,7 +97,7 @@ fn mesh_half_outside_the_frustum() {
 #[test]
 fn mesh_beyond_the_distance_threshold() {
     let cam = Camera { position: Vec3::new(0.0, 0.0, 10.0), target: Vec3::ZERO, fov_deg: 40.0, near: 0.1, far: 50.0 };
-    let s = synthetic(plane(Vec3::ZERO, Vec3::Z, 1.0, 8), cam);
+    let s = synthetic(common::plane(Vec3::ZERO, Vec3::Z, 1.0, 8), cam);
     let (cov, culled, _) = mask(&s, CullTests { max_distance: 5.0, ..CullTests::default() });
     assert_eq!(culled, cov, "a plane 10 units away is beyond a threshold of 5");
     let (_, culled, _) = mask(&s, CullTests { max_distance: 20.0, ..CullTests::default() });

@@ -14,30 +14,6 @@ use dermis::scene::{
 use dermis::{FrameOptions, Renderer, Target};
 use glam::{Vec2, Vec3};
 
-fn sphere(r: f32, cols: u32, rows: u32) -> Mesh {
-    let mut m = Mesh::default();
-    for j in 0..=rows {
-        let phi = std::f32::consts::PI * (j as f32 / rows as f32).clamp(0.002, 0.998);
-        for i in 0..=cols {
-            let th = std::f32::consts::TAU * i as f32 / cols as f32;
-            let d = Vec3::new(phi.sin() * th.sin(), phi.cos(), phi.sin() * th.cos());
-            m.vertices.push(Vertex::new(
-                (d * r).into(),
-                d.into(),
-                [0.02 + 0.96 * i as f32 / cols as f32, 0.98 - 0.96 * j as f32 / rows as f32],
-            ));
-        }
-    }
-    let w = cols + 1;
-    for j in 0..rows {
-        for i in 0..cols {
-            let a = j * w + i;
-            m.indices.extend_from_slice(&[a, a + w, a + 1, a + 1, a + w, a + w + 1]);
-        }
-    }
-    m.compute_tangents();
-    m
-}
 
 fn head_mesh() -> Mesh {
     builtin_head::build(1).mesh
@@ -335,7 +311,7 @@ fn pipeline_shapes() {
 fn no_acne_on_a_sphere() {
     let l = Vec3::new(0.3, 0.8, 0.5).normalize();
     for (pcf, size) in [(0.0f32, 256u32), (1.5, 256), (3.0, 512), (1.5, 1024)] {
-        let mut s = scene_of(sphere(1.0, 96, 48));
+        let mut s = scene_of(common::sphere(1.0, 96, 48, Vec3::ZERO));
         s.lights = vec![Light::directional(l, Vec3::ONE, true)];
         s.material.transmittance = 0.0;
         s.quality.light_map = 256;

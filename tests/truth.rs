@@ -5,34 +5,13 @@ mod common;
 
 use dermis::kernel::profile::DEON_GAUSSIANS;
 use dermis::reference::convolution::erf;
-use dermis::scene::{Light, Mesh, Scene, TexelFormat, TextureData, Translucent, Vertex};
+use dermis::scene::{Light, Scene, TexelFormat, TextureData, Translucent};
 use dermis::truth::diffusion::Diffusion;
 use dermis::truth::surface::{Lighting, Point, Surface};
 use dermis::truth::{self, TruthSettings};
 use dermis::Renderer;
 use glam::{DVec3, Vec2, Vec3};
 
-/// A plane z = 0, `half` mm each side, `cells`² quads, UVs over [0.05, 0.95]².
-fn plane(half: f32, cells: u32) -> Mesh {
-    let mut m = Mesh::default();
-    for j in 0..=cells {
-        for i in 0..=cells {
-            let (u, v) = (i as f32 / cells as f32, j as f32 / cells as f32);
-            let p = Vec3::new((u * 2.0 - 1.0) * half, (v * 2.0 - 1.0) * half, 0.0);
-            let uv = Vec2::new(0.05 + 0.9 * u, 0.05 + 0.9 * v);
-            m.vertices.push(Vertex::new(p.into(), [0.0, 0.0, 1.0], uv.into()));
-        }
-    }
-    let w = cells + 1;
-    for j in 0..cells {
-        for i in 0..cells {
-            let a = j * w + i;
-            m.indices.extend_from_slice(&[a, a + 1, a + w + 1, a, a + w + 1, a + w]);
-        }
-    }
-    m.compute_tangents();
-    m
-}
 
 /// Where the occluder's edge crosses y = 0: off the triangles' edges on purpose.
 const EDGE_X: f64 = 0.37;
@@ -46,7 +25,7 @@ fn edge_normal(angle: f64) -> DVec3 {
 /// `angle` degrees to the y axis shadowed by an opaque black caster, kernel size 1
 /// (d'Eon's profile itself).
 fn edge_scene_at(occluder: bool, angle: f64) -> Scene {
-    let mut s = Scene::with_mesh(plane(40.0, 40), 1.0, vec![Light::directional(Vec3::Z, Vec3::ONE, true)]);
+    let mut s = Scene::with_mesh(common::plane(Vec3::ZERO, Vec3::Z, 40.0, 40), 1.0, vec![Light::directional(Vec3::Z, Vec3::ONE, true)]);
     s.material.kernel_size_map = TextureData::constant(TexelFormat::R8, [1.0; 4]);
     s.material.rim = 0.0;
     if occluder {
@@ -154,35 +133,13 @@ fn uniform_light_on_a_plane_conserves_energy() {
     assert!(m.x < 0.9, "at the border red M = {} (expected a loss)", m.x);
 }
 
-/// A UV sphere of radius r (mm), normals = directions.
-fn sphere(r: f32, cols: u32, rows: u32, centre: Vec3) -> Mesh {
-    let mut m = Mesh::default();
-    for j in 0..=rows {
-        let phi = std::f32::consts::PI * (j as f32 / rows as f32).clamp(0.002, 0.998);
-        for i in 0..=cols {
-            let th = std::f32::consts::TAU * i as f32 / cols as f32;
-            let d = Vec3::new(phi.sin() * th.sin(), phi.cos(), phi.sin() * th.cos());
-            let uv = [0.02 + 0.96 * i as f32 / cols as f32, 0.98 - 0.96 * j as f32 / rows as f32];
-            m.vertices.push(Vertex::new((centre + d * r).into(), d.into(), uv));
-        }
-    }
-    let w = cols + 1;
-    for j in 0..rows {
-        for i in 0..cols {
-            let a = j * w + i;
-            m.indices.extend_from_slice(&[a, a + w, a + 1, a + 1, a + w, a + w + 1]);
-        }
-    }
-    m.compute_tangents();
-    m
-}
 
 #[test]
 fn sphere_irradiance_is_n_dot_l_and_its_shadow_is_exact() {
     let l = Vec3::new(0.3, 0.8, 0.52).normalize();
     // A sphere, and a small sphere between it and the light casting a shadow on it.
-    let mut mesh = sphere(50.0, 96, 48, Vec3::ZERO);
-    let small = sphere(10.0, 24, 12, l * 120.0);
+    let mut mesh = common::sphere(50.0, 96, 48, Vec3::ZERO);
+    let small = common::sphere(10.0, 24, 12, l * 120.0);
     let base = mesh.vertices.len() as u32;
     mesh.vertices.extend(small.vertices);
     mesh.indices.extend(small.indices.iter().map(|i| i + base));

@@ -3,7 +3,9 @@
 
 use std::path::PathBuf;
 
+use dermis::scene::{Mesh, Vertex};
 use dermis::{Context, ContextDesc};
+use glam::{Vec2, Vec3};
 
 /// A context with the Khronos validation layer and synchronization validation on,
 /// whatever the environment says: every Vulkan test runs validated.
@@ -46,4 +48,52 @@ pub fn assert_finite(what: &str, data: &[f32]) {
 /// This process's resident set in bytes.
 pub fn rss_bytes() -> u64 {
     dermis::process::resident_set_bytes().expect("VmRSS in /proc/self/status")
+}
+
+/// A tessellated plane through `centre` with normal `n` (UVs over [0.05, 0.95]²).
+pub fn plane(centre: Vec3, n: Vec3, half: f32, cells: u32) -> Mesh {
+    let n = n.normalize();
+    let t = n.any_orthonormal_vector();
+    let b = n.cross(t);
+    let mut m = Mesh::default();
+    for j in 0..=cells {
+        for i in 0..=cells {
+            let (u, v) = (i as f32 / cells as f32, j as f32 / cells as f32);
+            let p = centre + t * (u * 2.0 - 1.0) * half + b * (v * 2.0 - 1.0) * half;
+            let uv = Vec2::new(0.05 + 0.9 * u, 0.05 + 0.9 * v);
+            m.vertices.push(Vertex::new(p.into(), n.into(), uv.into()));
+        }
+    }
+    let w = cells + 1;
+    for j in 0..cells {
+        for i in 0..cells {
+            let a = j * w + i;
+            m.indices.extend_from_slice(&[a, a + 1, a + w + 1, a, a + w + 1, a + w]);
+        }
+    }
+    m.compute_tangents();
+    m
+}
+
+/// A UV sphere of radius `r` around `centre`, normals = directions, UVs over [0.02, 0.98]².
+pub fn sphere(r: f32, cols: u32, rows: u32, centre: Vec3) -> Mesh {
+    let mut m = Mesh::default();
+    for j in 0..=rows {
+        let phi = std::f32::consts::PI * (j as f32 / rows as f32).clamp(0.002, 0.998);
+        for i in 0..=cols {
+            let th = std::f32::consts::TAU * i as f32 / cols as f32;
+            let d = Vec3::new(phi.sin() * th.sin(), phi.cos(), phi.sin() * th.cos());
+            let uv = [0.02 + 0.96 * i as f32 / cols as f32, 0.98 - 0.96 * j as f32 / rows as f32];
+            m.vertices.push(Vertex::new((centre + d * r).into(), d.into(), uv));
+        }
+    }
+    let w = cols + 1;
+    for j in 0..rows {
+        for i in 0..cols {
+            let a = j * w + i;
+            m.indices.extend_from_slice(&[a, a + w, a + 1, a + 1, a + w, a + w + 1]);
+        }
+    }
+    m.compute_tangents();
+    m
 }
