@@ -211,12 +211,22 @@ pub(crate) fn blur_error(r: &Renderer, reference: &Reference) -> Result<([f64; 3
 
 /// Marks the settings no other setting beats in both error and blur time.
 pub fn mark_pareto(ms: &mut [Measurement]) {
-    let snapshot: Vec<(f64, f64)> = ms.iter().map(|m| (m.error(), m.blur_ms)).collect();
-    for (i, m) in ms.iter_mut().enumerate() {
-        let (e, t) = snapshot[i];
-        m.pareto =
-            !snapshot.iter().enumerate().any(|(j, &(e2, t2))| j != i && e2 <= e && t2 <= t && (e2 < e || t2 < t));
+    let front = pareto(&ms.iter().map(|m| (m.error(), m.blur_ms)).collect::<Vec<_>>());
+    for (m, p) in ms.iter_mut().zip(front) {
+        m.pareto = p;
     }
+}
+
+/// For each (error, time) point: whether no other point is at least as good in both and
+/// better in one.
+pub(crate) fn pareto(points: &[(f64, f64)]) -> Vec<bool> {
+    points
+        .iter()
+        .enumerate()
+        .map(|(i, &(e, t))| {
+            !points.iter().enumerate().any(|(j, &(e2, t2))| j != i && e2 <= e && t2 <= t && (e2 < e || t2 < t))
+        })
+        .collect()
 }
 
 pub(crate) fn kernel_name(k: KernelKind) -> &'static str {

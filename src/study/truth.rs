@@ -201,10 +201,9 @@ pub fn run(
         progress(i, &m);
         out.push(m);
     }
-    let snap: Vec<(f64, f64)> = out.iter().map(|m| (m.image.rel_l2_all, m.frame_ms)).collect();
-    for (i, m) in out.iter_mut().enumerate() {
-        let (e, t) = snap[i];
-        m.pareto = !snap.iter().enumerate().any(|(j, &(e2, t2))| j != i && e2 <= e && t2 <= t && (e2 < e || t2 < t));
+    let front = super::pareto(&out.iter().map(|m| (m.image.rel_l2_all, m.frame_ms)).collect::<Vec<_>>());
+    for (m, p) in out.iter_mut().zip(front) {
+        m.pareto = p;
     }
     Ok(out)
 }
