@@ -1,11 +1,16 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
+// Raw Vulkan stays in `gpu`: elsewhere `unsafe` is refused, but for the one constructor that
+// hands a host's handles through (`renderer::HostTarget::from_raw`). Each `unsafe` block
+// says why it is sound, each `unsafe fn` what its caller must uphold.
+#![deny(unsafe_code, clippy::undocumented_unsafe_blocks, clippy::missing_safety_doc)]
 // Loops over a triangle's corners or a texel's channels index several parallel arrays at
 // once; written as indices they read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
 pub mod color;
 pub mod error;
+#[allow(unsafe_code)]
 pub mod gpu;
 pub mod kernel;
 pub mod passes;

@@ -442,20 +442,22 @@ unsafe fn run_inner(opts: &Options) -> Report {
                         scene: s,
                         options: FrameOptions::default(),
                         slot,
-                        target: HostTarget {
-                            color: color.image,
-                            color_view: color.view,
-                            color_format,
-                            depth: depth.image,
-                            depth_view: depth.view,
-                            depth_format,
-                            extent: vk::Extent2D { width: w, height: h },
-                            color_before: Access::ColorAttachment,
-                            color_after: Access::TransferSrc,
-                            depth_before: Access::DepthAttachment,
-                            depth_after: Access::DepthAttachment,
-                            clear: None,
-                        },
+                        // SAFETY: the host's images and views, of these formats and this size,
+                        // live until after the last fence (destroyed at the end of `run`).
+                        target: unsafe {
+                            HostTarget::from_raw(
+                                color.image,
+                                color.view,
+                                color_format,
+                                depth.image,
+                                depth.view,
+                                depth_format,
+                                vk::Extent2D { width: w, height: h },
+                            )
+                        }
+                        .expect("a colour and a depth image of one size")
+                        .color_uses(Access::ColorAttachment, Access::TransferSrc)
+                        .depth_uses(Access::DepthAttachment, Access::DepthAttachment),
                     },
                 )
                 .expect("dermis records");

@@ -1,12 +1,18 @@
 //! [`Cmd`]: safe recording into a command buffer. Its methods take dermis's own wrapper
-//! objects, whose lifetimes guarantee the handles are valid while recorded.
+//! objects, whose lifetimes guarantee the handles are valid while recorded, or a host's
+//! [`HostImage`], whose handles the host vouched for in the unsafe [`HostImage::from_raw`].
+//! No method takes a raw handle: a null or stale handle cannot reach Vulkan from safe code.
+//!
+//! Every object recorded must outlive the command buffer's execution: dermis keeps its own
+//! until the slot's fence (deferred deletion, `renderer::Retired`), a host keeps its images
+//! (the contract of [`HostImage::from_raw`]).
 
 use ash::vk;
 
 use super::barrier::{image_barrier, Access};
 use super::pipeline::{BindingKind, Pipeline};
 use super::query::TimestampPool;
-use super::resources::{Buffer, Image, Sampler};
+use super::resources::{Attachment, Buffer, HostImage, Image, Sampler};
 use super::Context;
 
 /// A command buffer in the recording state.
@@ -111,9 +117,10 @@ impl<'a> Cmd<'a> {
         self.raw_image_barriers(&b);
     }
 
-    /// Barrier on a host image (embedding): raw handle and aspect.
-    pub fn host_image_barrier(&self, image: vk::Image, aspect: vk::ImageAspectFlags, from: Access, to: Access) {
-        self.raw_image_barriers(&[image_barrier(image, aspect, from, to)]);
+    /// Barrier on a host image (embedding) between two uses the host stated: a host's
+    /// images have no tracked state in dermis.
+    pub fn host_image_barrier(&self, image: &HostImage, from: Access, to: Access) {
+        self.raw_image_barriers(&[image_barrier(image.raw(), image.aspect(), from, to)]);
     }
 
     fn raw_image_barriers(&self, b: &[vk::ImageMemoryBarrier2<'_>]) {
@@ -121,7 +128,8 @@ impl<'a> Cmd<'a> {
             return;
         }
         let dep = vk::DependencyInfo::default().image_memory_barriers(b);
-        // SAFETY: images are alive (borrowed wrappers or host-guaranteed handles).
+        // SAFETY: `self.raw` is recording (the contract of `Cmd`); the images are dermis's,
+        // borrowed for the call and kept to the fence, or `HostImage`s the host vouched for.
         unsafe { self.d().cmd_pipeline_barrier2(self.raw, &dep) };
     }
 
@@ -137,24 +145,26 @@ impl<'a> Cmd<'a> {
             .dst_stage_mask(dst.0)
             .dst_access_mask(dst.1)];
         let dep = vk::DependencyInfo::default().memory_barriers(&mb);
+        // SAFETY: `self.raw` is recording; a memory barrier names no object.
         unsafe { self.d().cmd_pipeline_barrier2(self.raw, &dep) };
     }
 
     /// Begins dynamic rendering on dermis images. Sets viewport and scissor to the extent.
     pub fn begin_rendering(&self, colors: &[(&Image, Load)], depth: Option<(&Image, Load, bool)>) {
         let extent = colors.first().map(|c| c.0.extent).or(depth.map(|d| d.0.extent)).expect("an attachment");
-        let c: Vec<_> = colors.iter().map(|(img, l)| (img.view(), *l)).collect();
-        let dd = depth.map(|(img, l, store)| (img.view(), l, store));
+        let c: Vec<_> = colors.iter().map(|(img, l)| (Attachment::Image(img), *l)).collect();
+        let dd = depth.map(|(img, l, store)| (Attachment::Image(img), l, store));
         self.begin_rendering_views(extent, &c, dd);
     }
 
-    /// Begins dynamic rendering on raw views (host render targets). Layouts are the
-    /// attachment-optimal ones of [`Access::ColorAttachment`] / [`Access::DepthAttachment`].
+    /// Begins dynamic rendering on attachments that may be the host's (render targets).
+    /// Layouts are the attachment-optimal ones of [`Access::ColorAttachment`] /
+    /// [`Access::DepthAttachment`] (the depth one read-only when it is not stored).
     pub fn begin_rendering_views(
         &self,
         extent: vk::Extent2D,
-        colors: &[(vk::ImageView, Load)],
-        depth: Option<(vk::ImageView, Load, bool)>,
+        colors: &[(Attachment<'_>, Load)],
+        depth: Option<(Attachment<'_>, Load, bool)>,
     ) {
         let color_infos: Vec<_> = colors
             .iter()
@@ -164,7 +174,7 @@ impl<'a> Cmd<'a> {
                     _ => (vk::AttachmentLoadOp::LOAD, [0.0; 4]),
                 };
                 vk::RenderingAttachmentInfo::default()
-                    .image_view(*view)
+                    .image_view(view.view())
                     .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
                     .load_op(op)
                     .store_op(vk::AttachmentStoreOp::STORE)
@@ -178,7 +188,7 @@ impl<'a> Cmd<'a> {
                 _ => (vk::AttachmentLoadOp::LOAD, 0.0, vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL),
             };
             vk::RenderingAttachmentInfo::default()
-                .image_view(view)
+                .image_view(view.view())
                 .image_layout(layout)
                 .load_op(op)
                 .store_op(if store { vk::AttachmentStoreOp::STORE } else { vk::AttachmentStoreOp::NONE })
@@ -189,7 +199,8 @@ impl<'a> Cmd<'a> {
         if let Some(d) = depth_info.as_ref() {
             info = info.depth_attachment(d);
         }
-        // SAFETY: views are alive; layouts are the caller's stated ones.
+        // SAFETY: `self.raw` is recording; the views are dermis's (borrowed) or a host's
+        // (vouched for); their layouts are the ones the barriers before this left them in.
         unsafe {
             self.d().cmd_begin_rendering(self.raw, &info);
             self.d().cmd_set_viewport(
@@ -210,17 +221,20 @@ impl<'a> Cmd<'a> {
 
     /// Ends dynamic rendering.
     pub fn end_rendering(&self) {
+        // SAFETY: `self.raw` is recording, inside a rendering begun through this `Cmd`.
         unsafe { self.d().cmd_end_rendering(self.raw) };
     }
 
     /// Binds a graphics pipeline.
     pub fn bind_pipeline(&self, p: &Pipeline) {
+        // SAFETY: `self.raw` is recording; the pipeline is borrowed and kept to the fence.
         unsafe { self.d().cmd_bind_pipeline(self.raw, vk::PipelineBindPoint::GRAPHICS, p.raw) };
     }
 
     /// Pushes constants (must match the pipeline's push-constant size).
     pub fn push_constants(&self, p: &Pipeline, data: &[u8]) {
         assert!(data.len() as u32 <= p.push_constant_size, "push constants larger than the pipeline's range");
+        // SAFETY: `self.raw` is recording; the size fits the layout's range (asserted above).
         unsafe {
             self.d().cmd_push_constants(
                 self.raw,
@@ -276,8 +290,8 @@ impl<'a> Cmd<'a> {
                 }
             })
             .collect();
-        // SAFETY: resources are borrowed for the call; the caller keeps them alive until
-        // the command buffer completes (ownership rule).
+        // SAFETY: `self.raw` is recording; the writes match the pipeline's layout (checked
+        // above) and name resources borrowed for the call, kept to the fence (ownership rule).
         unsafe {
             self.ctx.0.push_descriptor.cmd_push_descriptor_set(
                 self.raw,
@@ -291,6 +305,7 @@ impl<'a> Cmd<'a> {
 
     /// Binds a vertex buffer at binding 0 and a u32 index buffer.
     pub fn bind_mesh(&self, vertices: &Buffer, indices: &Buffer) {
+        // SAFETY: `self.raw` is recording; the buffers are borrowed and kept to the fence.
         unsafe {
             self.d().cmd_bind_vertex_buffers(self.raw, 0, &[vertices.raw()], &[0]);
             self.d().cmd_bind_index_buffer(self.raw, indices.raw(), 0, vk::IndexType::UINT32);
@@ -299,6 +314,7 @@ impl<'a> Cmd<'a> {
 
     /// Sets the dynamic depth bias.
     pub fn set_depth_bias(&self, constant: f32, slope: f32) {
+        // SAFETY: `self.raw` is recording; plain state, no object.
         unsafe { self.d().cmd_set_depth_bias(self.raw, constant, 0.0, slope) };
     }
 
@@ -322,16 +338,21 @@ impl<'a> Cmd<'a> {
 
     /// Non-indexed draw.
     pub fn draw(&self, vertices: u32) {
+        // SAFETY: `self.raw` is recording; what the draw reads was bound through this `Cmd`.
         unsafe { self.d().cmd_draw(self.raw, vertices, 1, 0, 0) };
     }
 
     /// Indexed draw.
     pub fn draw_indexed(&self, indices: u32) {
+        // SAFETY: `self.raw` is recording; what the draw reads was bound through this `Cmd`.
         unsafe { self.d().cmd_draw_indexed(self.raw, indices, 1, 0, 0, 0) };
     }
 
     /// Copies bytes between buffers.
     pub fn copy_buffer(&self, src: &Buffer, dst: &Buffer, size: u64) {
+        assert!(size <= src.size && size <= dst.size, "copy larger than its buffers");
+        // SAFETY: `self.raw` is recording; both buffers are borrowed, kept to the fence, and
+        // hold `size` bytes (asserted above).
         unsafe {
             self.d().cmd_copy_buffer(
                 self.raw,
@@ -345,6 +366,9 @@ impl<'a> Cmd<'a> {
     /// Copies an image in `TRANSFER_SRC_OPTIMAL` to a buffer, tightly packed.
     pub fn copy_image_to_buffer(&self, src: &Image, dst: &Buffer) {
         let region = image_region(src);
+        assert!(image_bytes(src) <= dst.size, "{} does not fit its readback buffer", src.name());
+        // SAFETY: `self.raw` is recording; both objects are borrowed and kept to the fence, and
+        // the buffer holds the whole image (asserted above).
         unsafe {
             self.d().cmd_copy_image_to_buffer(
                 self.raw,
@@ -359,6 +383,9 @@ impl<'a> Cmd<'a> {
     /// Copies a tightly packed buffer into an image in `TRANSFER_DST_OPTIMAL`.
     pub fn copy_buffer_to_image(&self, src: &Buffer, dst: &Image) {
         let region = image_region(dst);
+        assert!(image_bytes(dst) <= src.size, "the upload buffer is smaller than {}", dst.name());
+        // SAFETY: `self.raw` is recording; both objects are borrowed and kept to the fence, and
+        // the buffer holds the whole image (asserted above).
         unsafe {
             self.d().cmd_copy_buffer_to_image(
                 self.raw,
@@ -373,6 +400,7 @@ impl<'a> Cmd<'a> {
     /// Clears a colour image in `TRANSFER_DST_OPTIMAL` (used to poison outputs in tests).
     pub fn clear_color(&self, img: &Image, value: [f32; 4]) {
         let c = vk::ClearColorValue { float32: value };
+        // SAFETY: `self.raw` is recording; the image is borrowed and kept to the fence.
         unsafe {
             self.d().cmd_clear_color_image(
                 self.raw,
@@ -387,6 +415,7 @@ impl<'a> Cmd<'a> {
     /// Clears a depth image in `TRANSFER_DST_OPTIMAL`.
     pub fn clear_depth(&self, img: &Image, depth: f32) {
         let c = vk::ClearDepthStencilValue { depth, stencil: 0 };
+        // SAFETY: `self.raw` is recording; the image is borrowed and kept to the fence.
         unsafe {
             self.d().cmd_clear_depth_stencil_image(
                 self.raw,
@@ -400,11 +429,17 @@ impl<'a> Cmd<'a> {
 
     /// Resets a range of timestamp queries.
     pub fn reset_queries(&self, pool: &TimestampPool, first: u32, count: u32) {
+        pool.check_range(first, count);
+        // SAFETY: `self.raw` is recording; the pool is borrowed and kept to the fence, and the
+        // range is inside it (checked above).
         unsafe { self.d().cmd_reset_query_pool(self.raw, pool.raw, first, count) };
     }
 
     /// Writes a timestamp after all prior work reaches `stage`.
     pub fn timestamp(&self, pool: &TimestampPool, index: u32, stage: vk::PipelineStageFlags2) {
+        pool.check_range(index, 1);
+        // SAFETY: `self.raw` is recording; the pool is borrowed and kept to the fence, and the
+        // query is inside it (checked above).
         unsafe { self.d().cmd_write_timestamp2(self.raw, stage, pool.raw, index) };
     }
 
@@ -413,6 +448,7 @@ impl<'a> Cmd<'a> {
         if let Some(dd) = &self.ctx.0.debug_device {
             let Ok(n) = std::ffi::CString::new(name) else { return };
             let l = vk::DebugUtilsLabelEXT::default().label_name(&n);
+            // SAFETY: `self.raw` is recording; the label's string lives for the call.
             unsafe { dd.cmd_begin_debug_utils_label(self.raw, &l) };
         }
     }
@@ -420,9 +456,17 @@ impl<'a> Cmd<'a> {
     /// Closes the label region opened by [`Cmd::begin_label`].
     pub fn end_label(&self) {
         if let Some(dd) = &self.ctx.0.debug_device {
+            // SAFETY: `self.raw` is recording; the caller opened the region it closes.
             unsafe { dd.cmd_end_debug_utils_label(self.raw) };
         }
     }
+}
+
+/// Bytes of a tightly packed copy of `img` (a format dermis does not know: panics, as no
+/// copy of it could be checked).
+fn image_bytes(img: &Image) -> u64 {
+    let (texel, _) = super::format_info(img.format).expect("a format dermis knows the texel size of");
+    texel as u64 * img.extent.width as u64 * img.extent.height as u64
 }
 
 fn image_region(img: &Image) -> vk::BufferImageCopy {

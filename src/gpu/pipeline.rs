@@ -148,6 +148,8 @@ impl Pipeline {
         if desc.push_constant_size > 0 {
             layout_info = layout_info.push_constant_ranges(&ranges);
         }
+        // SAFETY: the device is valid; the set layout was created above and the ranges live for the
+        // call.
         p.layout = unsafe { d.create_pipeline_layout(&layout_info, None) }.vk("vkCreatePipelineLayout")?;
         ctx.name(p.layout, &format!("{}.layout", desc.name));
         ctx.name(set_layout, &format!("{}.set_layout", desc.name));
@@ -157,6 +159,7 @@ impl Pipeline {
             Some(f) => match module(ctx, &format!("{}.frag", desc.name), f) {
                 Ok(m) => Some(m),
                 Err(e) => {
+                    // SAFETY: `vs` was created above and is used by nothing yet.
                     unsafe { d.destroy_shader_module(vs, None) };
                     return Err(e);
                 }
@@ -296,7 +299,10 @@ impl Pipeline {
             .dynamic_state(&dynamic)
             .layout(p.layout)
             .push_next(&mut rendering);
+        // SAFETY: every handle in `info` was created above and is alive; the pointed-to structs
+        // live for the call.
         let r = unsafe { d.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) };
+        // SAFETY: pipeline creation has returned, so nothing uses the modules any more.
         unsafe {
             d.destroy_shader_module(vs, None);
             if let Some(fs) = fs {

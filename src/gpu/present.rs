@@ -14,7 +14,7 @@ use ash::vk;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 
 use super::barrier::{image_barrier, Access};
-use super::resources::{Buffer, Image, ImageKind};
+use super::resources::{Buffer, HostImage, Image, ImageKind};
 use super::{Cmd, Context, MemoryLocation};
 use crate::error::{Error, Result, VkResultExt};
 
@@ -46,25 +46,34 @@ pub struct PresentDesc {
 /// One frame being recorded. Draw into `color` — it starts in [`Access::Acquired`] and must
 /// be left in [`Access::ColorAttachment`] — and into `depth`, which starts in
 /// [`Access::Discard`] and may be left in any depth use.
-#[derive(Clone, Copy, Debug)]
+///
+/// Neither `Clone` nor `Copy`, and read-only: [`Presenter::end_frame`] takes it by value and
+/// submits its slot's command buffer, which must happen once per begun frame.
+#[derive(Debug)]
 pub struct Frame {
-    /// The frame-in-flight slot (`< frames_in_flight`); its previous work has finished.
-    pub slot: usize,
+    slot: usize,
     image_index: u32,
-    /// The swapchain image.
-    pub color: vk::Image,
-    /// Its view.
-    pub color_view: vk::ImageView,
-    /// Its format (a UNORM format: dermis writes sRGB-encoded values).
-    pub color_format: vk::Format,
+    color: HostImage,
+    depth: HostImage,
+}
+
+impl Frame {
+    /// The frame-in-flight slot (`< frames_in_flight`); its previous work has finished.
+    pub fn slot(&self) -> usize {
+        self.slot
+    }
+    /// The swapchain image (a UNORM format: dermis writes sRGB-encoded values).
+    pub fn color(&self) -> &HostImage {
+        &self.color
+    }
     /// This slot's depth image.
-    pub depth: vk::Image,
-    /// Its view.
-    pub depth_view: vk::ImageView,
-    /// Its format.
-    pub depth_format: vk::Format,
+    pub fn depth(&self) -> &HostImage {
+        &self.depth
+    }
     /// Size of both.
-    pub extent: vk::Extent2D,
+    pub fn extent(&self) -> vk::Extent2D {
+        self.color.extent()
+    }
 }
 
 /// A screenshot read back from a presented image: RGBA8, top row first.
@@ -131,8 +140,11 @@ impl Presenter {
                 .vk("vkCreate*SurfaceKHR")?;
         let surface_fn = ash::khr::surface::Instance::new(&sh.entry, &sh.instance);
         let supported =
+            // SAFETY: the surface was just created on this instance; `sh.physical` and
+            // `sh.queue_family` are the context's.
             unsafe { surface_fn.get_physical_device_surface_support(sh.physical, sh.queue_family, surface) };
         if !matches!(supported, Ok(true)) {
+            // SAFETY: nothing was made from the surface yet.
             unsafe { surface_fn.destroy_surface(surface, None) };
             return Err(Error::Unsupported("the device's graphics queue cannot present to this window".into()));
         }
@@ -141,9 +153,11 @@ impl Presenter {
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(sh.queue_family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: the context's device is valid and `sh.queue_family` one of its families.
         let pool = match unsafe { d.create_command_pool(&pool_info, None) } {
             Ok(p) => p,
             Err(e) => {
+                // SAFETY: nothing was made from the surface yet.
                 unsafe { surface_fn.destroy_surface(surface, None) };
                 return Err(Error::Vk { call: "vkCreateCommandPool", result: e });
             }
@@ -182,11 +196,14 @@ impl Presenter {
         let cmds = unsafe { d.allocate_command_buffers(&alloc) }.vk("vkAllocateCommandBuffers")?;
         for (i, cmd) in cmds.into_iter().enumerate() {
             let fence =
+                // SAFETY: `alloc` names the pool created above.
                 unsafe { d.create_fence(&vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED), None) }
                     .vk("vkCreateFence")?;
+            // SAFETY: the device is valid; a fence needs nothing else.
             let acquired = match unsafe { d.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) } {
                 Ok(s) => s,
                 Err(e) => {
+                    // SAFETY: as above, for a semaphore.
                     unsafe { d.destroy_fence(fence, None) };
                     return Err(Error::Vk { call: "vkCreateSemaphore", result: e });
                 }
@@ -199,6 +216,8 @@ impl Presenter {
             let depth = match depth {
                 Ok(img) => img,
                 Err(e) => {
+                    // SAFETY: the fence and semaphore were just created and are used by nothing
+                    // yet.
                     unsafe {
                         d.destroy_fence(fence, None);
                         d.destroy_semaphore(acquired, None);
@@ -250,6 +269,7 @@ impl Presenter {
     fn rebuild(&mut self) -> Result<()> {
         self.ctx.wait_idle()?;
         let sh = &self.ctx.0;
+        // SAFETY: the surface is this presenter's, on the context's instance and physical device.
         let caps = unsafe { self.surface_fn.get_physical_device_surface_capabilities(sh.physical, self.surface) }
             .vk("vkGetPhysicalDeviceSurfaceCapabilitiesKHR")?;
         let extent = if caps.current_extent.width != u32::MAX {
@@ -265,6 +285,7 @@ impl Presenter {
             self.extent = extent;
             return Ok(());
         }
+        // SAFETY: as above.
         let formats = unsafe { self.surface_fn.get_physical_device_surface_formats(sh.physical, self.surface) }
             .vk("vkGetPhysicalDeviceSurfaceFormatsKHR")?;
         // dermis's final pass writes sRGB-encoded values, so it wants a UNORM image that the
@@ -277,6 +298,7 @@ impl Presenter {
             .ok_or_else(|| {
                 Error::Unsupported(format!("no B8G8R8A8/R8G8B8A8 UNORM sRGB surface format among {formats:?}"))
             })?;
+        // SAFETY: as above.
         let modes = unsafe { self.surface_fn.get_physical_device_surface_present_modes(sh.physical, self.surface) }
             .vk("vkGetPhysicalDeviceSurfacePresentModesKHR")?;
         let mode = if self.desc.vsync {
@@ -321,6 +343,8 @@ impl Presenter {
         // SAFETY: the device is idle, so nothing uses the old swapchain's images or views.
         let swapchain = unsafe { self.swapchain_fn.create_swapchain(&info, None) }.vk("vkCreateSwapchainKHR")?;
         let d = self.ctx.device();
+        // SAFETY: the device is idle (waited above), so nothing uses the old views, semaphores or
+        // swapchain.
         unsafe {
             for v in self.views.drain(..) {
                 d.destroy_image_view(v, None);
@@ -334,6 +358,7 @@ impl Presenter {
         }
         self.swapchain = swapchain;
         self.ctx.name(swapchain, "dermis.present.swapchain");
+        // SAFETY: `swapchain` was just created.
         self.images = unsafe { self.swapchain_fn.get_swapchain_images(swapchain) }.vk("vkGetSwapchainImagesKHR")?;
         for (i, &img) in self.images.iter().enumerate() {
             self.ctx.name(img, &format!("dermis.present.swapchain_image{i}"));
@@ -342,10 +367,13 @@ impl Presenter {
                 .view_type(vk::ImageViewType::TYPE_2D)
                 .format(format.format)
                 .subresource_range(super::resources::subresource(vk::ImageAspectFlags::COLOR));
+            // SAFETY: `img` belongs to the new swapchain; `view_info` describes a view of all of it
+            // in its format.
             let view = unsafe { d.create_image_view(&view_info, None) }.vk("vkCreateImageView")?;
             self.ctx.name(view, &format!("dermis.present.swapchain_image{i}.view"));
             self.views.push(view);
             let sem =
+                // SAFETY: the device is valid; a semaphore needs nothing else.
                 unsafe { d.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) }.vk("vkCreateSemaphore")?;
             self.ctx.name(sem, &format!("dermis.present.swapchain_image{i}.rendered"));
             self.rendered.push(sem);
@@ -388,6 +416,8 @@ impl Presenter {
         // SAFETY: the fence is ours; waiting has no other precondition.
         unsafe { d.wait_for_fences(&[s.fence], true, u64::MAX) }.vk("vkWaitForFences")?;
         let acquired =
+            // SAFETY: the swapchain is current and `s.acquired` unsignalled: the slot's last
+            // submit, which waited on it, has finished (the fence above).
             unsafe { self.swapchain_fn.acquire_next_image(self.swapchain, u64::MAX, s.acquired, vk::Fence::null()) };
         let index = match acquired {
             Ok((i, suboptimal)) => {
@@ -407,17 +437,16 @@ impl Presenter {
             let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
             d.begin_command_buffer(s.cmd, &begin).vk("vkBeginCommandBuffer")?;
         }
-        Ok(Some(Frame {
-            slot,
-            image_index: index,
-            color: self.images[index as usize],
-            color_view: self.views[index as usize],
-            color_format: self.format,
-            depth: s.depth.raw(),
-            depth_view: s.depth.view(),
-            depth_format: self.desc.depth_format,
-            extent: self.extent,
-        }))
+        // SAFETY: the swapchain image and its view live until the swapchain is rebuilt or the
+        // presenter dropped, both of which wait for every slot's fence first; the depth image
+        // is this slot's, replaced only after the same wait. Formats and sizes are theirs.
+        let (color, depth) = unsafe {
+            (
+                HostImage::from_raw(self.images[index as usize], self.views[index as usize], self.format, self.extent),
+                HostImage::from_raw(s.depth.raw(), s.depth.view(), self.desc.depth_format, s.depth.extent),
+            )
+        };
+        Ok(Some(Frame { slot, image_index: index, color, depth }))
     }
 
     /// The command buffer of `frame`, in the recording state.
@@ -429,7 +458,7 @@ impl Presenter {
     /// [`Presenter::can_capture`]), submits it and presents the image.
     pub fn end_frame(&mut self, frame: Frame, capture: bool) -> Result<()> {
         let capture = capture && self.can_capture;
-        let e = frame.extent;
+        let e = frame.extent();
         if capture {
             let size = e.width as u64 * e.height as u64 * 4;
             let fits = matches!(&self.slots[frame.slot].capture, Some((b, ..)) if b.size >= size);
@@ -437,7 +466,7 @@ impl Presenter {
                 let name = format!("dermis.present.frame{}.capture", frame.slot);
                 let b =
                     Buffer::new(&self.ctx, &name, size, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
-                self.slots[frame.slot].capture = Some((b, e, frame.color_format, false));
+                self.slots[frame.slot].capture = Some((b, e, frame.color.format(), false));
             }
         }
         let d = self.ctx.device();
@@ -445,7 +474,7 @@ impl Presenter {
         let cmd = s.cmd;
         let aspect = vk::ImageAspectFlags::COLOR;
         let barrier = |from, to| {
-            let b = [image_barrier(frame.color, aspect, from, to)];
+            let b = [image_barrier(frame.color.raw(), aspect, from, to)];
             // SAFETY: the command buffer is recording and the image is the acquired one.
             unsafe { d.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().image_memory_barriers(&b)) };
         };
@@ -460,10 +489,13 @@ impl Presenter {
                     layer_count: 1,
                 })
                 .image_extent(vk::Extent3D { width: e.width, height: e.height, depth: 1 })];
+            // SAFETY: `s.cmd` is recording (begun in `begin_frame`); the image is the acquired one,
+            // moved to TRANSFER_SRC by the barrier above, and the buffer holds `e` RGBA8 pixels
+            // (checked when it was made).
             unsafe {
                 d.cmd_copy_image_to_buffer(
                     s.cmd,
-                    frame.color,
+                    frame.color.raw(),
                     vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                     buf.raw(),
                     &region,
@@ -475,13 +507,15 @@ impl Presenter {
                 .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
                 .dst_stage_mask(vk::PipelineStageFlags2::HOST)
                 .dst_access_mask(vk::AccessFlags2::HOST_READ)];
+            // SAFETY: `s.cmd` is recording; a memory barrier names no object.
             unsafe { d.cmd_pipeline_barrier2(s.cmd, &vk::DependencyInfo::default().memory_barriers(&mb)) };
             barrier(Access::TransferSrc, Access::Present);
             let (_, extent, format, pending) = s.capture.as_mut().expect("made above");
-            (*extent, *format, *pending) = (e, frame.color_format, true);
+            (*extent, *format, *pending) = (e, frame.color.format(), true);
         } else {
             barrier(Access::ColorAttachment, Access::Present);
         }
+        // SAFETY: `s.cmd` is recording and outside any rendering.
         unsafe { d.end_command_buffer(s.cmd) }.vk("vkEndCommandBuffer")?;
         let rendered = self.rendered[frame.image_index as usize];
         let waits = [vk::SemaphoreSubmitInfo::default()
@@ -530,6 +564,7 @@ impl Presenter {
             if !*pending {
                 continue;
             }
+            // SAFETY: the fence is this presenter's.
             unsafe { d.wait_for_fences(&[s.fence], true, u64::MAX) }.vk("vkWaitForFences")?;
             *pending = false;
             let n = extent.width as usize * extent.height as usize * 4;

@@ -9,8 +9,9 @@ use crate::error::{Result, VkResultExt};
 pub struct TimestampPool {
     ctx: Context,
     pub(crate) raw: vk::QueryPool,
-    /// Number of queries.
-    pub count: u32,
+    // Read-only outside the crate ([`TimestampPool::count`]): query indices are checked
+    // against it.
+    pub(crate) count: u32,
     /// Nanoseconds per tick.
     pub period_ns: f64,
 }
@@ -25,11 +26,28 @@ impl TimestampPool {
         Ok(TimestampPool { ctx: ctx.clone(), raw, count, period_ns: ctx.properties().limits.timestamp_period as f64 })
     }
 
+    /// Number of queries.
+    pub fn count(&self) -> u32 {
+        self.count
+    }
+
+    /// Panics unless queries `first..first + n` are in the pool.
+    pub(crate) fn check_range(&self, first: u32, n: u32) {
+        assert!(
+            first.checked_add(n).is_some_and(|end| end <= self.count),
+            "queries {first}..{first}+{n} outside a pool of {}",
+            self.count
+        );
+    }
+
     /// Reads `n` results starting at `first`, waiting until they are available. Call only
-    /// after the submission that wrote them has completed (or is about to).
+    /// after the submission that wrote them has completed (or is about to). Panics if the
+    /// range is outside the pool.
     pub fn read(&self, first: u32, n: u32) -> Result<Vec<u64>> {
+        self.check_range(first, n);
         let mut out = vec![0u64; n as usize];
-        // SAFETY: the range is within the pool; WAIT makes the driver block until written.
+        // SAFETY: the range is within the pool (checked above); WAIT makes the driver block
+        // until the queries are written.
         unsafe {
             self.ctx.device().get_query_pool_results(
                 self.raw,

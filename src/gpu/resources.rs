@@ -29,12 +29,11 @@ pub struct Image {
     raw: vk::Image,
     view: vk::ImageView,
     allocation: Option<(u64, Allocation)>,
-    /// Pixel format.
-    pub format: vk::Format,
-    /// Size in texels.
-    pub extent: vk::Extent2D,
-    /// Colour or depth.
-    pub aspect: vk::ImageAspectFlags,
+    // Read-only outside the crate ([`Image::format`] and so on): copies and views are
+    // recorded from them, so safe code must not be able to change them.
+    pub(crate) format: vk::Format,
+    pub(crate) extent: vk::Extent2D,
+    pub(crate) aspect: vk::ImageAspectFlags,
     name: String,
     /// The use the last recorded barrier left it in (see [`Image::state`]).
     state: std::sync::Mutex<Access>,
@@ -101,6 +100,7 @@ impl Image {
             name: name.to_string(),
             state: std::sync::Mutex::new(Access::Undefined),
         };
+        // SAFETY: `raw` was just created on this device.
         let req = unsafe { d.get_image_memory_requirements(raw) };
         let (id, alloc) = ctx.allocate(&AllocationCreateDesc {
             name,
@@ -118,6 +118,7 @@ impl Image {
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(format)
             .subresource_range(subresource(aspect));
+        // SAFETY: the image is bound to memory and `view_info` describes a view of all of it.
         img.view = unsafe { d.create_image_view(&view_info, None) }.vk("vkCreateImageView")?;
         ctx.name(raw, name);
         ctx.name(img.view, &format!("{name}.view"));
@@ -135,6 +136,18 @@ impl Image {
     /// The debug name.
     pub fn name(&self) -> &str {
         &self.name
+    }
+    /// Pixel format.
+    pub fn format(&self) -> vk::Format {
+        self.format
+    }
+    /// Size in texels.
+    pub fn extent(&self) -> vk::Extent2D {
+        self.extent
+    }
+    /// Colour or depth.
+    pub fn aspect(&self) -> vk::ImageAspectFlags {
+        self.aspect
     }
 
     /// The use the last barrier recorded through a [`super::Cmd`] left this image in
@@ -166,6 +179,116 @@ impl Drop for Image {
     }
 }
 
+/// An image the host owns (embedding): its handle, a view, format and size. dermis records
+/// barriers and rendering on it and never creates or destroys it. Made only by the unsafe
+/// [`HostImage::from_raw`], where the host vouches for the handles; after that, recording
+/// with it is safe.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct HostImage {
+    raw: vk::Image,
+    view: vk::ImageView,
+    format: vk::Format,
+    aspect: vk::ImageAspectFlags,
+    extent: vk::Extent2D,
+}
+
+impl HostImage {
+    /// Wraps a host's 2-D image and view. The aspect barriers use follows from `format`:
+    /// depth for a depth-only format, depth and stencil for a combined one, colour otherwise.
+    ///
+    /// # Safety
+    /// - `image` is a valid 2-D image of the device of every [`super::Context`] this is
+    ///   recorded with, with one mip level and one array layer, of `format` and `extent`,
+    ///   and created with the usage of every use dermis is told about (a colour or
+    ///   depth/stencil attachment at least).
+    /// - `view` is a valid 2-D view of all of `image`, of `format`.
+    /// - Both stay valid, and are not destroyed, until every command buffer recorded with
+    ///   this `HostImage` (or a copy) has finished executing.
+    pub unsafe fn from_raw(image: vk::Image, view: vk::ImageView, format: vk::Format, extent: vk::Extent2D) -> Self {
+        HostImage { raw: image, view, format, aspect: aspect_of(format), extent }
+    }
+
+    /// The image.
+    pub fn raw(&self) -> vk::Image {
+        self.raw
+    }
+    /// Its view.
+    pub fn view(&self) -> vk::ImageView {
+        self.view
+    }
+    /// Its format.
+    pub fn format(&self) -> vk::Format {
+        self.format
+    }
+    /// The aspect its barriers cover.
+    pub fn aspect(&self) -> vk::ImageAspectFlags {
+        self.aspect
+    }
+    /// Its size.
+    pub fn extent(&self) -> vk::Extent2D {
+        self.extent
+    }
+}
+
+/// The aspect a whole-image barrier on an image of `format` covers.
+pub fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
+    use vk::Format as F;
+    match format {
+        F::D16_UNORM | F::X8_D24_UNORM_PACK32 | F::D32_SFLOAT => vk::ImageAspectFlags::DEPTH,
+        F::D16_UNORM_S8_UINT | F::D24_UNORM_S8_UINT | F::D32_SFLOAT_S8_UINT => {
+            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
+        }
+        F::S8_UINT => vk::ImageAspectFlags::STENCIL,
+        _ => vk::ImageAspectFlags::COLOR,
+    }
+}
+
+/// An attachment for [`super::Cmd::begin_rendering_views`]: one of dermis's images or a
+/// host's. Both carry the lifetime or the promise that keeps their handles valid.
+#[derive(Clone, Copy)]
+pub enum Attachment<'b> {
+    /// dermis's own.
+    Image(&'b Image),
+    /// The host's.
+    Host(&'b HostImage),
+}
+
+impl Attachment<'_> {
+    /// The view rendered to.
+    pub fn view(&self) -> vk::ImageView {
+        match self {
+            Attachment::Image(i) => i.view(),
+            Attachment::Host(h) => h.view(),
+        }
+    }
+    /// Its format.
+    pub fn format(&self) -> vk::Format {
+        match self {
+            Attachment::Image(i) => i.format,
+            Attachment::Host(h) => h.format(),
+        }
+    }
+    /// Its size.
+    pub fn extent(&self) -> vk::Extent2D {
+        match self {
+            Attachment::Image(i) => i.extent,
+            Attachment::Host(h) => h.extent(),
+        }
+    }
+}
+
+impl<'b> From<&'b Image> for Attachment<'b> {
+    fn from(i: &'b Image) -> Self {
+        Attachment::Image(i)
+    }
+}
+
+impl<'b> From<&'b HostImage> for Attachment<'b> {
+    fn from(h: &'b HostImage) -> Self {
+        Attachment::Host(h)
+    }
+}
+
 pub(crate) fn subresource(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
     vk::ImageSubresourceRange {
         aspect_mask: aspect,
@@ -181,8 +304,8 @@ pub struct Buffer {
     ctx: Context,
     raw: vk::Buffer,
     allocation: Option<(u64, Allocation)>,
-    /// Size in bytes.
-    pub size: u64,
+    // Read-only outside the crate ([`Buffer::size`]): the mapping is sliced by it.
+    pub(crate) size: u64,
 }
 
 impl Buffer {
@@ -202,6 +325,7 @@ impl Buffer {
         // SAFETY: valid device and create info.
         let raw = unsafe { d.create_buffer(&info, None) }.vk("vkCreateBuffer")?;
         let mut buf = Buffer { ctx: ctx.clone(), raw, allocation: None, size };
+        // SAFETY: `raw` was just created on this device.
         let req = unsafe { d.get_buffer_memory_requirements(raw) };
         let (id, alloc) = ctx.allocate(&AllocationCreateDesc {
             name,
@@ -210,6 +334,7 @@ impl Buffer {
             linear: true,
             allocation_scheme: AllocationScheme::GpuAllocatorManaged,
         })?;
+        // SAFETY: the allocation meets `raw`'s requirements and nothing else is bound to it.
         let bound = unsafe { d.bind_buffer_memory(raw, alloc.memory(), alloc.offset()) };
         buf.allocation = Some((id, alloc));
         bound.vk("vkBindBufferMemory")?;
@@ -252,6 +377,11 @@ impl Buffer {
         })?;
         slice[start..end].copy_from_slice(data);
         Ok(())
+    }
+
+    /// Size in bytes.
+    pub fn size(&self) -> u64 {
+        self.size
     }
 
     /// Reads a host-visible buffer.

@@ -9,7 +9,7 @@ use ash::vk;
 use super::{GpuMesh, Samplers, COLOR_FORMAT, DEPTH_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
-    Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineCache,
+    Access, Attachment, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineCache,
     PipelineDesc, VertexInput,
 };
 use crate::shaders;
@@ -88,16 +88,15 @@ impl FinalPass {
         })
     }
 
-    /// Records the pass into colour and depth views already in attachment layouts
-    /// (`COLOR_ATTACHMENT_OPTIMAL`, `DEPTH_ATTACHMENT_OPTIMAL`). `clear` clears them first;
-    /// `draw` false records only that.
+    /// Records the pass into colour and depth attachments already in attachment layouts
+    /// (`COLOR_ATTACHMENT_OPTIMAL`, `DEPTH_ATTACHMENT_OPTIMAL`), of one size. `clear` clears
+    /// them first; `draw` false records only that.
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         cmd: &Cmd<'_>,
-        extent: vk::Extent2D,
-        color: (vk::ImageView, vk::Format),
-        depth: (vk::ImageView, vk::Format),
+        color: Attachment<'_>,
+        depth: Attachment<'_>,
         clear: Option<[f32; 4]>,
         light_map: &Image,
         material: &MaterialImages<'_>,
@@ -107,8 +106,8 @@ impl FinalPass {
         variant: FinalVariant,
         draw: bool,
     ) -> Result<()> {
-        let pipeline = self.pipeline(variant, color.1, depth.1)?;
-        let (color, depth) = (color.0, depth.0);
+        let pipeline = self.pipeline(variant, color.format(), depth.format())?;
+        let extent = color.extent();
         cmd.transition(&[
             (light_map, Access::FragmentSampled),
             (material.albedo, Access::FragmentSampled),

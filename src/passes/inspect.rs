@@ -2,11 +2,10 @@
 //! viewer's map view, and any engine's debug view). The map is letterboxed to a square in
 //! the middle of the target and coloured by what it holds.
 
-use ash::vk;
 
 use super::{FullscreenPipelines, Samplers};
 use crate::error::Result;
-use crate::gpu::{Bind, BindingKind, Blend, Cmd, Context, Image, Load};
+use crate::gpu::{Attachment, Bind, BindingKind, Blend, Cmd, Context, Image, Load};
 use crate::shaders;
 
 /// How the map's texels become colours (`mode` in `glsl/inspect.frag`).
@@ -59,18 +58,18 @@ impl InspectPass {
         }
     }
 
-    /// Draws `map` (in `SHADER_READ_ONLY_OPTIMAL`) over the whole of `target` (a view in
-    /// `COLOR_ATTACHMENT_OPTIMAL` of `format` and `extent`).
+    /// Draws `map` (in `SHADER_READ_ONLY_OPTIMAL`) over the whole of `target` (in
+    /// `COLOR_ATTACHMENT_OPTIMAL`).
     pub fn record(
         &self,
         cmd: &Cmd<'_>,
-        target: (vk::ImageView, vk::Format),
-        extent: vk::Extent2D,
+        target: Attachment<'_>,
         map: &Image,
         colouring: Colouring,
         samplers: &Samplers,
     ) -> Result<()> {
-        let p = self.pipelines.get(target.1)?;
+        let p = self.pipelines.get(target.format())?;
+        let extent = target.extent();
         let (mode, white) = match colouring {
             Colouring::LightMap { white } => (0, white.max(1e-6)),
             Colouring::Depth => (1, 1.0),
@@ -83,7 +82,7 @@ impl InspectPass {
         let y = (extent.height as f32 - size) * 0.5;
         let push = Push { rect: [x, y, size, white], mode };
         cmd.begin_label("inspect");
-        cmd.begin_rendering_views(extent, &[(target.0, Load::Load)], None);
+        cmd.begin_rendering_views(extent, &[(target, Load::Load)], None);
         cmd.bind_pipeline(&p);
         // Nearest: one screen pixel shows one texel's own value (the early-Z mask is per texel).
         cmd.push_bindings(&p, &[Bind::Sampled(map, &samplers.nearest)]);

@@ -7,7 +7,7 @@ use ash::vk;
 
 use super::FullscreenPipelines;
 use crate::error::{Error, Result};
-use crate::gpu::{Bind, BindingKind, Blend, Buffer, Cmd, Context, Load, MemoryLocation};
+use crate::gpu::{Attachment, Bind, BindingKind, Blend, Buffer, Cmd, Context, Load, MemoryLocation};
 use crate::shaders;
 
 #[repr(C)]
@@ -86,8 +86,7 @@ impl OverlayPass {
         cmd: &Cmd<'_>,
         slot: usize,
         lines: &[String],
-        target: (vk::ImageView, vk::Format),
-        extent: vk::Extent2D,
+        target: Attachment<'_>,
         scale: u32,
     ) -> Result<()> {
         if lines.is_empty() {
@@ -103,13 +102,14 @@ impl OverlayPass {
         }
         let buf = self.text.get_mut(slot).ok_or_else(|| Error::invalid("overlay slot", slot.to_string()))?;
         buf.write(0, bytemuck::cast_slice(&cells))?;
-        let p = self.pipelines.get(target.1)?;
+        let p = self.pipelines.get(target.format())?;
+        let extent = target.extent();
         let scale = scale.max(1);
         let w = ((cols as u32 * 8 + 2 * PAD) * scale).min(extent.width);
         let h = ((rows as u32 * 8 + 2 * PAD) * scale).min(extent.height);
         let push = Push { origin: [0, 0], cols: cols as i32, rows: rows as i32, scale: scale as i32 };
         cmd.begin_label("overlay");
-        cmd.begin_rendering_views(extent, &[(target.0, Load::Load)], None);
+        cmd.begin_rendering_views(extent, &[(target, Load::Load)], None);
         cmd.set_viewport_scissor(vk::Rect2D {
             offset: vk::Offset2D { x: 0, y: 0 },
             extent: vk::Extent2D { width: w, height: h },

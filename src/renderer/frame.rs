@@ -2,20 +2,19 @@
 //! what the next frame reuses.
 use ash::vk;
 
-use super::host::{HostTarget, Output};
+use super::host::Output;
 use super::plan::{self, BlurPath, FramePlan, PlanState};
 use super::targets::{make_targets, sizes_of, upload_mesh, Blurred};
 use super::uniforms::{cull_reach, FrameUniforms};
 use super::{FrameOptions, Renderer, Retired, CLEAR_COLOR, GUTTER_RADIUS_TEXELS, TIMESTAMPS};
 use crate::error::Result;
-use crate::gpu::{Access, Cmd};
+use crate::gpu::{Access, Attachment, Cmd};
 use crate::kernel::{taps, MAX_TAPS};
 use crate::passes::blur::{BlurPush, BlurSettings};
 use crate::passes::final_pass::MaterialImages;
 use crate::passes::shadow::TranslucentCaster;
 use crate::passes::sum_of_gaussians::SogTargets;
 use crate::passes::texture_lighting::LightMapTargets;
-use crate::passes::{COLOR_FORMAT, DEPTH_FORMAT};
 use crate::scene::Scene;
 
 impl Renderer {
@@ -200,40 +199,23 @@ impl Renderer {
         // The renderer's own target is just another target: its images are dermis's, so the
         // tracker moves them (cleared, then left sampled for readback); a host's get the
         // transitions between the uses the host stated.
-        let (color_aspect, depth_aspect) = (vk::ImageAspectFlags::COLOR, vk::ImageAspectFlags::DEPTH);
-        let own;
-        let h = match output {
+        let (color, depth, clear) = match output {
             Output::Host(h) => {
-                cmd.host_image_barrier(h.color, color_aspect, h.color_before, Access::ColorAttachment);
-                cmd.host_image_barrier(h.depth, depth_aspect, h.depth_before, Access::DepthAttachment);
-                h
+                cmd.host_image_barrier(h.color(), h.color_states().0, Access::ColorAttachment);
+                cmd.host_image_barrier(h.depth(), h.depth_states().0, Access::DepthAttachment);
+                (Attachment::Host(h.color()), Attachment::Host(h.depth()), h.clear_color())
             }
             Output::Own => {
                 let o = self.own.as_ref().expect("render() makes the own target first");
                 cmd.discard(&[(&o.color, Access::ColorAttachment), (&o.depth, Access::DepthAttachment)]);
-                own = HostTarget {
-                    color: o.color.raw(),
-                    color_view: o.color.view(),
-                    color_format: COLOR_FORMAT,
-                    depth: o.depth.raw(),
-                    depth_view: o.depth.view(),
-                    depth_format: DEPTH_FORMAT,
-                    extent: o.color.extent,
-                    color_before: Access::ColorAttachment,
-                    color_after: Access::ColorAttachment,
-                    depth_before: Access::DepthAttachment,
-                    depth_after: Access::DepthAttachment,
-                    clear: Some(CLEAR_COLOR),
-                };
-                &own
+                (Attachment::Image(&o.color), Attachment::Image(&o.depth), Some(CLEAR_COLOR))
             }
         };
         self.final_pass.record(
             cmd,
-            h.extent,
-            (h.color_view, h.color_format),
-            (h.depth_view, h.depth_format),
-            h.clear,
+            color,
+            depth,
+            clear,
             light,
             &material,
             &self.samplers,
@@ -244,8 +226,8 @@ impl Renderer {
         )?;
         match output {
             Output::Host(h) => {
-                cmd.host_image_barrier(h.color, color_aspect, Access::ColorAttachment, h.color_after);
-                cmd.host_image_barrier(h.depth, depth_aspect, Access::DepthAttachment, h.depth_after);
+                cmd.host_image_barrier(h.color(), Access::ColorAttachment, h.color_states().1);
+                cmd.host_image_barrier(h.depth(), Access::DepthAttachment, h.depth_states().1);
             }
             Output::Own => {
                 let o = self.own.as_ref().expect("made above");

@@ -2,7 +2,8 @@
 use ash::vk;
 
 use super::FrameOptions;
-use crate::gpu::Access;
+use crate::error::{Error, Result};
+use crate::gpu::{Access, HostImage};
 use crate::scene::Scene;
 
 /// Where a frame's final pass renders.
@@ -14,36 +15,134 @@ pub(super) enum Output<'a> {
     Host(&'a HostTarget),
 }
 
-/// A host's render target for [`Renderer::record`]: its colour and depth images, the
-/// layouts (as accesses) they are in before and must be in after, and whether dermis
-/// clears them. dermis records the transitions; it never creates, owns or destroys them.
+/// A host's render target for [`Renderer::record`]: its colour and depth images, the uses
+/// (layouts, as [`Access`]) they are in before the frame and must be left in after, and
+/// whether dermis clears them. dermis records the transitions; it never creates, owns or
+/// destroys the images.
+///
+/// The images enter only through the unsafe [`HostTarget::from_raw`] or as [`HostImage`]s
+/// (themselves made by the unsafe [`HostImage::from_raw`]): that is where the host vouches
+/// for its handles. The uses are statements about them, set safely: a wrong one is a layout
+/// or synchronization error the validation layer reports, as with any barrier.
 #[derive(Clone, Copy, Debug)]
 pub struct HostTarget {
-    /// Colour image.
-    pub color: vk::Image,
-    /// A 2-D view of it.
-    pub color_view: vk::ImageView,
-    /// Its format (any colour-attachment format; the final pass writes sRGB-encoded values,
-    /// so use a UNORM format).
-    pub color_format: vk::Format,
-    /// Depth image (the host's geometry and the head share it).
-    pub depth: vk::Image,
-    /// A 2-D view of it.
-    pub depth_view: vk::ImageView,
-    /// Its format (a depth-only format such as D32_SFLOAT).
-    pub depth_format: vk::Format,
+    color: HostImage,
+    depth: HostImage,
+    color_before: Access,
+    color_after: Access,
+    depth_before: Access,
+    depth_after: Access,
+    clear: Option<[f32; 4]>,
+}
+
+impl HostTarget {
+    /// A target on a host's colour image (any colour-attachment format; the final pass
+    /// writes sRGB-encoded values, so use a UNORM format) and depth image (a depth-only
+    /// format such as D32_SFLOAT; the host's geometry and the head share it), of one size.
+    ///
+    /// Both start stated as attachments before and after ([`Access::ColorAttachment`],
+    /// [`Access::DepthAttachment`]) and are drawn over, not cleared; see
+    /// [`HostTarget::color_uses`], [`HostTarget::depth_uses`] and [`HostTarget::clear`].
+    pub fn new(color: HostImage, depth: HostImage) -> Result<Self> {
+        if color.aspect() != vk::ImageAspectFlags::COLOR {
+            return Err(Error::invalid("host target", format!("colour image of format {:?}", color.format())));
+        }
+        if depth.aspect() != vk::ImageAspectFlags::DEPTH {
+            return Err(Error::invalid(
+                "host target",
+                format!("depth image of format {:?} (a depth-only format is needed)", depth.format()),
+            ));
+        }
+        if color.extent() != depth.extent() {
+            return Err(Error::invalid(
+                "host target",
+                format!("colour {:?} and depth {:?} differ in size", color.extent(), depth.extent()),
+            ));
+        }
+        Ok(HostTarget {
+            color,
+            depth,
+            color_before: Access::ColorAttachment,
+            color_after: Access::ColorAttachment,
+            depth_before: Access::DepthAttachment,
+            depth_after: Access::DepthAttachment,
+            clear: None,
+        })
+    }
+
+    /// [`HostTarget::new`] on raw handles: each image with a 2-D view of it, its format, and
+    /// the size of both.
+    ///
+    /// # Safety
+    /// For the colour and for the depth triple, the requirements of
+    /// [`HostImage::from_raw`]: valid handles of the device of the [`crate::Context`] the
+    /// target is recorded with, a view of the whole one-level image in `*_format`, of size
+    /// `extent`, usable as an attachment (and in every other use the host states), and not
+    /// destroyed until every command buffer recorded with this target has finished.
+    #[allow(unsafe_code, clippy::too_many_arguments)]
+    pub unsafe fn from_raw(
+        color: vk::Image,
+        color_view: vk::ImageView,
+        color_format: vk::Format,
+        depth: vk::Image,
+        depth_view: vk::ImageView,
+        depth_format: vk::Format,
+        extent: vk::Extent2D,
+    ) -> Result<Self> {
+        // SAFETY: the caller upholds `HostImage::from_raw`'s contract for both (this one's).
+        let (c, d) = unsafe {
+            (
+                HostImage::from_raw(color, color_view, color_format, extent),
+                HostImage::from_raw(depth, depth_view, depth_format, extent),
+            )
+        };
+        Self::new(c, d)
+    }
+
+    /// The colour image's use before the frame (its layout then), and the use it is left
+    /// ready for.
+    pub fn color_uses(mut self, before: Access, after: Access) -> Self {
+        (self.color_before, self.color_after) = (before, after);
+        self
+    }
+
+    /// The depth image's use before the frame, and after.
+    pub fn depth_uses(mut self, before: Access, after: Access) -> Self {
+        (self.depth_before, self.depth_after) = (before, after);
+        self
+    }
+
+    /// Clear both first to this colour and depth 1 (`Some`), or draw over what the host drew
+    /// (`None`).
+    pub fn clear(mut self, clear: Option<[f32; 4]>) -> Self {
+        self.clear = clear;
+        self
+    }
+
+    /// The colour image.
+    pub fn color(&self) -> &HostImage {
+        &self.color
+    }
+    /// The depth image.
+    pub fn depth(&self) -> &HostImage {
+        &self.depth
+    }
     /// Size of both.
-    pub extent: vk::Extent2D,
-    /// The colour image's use before this frame (its layout then) ...
-    pub color_before: Access,
-    /// ... and the use it is left ready for.
-    pub color_after: Access,
-    /// The depth image's use before ...
-    pub depth_before: Access,
-    /// ... and after.
-    pub depth_after: Access,
-    /// Clear both first (Some) or draw over what the host drew (None).
-    pub clear: Option<[f32; 4]>,
+    pub fn extent(&self) -> vk::Extent2D {
+        self.color.extent()
+    }
+    /// The colour image's (before, after) uses.
+    pub fn color_states(&self) -> (Access, Access) {
+        (self.color_before, self.color_after)
+    }
+    /// The depth image's (before, after) uses.
+    pub fn depth_states(&self) -> (Access, Access) {
+        (self.depth_before, self.depth_after)
+    }
+    /// The clear colour, if dermis clears.
+    pub fn clear_color(&self) -> Option<[f32; 4]> {
+        self.clear
+    }
 }
 
 /// One frame for [`Renderer::record`].

@@ -1,10 +1,9 @@
 //! The map view: any intermediate map full-screen in the host's image (viewers, debug views).
-use ash::vk;
 
 use super::host::HostTarget;
 use super::Renderer;
 use crate::error::Result;
-use crate::gpu::{Access, Cmd, Image};
+use crate::gpu::{Access, Attachment, Cmd, Image};
 use crate::passes::inspect::Colouring;
 use crate::scene::Scene;
 
@@ -80,20 +79,19 @@ impl Renderer {
                 },
             ),
         };
-        let color_aspect = vk::ImageAspectFlags::COLOR;
-        cmd.host_image_barrier(target.color, color_aspect, target.color_before, Access::ColorAttachment);
+        let (color_before, color_after) = target.color_states();
+        cmd.host_image_barrier(target.color(), color_before, Access::ColorAttachment);
         // Whatever the map's last use (the culling depth was last tested by the blur), the
         // view samples it; the next pass that needs it otherwise says so.
         cmd.transition(&[(img, Access::FragmentSampled)]);
         self.inspect.record(
             cmd,
-            (target.color_view, target.color_format),
-            target.extent,
+            Attachment::Host(target.color()),
             img,
             colouring,
             &self.samplers,
         )?;
-        cmd.host_image_barrier(target.color, color_aspect, Access::ColorAttachment, target.color_after);
+        cmd.host_image_barrier(target.color(), Access::ColorAttachment, color_after);
         Ok(caption)
     }
 }

@@ -286,7 +286,7 @@ impl Renderer {
             return Err(Error::invalid("frame slot", format!("{} of {}", frame.slot, self.slots.len())));
         }
         validate(frame.scene)?;
-        let e = frame.target.extent;
+        let e = frame.target.extent();
         let plan = self.prepare(frame.scene, frame.slot, e.width as f32 / e.height.max(1) as f32, &frame.options)?;
         let in_b = self.record_frame(cmd, frame.scene, &plan, frame.slot, Output::Host(&frame.target))?;
         self.finish(frame.scene, &plan, in_b);

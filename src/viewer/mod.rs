@@ -23,7 +23,7 @@ use winit::window::{Window, WindowId};
 
 use crate::error::{Error, Result};
 use crate::gpu::present::{self, Frame, PresentDesc, Presenter};
-use crate::gpu::{vk, Access, Context, ContextDesc};
+use crate::gpu::{vk, Access, Attachment, Context, ContextDesc};
 use crate::passes::overlay::OverlayPass;
 use crate::passes::DEPTH_FORMAT;
 use crate::renderer::{save_png_atomic, FrameTimings, HostFrame, HostTarget, Renderer, CLEAR_COLOR};
@@ -243,9 +243,9 @@ impl App {
             std::thread::sleep(Duration::from_millis(10));
             return Ok(true);
         };
-        if r.recorded[frame.slot] {
+        if r.recorded[frame.slot()] {
             // This slot's last frame has finished: its timestamps are ready.
-            let t = r.renderer.timings(frame.slot)?;
+            let t = r.renderer.timings(frame.slot())?;
             r.gpu_ms_sum += t.total_ms();
             r.gpu_ms_n += 1;
             r.timings = Some(t);
@@ -255,8 +255,9 @@ impl App {
         let capture = r.capture_next || want_shot;
         r.capture_next = false;
         let plan = r.record(&frame)?;
+        let slot = frame.slot();
         r.presenter.end_frame(frame, capture)?;
-        r.recorded[frame.slot] = true;
+        r.recorded[slot] = true;
         r.frames += 1;
         if r.frames == 1 {
             // The run's clock starts when the first frame (pipeline builds, the first full
@@ -328,42 +329,31 @@ fn numbered(base: &std::path::Path, n: u32) -> PathBuf {
 impl Running {
     /// Records dermis's frame, the map view and the text into `frame`'s command buffer.
     fn record(&mut self, frame: &Frame) -> Result<crate::renderer::FramePlan> {
-        let target = HostTarget {
-            color: frame.color,
-            color_view: frame.color_view,
-            color_format: frame.color_format,
-            depth: frame.depth,
-            depth_view: frame.depth_view,
-            depth_format: frame.depth_format,
-            extent: frame.extent,
-            color_before: Access::Acquired,
-            color_after: Access::ColorAttachment,
-            depth_before: Access::Discard,
-            depth_after: Access::DepthAttachment,
-            clear: Some(CLEAR_COLOR),
-        };
+        let target = HostTarget::new(*frame.color(), *frame.depth())?
+            .color_uses(Access::Acquired, Access::ColorAttachment)
+            .depth_uses(Access::Discard, Access::DepthAttachment)
+            .clear(Some(CLEAR_COLOR));
         let cmd = self.presenter.cmd(frame);
         let scene = &self.view.scene;
         let plan =
-            self.renderer.record(&cmd, &HostFrame { scene, options: self.view.options(), slot: frame.slot, target })?;
+            self.renderer.record(&cmd, &HostFrame { scene, options: self.view.options(), slot: frame.slot(), target })?;
         self.caption = match self.view.map {
             Some(m) => Some(self.renderer.record_map_view(
                 &cmd,
                 m,
                 scene,
-                &HostTarget { color_before: Access::ColorAttachment, ..target },
+                &target.color_uses(Access::ColorAttachment, Access::ColorAttachment),
             )?),
             None => None,
         };
         if self.view.hud {
-            let scale = if frame.extent.width >= 1800 { 2 } else { 1 };
-            let lines = self.hud(&plan, frame.extent, scale);
+            let scale = if frame.extent().width >= 1800 { 2 } else { 1 };
+            let lines = self.hud(&plan, frame.extent(), scale);
             self.overlay.record(
                 &cmd,
-                frame.slot,
+                frame.slot(),
                 &lines,
-                (frame.color_view, frame.color_format),
-                frame.extent,
+                Attachment::Host(frame.color()),
                 scale,
             )?;
         }

@@ -35,6 +35,7 @@ pub(super) unsafe fn check_device(
     pd: vk::PhysicalDevice,
     extra_extensions: &[&CStr],
 ) -> (DeviceCandidate, Option<u32>) {
+    // SAFETY: `pd` was enumerated from `instance` (this function's contract).
     let props = unsafe { instance.get_physical_device_properties(pd) };
     let mut c =
         DeviceCandidate { index, name: cstr_name(&props.device_name), kind: props.device_type, rejected: vec![] };
@@ -45,6 +46,7 @@ pub(super) unsafe fn check_device(
             vk::api_version_minor(props.api_version)
         ));
     }
+    // SAFETY: as above.
     let exts = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
     for need in required_device_extensions().iter().chain(extra_extensions) {
         if !exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(*need)) {
@@ -54,6 +56,7 @@ pub(super) unsafe fn check_device(
     if props.api_version >= vk::API_VERSION_1_3 {
         let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
         let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+        // SAFETY: as above; `f2` chains only structs this 1.3 device knows.
         unsafe { instance.get_physical_device_features2(pd, &mut f2) };
         if f13.dynamic_rendering == 0 {
             c.rejected.push("no dynamicRendering".into());
@@ -62,6 +65,7 @@ pub(super) unsafe fn check_device(
             c.rejected.push("no synchronization2".into());
         }
     }
+    // SAFETY: as above.
     let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
     let family = families
         .iter()
@@ -91,11 +95,13 @@ pub(super) unsafe fn candidates(
     instance: &ash::Instance,
     extra_extensions: &[&CStr],
 ) -> Result<Vec<(DeviceCandidate, vk::PhysicalDevice, Option<u32>)>> {
+    // SAFETY: `instance` is valid (this function's contract).
     let pds = unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
     Ok(pds
         .into_iter()
         .enumerate()
         .map(|(i, pd)| {
+            // SAFETY: `pd` was just enumerated from `instance`.
             let (c, f) = unsafe { check_device(instance, i, pd, extra_extensions) };
             (c, pd, f)
         })
@@ -104,12 +110,15 @@ pub(super) unsafe fn candidates(
 
 /// Enumerates devices for `dermis info`: every device with its rejection reasons.
 pub fn list_devices() -> Result<Vec<DeviceCandidate>> {
+    // SAFETY: loads the system's Vulkan loader; its functions are used only through ash.
     let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::Loader(e.to_string()))?;
     let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_3);
     let info = vk::InstanceCreateInfo::default().application_info(&app);
     // SAFETY: a plain instance, destroyed below.
     let instance = unsafe { entry.create_instance(&info, None) }.vk("vkCreateInstance")?;
+    // SAFETY: `instance` was just created.
     let r = unsafe { candidates(&instance, &[]) }.map(|v| v.into_iter().map(|(c, _, _)| c).collect());
+    // SAFETY: nothing made from it outlives this function.
     unsafe { instance.destroy_instance(None) };
     r
 }

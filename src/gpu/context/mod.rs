@@ -131,7 +131,9 @@ impl Context {
         // SAFETY: loading the system loader; its functions are used only through ash.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::Loader(e.to_string()))?;
         let layers_avail =
+            // SAFETY: the entry is loaded; enumeration has no other precondition.
             unsafe { entry.enumerate_instance_layer_properties() }.vk("vkEnumerateInstanceLayerProperties")?;
+        // SAFETY: as above.
         let inst_exts = unsafe { entry.enumerate_instance_extension_properties(None) }
             .vk("vkEnumerateInstanceExtensionProperties")?;
         let has_ext = |n: &CStr| inst_exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(n));
@@ -177,10 +179,13 @@ impl Context {
         let instance = unsafe { entry.create_instance(&info, None) }.vk("vkCreateInstance")?;
         let (debug_instance, messenger) = if debug_utils {
             let di = ash::ext::debug_utils::Instance::new(&entry, &instance);
+            // SAFETY: the instance was just created with debug utils enabled; the log outlives the
+            // messenger (destroyed first in `Drop`).
             let m = unsafe { di.create_debug_utils_messenger(&messenger_info(&log), None) };
             match m {
                 Ok(m) => (Some(di), m),
                 Err(e) => {
+                    // SAFETY: nothing was created from the instance yet.
                     unsafe { instance.destroy_instance(None) };
                     return Err(Error::Vk { call: "vkCreateDebugUtilsMessengerEXT", result: e });
                 }
@@ -188,6 +193,7 @@ impl Context {
         } else {
             (None, vk::DebugUtilsMessengerEXT::null())
         };
+        // SAFETY: called only on failure paths, before anything else made from the instance exists.
         let destroy_instance = |instance: &ash::Instance| unsafe {
             if let Some(di) = &debug_instance {
                 di.destroy_debug_utils_messenger(messenger, None);
@@ -196,6 +202,7 @@ impl Context {
         };
 
         let extra: &[&CStr] = if desc.present { PRESENT_EXTENSIONS } else { &[] };
+        // SAFETY: `instance` is valid (created above).
         let picked = unsafe { pick_device(&instance, desc.device.as_deref(), extra) };
         let (physical, family) = match picked {
             Ok(p) => p,
@@ -214,6 +221,8 @@ impl Context {
             .queue_create_infos(&queue_info)
             .enabled_extension_names(&dev_exts)
             .push_next(&mut f13);
+        // SAFETY: `physical` came from this instance and supports the extensions and features asked
+        // for (`check_device`).
         let device = match unsafe { instance.create_device(physical, &dev_info, None) } {
             Ok(d) => d,
             Err(e) => {
@@ -221,6 +230,7 @@ impl Context {
                 return Err(Error::Vk { call: "vkCreateDevice", result: e });
             }
         };
+        // SAFETY: family `family` was requested with one queue in `dev_info`.
         let queue = unsafe { device.get_device_queue(family, 0) };
         let allocator = match Allocator::new(&AllocatorCreateDesc {
             instance: instance.clone(),
@@ -232,6 +242,7 @@ impl Context {
         }) {
             Ok(a) => a,
             Err(e) => {
+                // SAFETY: nothing was created from the device yet.
                 unsafe { device.destroy_device(None) };
                 destroy_instance(&instance);
                 return Err(Error::Alloc { name: "allocator".into(), source: e });
@@ -273,6 +284,8 @@ impl Context {
     ///   (dermis only submits in its one-shot upload/readback helpers).
     pub unsafe fn from_raw(host: HostHandles, enable_debug_utils_messenger: bool) -> Result<Self> {
         let HostHandles { entry, instance, physical_device, device, queue_family, queue, allocator } = host;
+        // SAFETY: the caller guarantees `physical_device` belongs to `instance` (this function's
+        // contract).
         let (missing, _) = unsafe { check_device(&instance, 0, physical_device, &[]) };
         if !missing.rejected.is_empty() {
             return Err(Error::Unsupported(missing.rejected.join(", ")));
@@ -280,6 +293,8 @@ impl Context {
         let log = Arc::new(ValidationLog::default());
         let (debug_instance, messenger) = if enable_debug_utils_messenger {
             let di = ash::ext::debug_utils::Instance::new(&entry, &instance);
+            // SAFETY: the host's instance is valid (contract); the log outlives the messenger,
+            // which `Drop` destroys first.
             let m = unsafe { di.create_debug_utils_messenger(&messenger_info(&log), None) }
                 .vk("vkCreateDebugUtilsMessengerEXT")?;
             (Some(di), m)
@@ -300,6 +315,7 @@ impl Context {
                 .map_err(|e| Error::Alloc { name: "allocator".into(), source: e })?,
             ))),
         };
+        // SAFETY: the handles are valid and belong together (this function's contract, passed on).
         unsafe {
             Self::assemble(
                 entry,
@@ -335,12 +351,15 @@ impl Context {
         owns: bool,
         validation: bool,
     ) -> Result<Self> {
+        // SAFETY: `physical` belongs to `instance` (the caller's contract).
         let properties = unsafe { instance.get_physical_device_properties(physical) };
         let push_descriptor = ash::khr::push_descriptor::Device::new(&instance, &device);
         let debug_device = debug_instance.as_ref().map(|_| ash::ext::debug_utils::Device::new(&instance, &device));
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(queue_family)
             .flags(vk::CommandPoolCreateFlags::TRANSIENT | vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: the device is valid and `queue_family` one of its families (the caller's
+        // contract).
         let pool = unsafe { device.create_command_pool(&pool_info, None) }.vk("vkCreateCommandPool")?;
         let ctx = Context(Arc::new(Shared {
             entry,
@@ -438,6 +457,7 @@ unsafe fn pick_device(
     forced: Option<&str>,
     extra_extensions: &[&CStr],
 ) -> Result<(vk::PhysicalDevice, u32)> {
+    // SAFETY: `instance` is valid (this function's contract).
     let mut all = unsafe { candidates(instance, extra_extensions) }?;
     if let Some(f) = forced {
         for (c, _, _) in all.iter_mut() {
@@ -498,6 +518,9 @@ impl Drop for Shared {
                 drop(a);
             }
         }
+        // SAFETY: every object dermis made from the device is gone (their wrappers hold a `Context`
+        // clone, so this runs last); the device and instance are destroyed only if dermis created
+        // them, and the messenger is the one it made.
         unsafe {
             if self.owns_device {
                 self.device.destroy_device(None);
