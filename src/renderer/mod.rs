@@ -100,6 +100,9 @@ pub enum Target {
     CullDepth,
     /// The final image (RGBA8, sRGB-encoded).
     Final,
+    /// The final image's depth (1 where the head is not: its coverage, for comparing a
+    /// host's frame with [`Renderer::render`]'s on the head's pixels only).
+    FinalDepth,
 }
 
 /// Renders a [`Scene`]. Create once; call [`Renderer::render`] per frame.

@@ -115,8 +115,9 @@ impl Renderer {
             Target::Blurred => self.blurred_image(self.result),
             Target::Stretch => &t.stretch,
             Target::CullDepth => &t.cull_depth,
-            Target::Final => match &self.own {
-                Some(o) => &o.color,
+            Target::Final | Target::FinalDepth => match &self.own {
+                Some(o) if target == Target::Final => &o.color,
+                Some(o) => &o.depth,
                 None => {
                     return Err(Error::invalid(
                         "read",
