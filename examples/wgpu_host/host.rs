@@ -267,6 +267,10 @@ pub fn run(opts: &Options) -> Report {
         // SAFETY: the adapter is wgpu's Vulkan adapter; the guard is dropped before wgpu
         // uses the adapter again.
         let hal = unsafe { adapter.as_hal::<Vulkan>() }.expect("wgpu's adapter is a Vulkan one");
+        let caps = hal.physical_device_capabilities();
+        for ext in dermis::required_device_extensions() {
+            assert!(caps.supports_extension(ext), "the adapter lacks {ext:?}, which dermis needs");
+        }
         let (dr, s2) = (&mut dynamic_rendering, &mut sync2);
         let add: Box<wgpu::hal::vulkan::CreateDeviceCallback<'_>> = Box::new(move |args| {
             for ext in dermis::required_device_extensions() {
@@ -277,8 +281,9 @@ pub fn run(opts: &Options) -> Report {
             // Core in Vulkan 1.3 (wgpu's instance asks for 1.3): the features, no extensions.
             *args.create_info = args.create_info.push_next(dr).push_next(s2);
         });
-        // SAFETY: the callback only adds an extension the device has and turns features on
-        // that it has (dermis::Context::from_raw checks both); it removes nothing.
+        // SAFETY: the callback only adds extensions the device has (asserted above) and turns
+        // on features of Vulkan 1.3, which wgpu's instance asks for (Context::from_raw checks
+        // the device has them); it removes nothing.
         let open = unsafe { hal.open_with_callback(features, &limits, &memory_hints, Some(add)) }
             .expect("a device with dermis's extension and features");
         (open, hal.texture_format_as_raw(COLOR), hal.texture_format_as_raw(DEPTH))
