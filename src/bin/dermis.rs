@@ -577,25 +577,16 @@ fn truth_command(scene: &Scene, output: &std::path::Path, spacing: f64, compare:
     png("gpu.png", &c.gpu_rgb8)?;
     png("heat_map.png", &truth::compare::heat_map(&t, &c.relative, 0.2))?;
     png("flip.png", &truth::compare::heat_map(&t, &c.flip, 0.5))?;
-    let q = &scene.quality;
     let e = &c.error;
     let text = format!(
-        "scene quality: light map {}, {} taps x {} passes, kernel {}, shadow map {}, PCF {}x{} r {}, culling {}\n\
+        "scene quality: {}\n\
          machine: {} ({})\n\
          skin pixels: {}\n\
          diffuse relative L2: {:.4} (R {:.4}, G {:.4}, B {:.4})\n\
          diffuse p99 relative error: {:.4}\n\
          FLIP (mean over skin): {:.4}\n\
          truth time: {:.1} s\n",
-        q.light_map,
-        q.blur_taps,
-        q.blur_passes,
-        q.kernel.name(),
-        q.shadow_map,
-        q.pcf_grid,
-        q.pcf_grid,
-        q.pcf_radius,
-        q.culling,
+        dermis::study::truth::describe(&scene.quality),
         ctx.device_name(),
         ctx.driver_info().1,
         e.pixels,

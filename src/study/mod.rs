@@ -302,6 +302,37 @@ pub fn markdown(ms: &[Measurement], machine: &str) -> String {
     s
 }
 
+/// The end of every error-against-time plot: the Pareto front (sorted by time) joined, the
+/// legend, and the drawing presented.
+pub(crate) fn finish_plot<'a, DB, X, Y>(
+    root: &plotters::drawing::DrawingArea<DB, plotters::coord::Shift>,
+    chart: &mut plotters::chart::ChartContext<'a, DB, plotters::coord::cartesian::Cartesian2d<X, Y>>,
+    mut front: Vec<(f64, f64)>,
+    legend_font: u32,
+) -> Result<()>
+where
+    DB: plotters::backend::DrawingBackend + 'a,
+    X: plotters::coord::ranged1d::Ranged<ValueType = f64>,
+    Y: plotters::coord::ranged1d::Ranged<ValueType = f64>,
+{
+    use plotters::prelude::*;
+    let err = |e: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| Error::invalid("plot", format!("{e:?}"));
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    chart
+        .draw_series(LineSeries::new(front, BLACK.stroke_width(2)))
+        .map_err(err)?
+        .label("Pareto front")
+        .legend(|(x, y)| PathElement::new(vec![(x - 8, y), (x + 8, y)], BLACK));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", legend_font))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)
+}
+
 /// Font for plot labels (Debian's fonts-dejavu-core); plots are skipped without it.
 const FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 
@@ -354,21 +385,8 @@ pub fn plot(ms: &[Measurement], path: &Path, title: &str) -> Result<()> {
                 .label(format!("{} kernel", kernel_name(kernel)))
                 .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
         }
-        let mut front: Vec<(f64, f64)> = ms.iter().filter(|m| m.pareto).map(|m| (m.blur_ms, m.error())).collect();
-        front.sort_by(|a, b| a.0.total_cmp(&b.0));
-        chart
-            .draw_series(LineSeries::new(front, BLACK.stroke_width(2)))
-            .map_err(err)?
-            .label("Pareto front")
-            .legend(|(x, y)| PathElement::new(vec![(x - 8, y), (x + 8, y)], BLACK));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .draw()
-            .map_err(err)?;
-        root.present().map_err(err)?;
+        let front = ms.iter().filter(|m| m.pareto).map(|m| (m.blur_ms, m.error())).collect();
+        finish_plot(&root, &mut chart, front, 15)?;
     }
     crate::renderer::save_png_atomic(path, w, h, image::ColorType::Rgb8, &buf)
 }

@@ -464,22 +464,8 @@ pub fn plot(ms: &[Measured], path: &Path, title: &str) -> Result<()> {
                 ])
                 .map_err(err)?;
         }
-        let mut front: Vec<(f64, f64)> =
-            ms.iter().filter(|m| m.pareto).map(|m| (m.frame_ms, m.image.rel_l2_all.log10())).collect();
-        front.sort_by(|a, b| a.0.total_cmp(&b.0));
-        chart
-            .draw_series(LineSeries::new(front, BLACK.stroke_width(2)))
-            .map_err(err)?
-            .label("Pareto front")
-            .legend(|(x, y)| PathElement::new(vec![(x - 8, y), (x + 8, y)], BLACK));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(err)?;
-        root.present().map_err(err)?;
+        let front = ms.iter().filter(|m| m.pareto).map(|m| (m.frame_ms, m.image.rel_l2_all.log10())).collect();
+        super::finish_plot(&root, &mut chart, front, 14)?;
     }
     crate::image_io::save_png_atomic(path, w, h, image::ColorType::Rgb8, &buf)
 }
