@@ -20,9 +20,10 @@ use dermis::truth::surface::{Lighting, Surface};
 use dermis::{Context, ContextDesc, FrameOptions, Renderer, Scene, Target};
 
 fn main() -> dermis::Result<()> {
-    let path = std::env::args().nth(1).map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/lee-perry-smith-backlit.toml")
-    });
+    let path = std::env::args()
+        .nth(1)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/lee-perry-smith-backlit.toml"));
     let mut scene = Scene::load(&path)?;
     scene.quality.light_map = 512;
     scene.quality.blur_passes = 0;

@@ -15,7 +15,6 @@ use dermis::scene::{Camera, Light, Mesh, Scene, View};
 use dermis::{FrameOptions, Renderer, Target};
 use glam::Vec3;
 
-
 /// (covered texels, culled texels, mask, positions of covered texels).
 fn mask(scene: &Scene, cull: CullTests) -> (usize, usize, Vec<(Vec3, bool)>) {
     let ctx = common::ctx();

@@ -14,7 +14,6 @@ use dermis::scene::{
 use dermis::{FrameOptions, Renderer, Target};
 use glam::{Vec2, Vec3};
 
-
 fn head_mesh() -> Mesh {
     builtin_head::build(1).mesh
 }

@@ -12,7 +12,6 @@ use dermis::truth::{self, TruthSettings};
 use dermis::Renderer;
 use glam::{DVec3, Vec2, Vec3};
 
-
 /// Where the occluder's edge crosses y = 0: off the triangles' edges on purpose.
 const EDGE_X: f64 = 0.37;
 
@@ -25,7 +24,11 @@ fn edge_normal(angle: f64) -> DVec3 {
 /// `angle` degrees to the y axis shadowed by an opaque black caster, kernel size 1
 /// (d'Eon's profile itself).
 fn edge_scene_at(occluder: bool, angle: f64) -> Scene {
-    let mut s = Scene::with_mesh(common::plane(Vec3::ZERO, Vec3::Z, 40.0, 40), 1.0, vec![Light::directional(Vec3::Z, Vec3::ONE, true)]);
+    let mut s = Scene::with_mesh(
+        common::plane(Vec3::ZERO, Vec3::Z, 40.0, 40),
+        1.0,
+        vec![Light::directional(Vec3::Z, Vec3::ONE, true)],
+    );
     s.material.kernel_size_map = TextureData::constant(TexelFormat::R8, [1.0; 4]);
     s.material.rim = 0.0;
     if occluder {
@@ -34,7 +37,8 @@ fn edge_scene_at(occluder: bool, angle: f64) -> Scene {
         // Rotate it about the edge's point on y = 0.
         let rot = glam::Mat2::from_angle(angle.to_radians() as f32);
         for v in &mut pane.mesh.vertices {
-            let q = rot * (Vec2::new(v.pos[0], v.pos[1]) - Vec2::new(EDGE_X as f32, 0.0)) + Vec2::new(EDGE_X as f32, 0.0);
+            let q =
+                rot * (Vec2::new(v.pos[0], v.pos[1]) - Vec2::new(EDGE_X as f32, 0.0)) + Vec2::new(EDGE_X as f32, 0.0);
             v.pos[0] = q.x;
             v.pos[1] = q.y;
         }
@@ -133,7 +137,6 @@ fn uniform_light_on_a_plane_conserves_energy() {
     assert!(m.x < 0.9, "at the border red M = {} (expected a loss)", m.x);
 }
 
-
 #[test]
 fn sphere_irradiance_is_n_dot_l_and_its_shadow_is_exact() {
     let l = Vec3::new(0.3, 0.8, 0.52).normalize();
@@ -230,7 +233,9 @@ fn gpu_error_across_a_straight_shadow_edge() {
     let ctx = common::ctx();
     let dir = common::out_dir("truth_edge");
     let mut errors = vec![];
-    for (name, q) in [("paper (uniform disc)", dermis::scene::Quality::seed_blur()), ("default preset", Default::default())] {
+    for (name, q) in
+        [("paper (uniform disc)", dermis::scene::Quality::seed_blur()), ("default preset", Default::default())]
+    {
         scene.quality = dermis::scene::Quality { light_map: 256, shadow_map: 256, ..q };
         let mut r = Renderer::new(&ctx, &scene).unwrap();
         let c = dermis::study::compare_with_truth(&mut r, &scene, &t).unwrap();
@@ -245,7 +250,8 @@ fn gpu_error_across_a_straight_shadow_edge() {
         );
         let file = format!("gpu_{}.png", if name.starts_with("paper") { "paper" } else { "default" });
         dermis::image_io::save_png_atomic(&dir.join(file), 64, 64, image::ColorType::Rgb8, &c.gpu_rgb8).unwrap();
-        dermis::image_io::save_png_atomic(&dir.join("truth.png"), 64, 64, image::ColorType::Rgb8, &c.truth_rgb8).unwrap();
+        dermis::image_io::save_png_atomic(&dir.join("truth.png"), 64, 64, image::ColorType::Rgb8, &c.truth_rgb8)
+            .unwrap();
         assert!(e.pixels > 3000, "{} skin pixels", e.pixels);
         errors.push(e.rel_l2_all);
     }

@@ -28,7 +28,8 @@ fn has_word(s: &str, w: &str) -> bool {
     s.match_indices(w).any(|(i, _)| {
         let before = s[..i].chars().next_back();
         let after = s[i + w.len()..].chars().next();
-        !before.is_some_and(|c| c.is_alphanumeric() || c == '_') && !after.is_some_and(|c| c.is_alphanumeric() || c == '_')
+        !before.is_some_and(|c| c.is_alphanumeric() || c == '_')
+            && !after.is_some_and(|c| c.is_alphanumeric() || c == '_')
     })
 }
 

@@ -99,7 +99,10 @@ fn wgpu_frame_equals_dermis_own_render_over_the_same_background() {
     let bad = mismatches(&r.last.color, &want, &all);
     assert!(bad.is_empty(), "{} of {} pixels differ from Renderer::render by more than 1/255", bad.len(), all.len());
     let head = all.iter().filter(|&&i| want_depth[i] < 1.0).count();
-    eprintln!("constant background: {head} head pixels, largest difference {}/255", max_diff(&r.last.color, &want, &all));
+    eprintln!(
+        "constant background: {head} head pixels, largest difference {}/255",
+        max_diff(&r.last.color, &want, &all)
+    );
     assert!(head > 5000, "the head covers only {head} pixels");
     // The head's depth reached wgpu's depth texture, as dermis's own.
     let depth_bad = all.iter().filter(|&&i| (r.last.depth[i] - want_depth[i]).abs() > 1e-6).count();
@@ -134,7 +137,12 @@ fn wgpu_scenery_two_frames_in_flight_then_dermis_dropped() {
         head.len(),
         max_diff(&r.last.color, &want, &head)
     );
-    assert!(bad.is_empty(), "{} of {} head pixels differ from Renderer::render by more than 1/255", bad.len(), head.len());
+    assert!(
+        bad.is_empty(),
+        "{} of {} head pixels differ from Renderer::render by more than 1/255",
+        bad.len(),
+        head.len()
+    );
     // wgpu's scenery is there: the floor (nearer than the background plane) and the background.
     let floor = (0..n).filter(|&i| want_depth[i] == 1.0 && r.last.depth[i] < 0.9999).count();
     assert!(floor > 2000, "the floor covers only {floor} pixels");

@@ -212,7 +212,8 @@ fn post_shader() -> String {
 /// the validation layer of Debian bookworm (1.3.239) rejects as "Invalid source language
 /// operand: 10"; naga IR carries no source, so the module is the same without that debug info.
 fn shader(device: &wgpu::Device, label: &str, wgsl: &str) -> wgpu::ShaderModule {
-    let module = wgpu::naga::front::wgsl::parse_str(wgsl).unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(wgsl)));
+    let module =
+        wgpu::naga::front::wgsl::parse_str(wgsl).unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(wgsl)));
     device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
         source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(module)),
@@ -418,7 +419,8 @@ pub fn run(opts: &Options) -> Report {
     let mut slots: Vec<Slot> = (0..2)
         .map(|i| {
             use wgpu::TextureUsages as U;
-            let color = texture(&format!("frame{i}.color"), COLOR, U::RENDER_ATTACHMENT | U::TEXTURE_BINDING | U::COPY_SRC);
+            let color =
+                texture(&format!("frame{i}.color"), COLOR, U::RENDER_ATTACHMENT | U::TEXTURE_BINDING | U::COPY_SRC);
             let depth = texture(&format!("frame{i}.depth"), DEPTH, U::RENDER_ATTACHMENT | U::COPY_SRC);
             let post = texture(&format!("frame{i}.post"), COLOR, U::RENDER_ATTACHMENT | U::COPY_SRC);
             let color_view = color.create_view(&Default::default());
@@ -438,7 +440,10 @@ pub fn run(opts: &Options) -> Report {
             let post_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: None,
                 layout: &post_pipeline.get_bind_group_layout(0),
-                entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&color_view) }],
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&color_view),
+                }],
             });
             // dermis's target: the raw image and view behind wgpu's colour and depth textures,
             // in the states `transition_resources` leaves them in, and left in them.
@@ -546,7 +551,11 @@ pub fn run(opts: &Options) -> Report {
         enc.transition_resources(
             std::iter::empty(),
             [
-                wgpu::TextureTransition { texture: &slot.color, selector: None, state: wgpu::TextureUses::COLOR_TARGET },
+                wgpu::TextureTransition {
+                    texture: &slot.color,
+                    selector: None,
+                    state: wgpu::TextureUses::COLOR_TARGET,
+                },
                 wgpu::TextureTransition {
                     texture: &slot.depth,
                     selector: None,
@@ -590,7 +599,11 @@ pub fn run(opts: &Options) -> Report {
                 wgpu::TexelCopyTextureInfo { texture: tex, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect },
                 wgpu::TexelCopyBufferInfo {
                     buffer: buf,
-                    layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(w * 4), rows_per_image: Some(h) },
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(w * 4),
+                        rows_per_image: Some(h),
+                    },
                 },
                 extent3,
             );
@@ -634,7 +647,11 @@ pub fn run(opts: &Options) -> Report {
             let angle = (frame as f32 * 9.0).to_radians();
             let off = camera0.position - camera0.target;
             scene.camera.position = camera0.target
-                + Vec3::new(off.x * angle.cos() + off.z * angle.sin(), off.y, -off.x * angle.sin() + off.z * angle.cos());
+                + Vec3::new(
+                    off.x * angle.cos() + off.z * angle.sin(),
+                    off.y,
+                    -off.x * angle.sin() + off.z * angle.cos(),
+                );
         }
         let slot = &slots[i];
         let a = scenery(slot, &scene.camera);

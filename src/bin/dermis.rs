@@ -474,7 +474,13 @@ fn run(cli: Cli) -> dermis::Result<()> {
 /// Loads a scene file and tells the user what it left to dermis (no light: the default key
 /// light), whatever RUST_LOG says.
 /// `dermis sweep --truth`.
-fn truth_sweep(scene: &Scene, output: &std::path::Path, quick: bool, samples: usize, repeats: usize) -> dermis::Result<()> {
+fn truth_sweep(
+    scene: &Scene,
+    output: &std::path::Path,
+    quick: bool,
+    samples: usize,
+    repeats: usize,
+) -> dermis::Result<()> {
     use dermis::study::truth as st;
     use dermis::truth::{self, output as out};
     truth::check_size(scene)?;
@@ -554,7 +560,11 @@ fn truth_command(scene: &Scene, output: &std::path::Path, spacing: f64, compare:
     bar.finish_and_clear();
     let skin = t.skin.iter().filter(|s| **s).count();
     if cached {
-        println!("truth from the cache ({}), {skin} skin pixels (it took {:.1} s)", out::cache_dir().display(), t.seconds);
+        println!(
+            "truth from the cache ({}), {skin} skin pixels (it took {:.1} s)",
+            out::cache_dir().display(),
+            t.seconds
+        );
     } else {
         println!("truth: {}x{}, {skin} skin pixels, {:.1} s", t.width, t.height, t.seconds);
     }

@@ -9,8 +9,8 @@ use ash::vk;
 use super::{GpuMesh, Samplers, COLOR_FORMAT, DEPTH_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
-    Access, Attachment, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineCache,
-    PipelineDesc, VertexInput,
+    Access, Attachment, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline,
+    PipelineCache, PipelineDesc, VertexInput,
 };
 use crate::shaders;
 

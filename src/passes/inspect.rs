@@ -2,7 +2,6 @@
 //! viewer's map view, and any engine's debug view). The map is letterboxed to a square in
 //! the middle of the target and coloured by what it holds.
 
-
 use super::{FullscreenPipelines, Samplers};
 use crate::error::Result;
 use crate::gpu::{Attachment, Bind, BindingKind, Blend, Cmd, Context, Image, Load};

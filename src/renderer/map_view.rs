@@ -84,13 +84,7 @@ impl Renderer {
         // Whatever the map's last use (the culling depth was last tested by the blur), the
         // view samples it; the next pass that needs it otherwise says so.
         cmd.transition(&[(img, Access::FragmentSampled)]);
-        self.inspect.record(
-            cmd,
-            Attachment::Host(target.color()),
-            img,
-            colouring,
-            &self.samplers,
-        )?;
+        self.inspect.record(cmd, Attachment::Host(target.color()), img, colouring, &self.samplers)?;
         cmd.host_image_barrier(target.color(), Access::ColorAttachment, color_after);
         Ok(caption)
     }

@@ -14,6 +14,7 @@ use ash::vk;
 
 use crate::error::{Error, Result};
 use crate::gpu::{Buffer, Cmd, Context, MemoryLocation, TimestampPool};
+pub use crate::image_io::save_png_atomic;
 use crate::kernel::MAX_TAPS;
 use crate::passes::blur::BlurPass;
 use crate::passes::final_pass::{FinalPass, FinalVariant};
@@ -28,7 +29,6 @@ use host::Output;
 pub use host::{HostFrame, HostTarget};
 pub use map_view::MapView;
 pub use plan::{BlurPath, FramePlan, PlanState};
-pub use crate::image_io::save_png_atomic;
 pub use readback::CullCounts;
 use targets::{make_targets, sizes_of, upload_geometry, upload_mesh, Blurred, GpuMaterial, OwnTarget, Targets};
 pub use uniforms::{cull_reach, CullTests, FrameUniforms};

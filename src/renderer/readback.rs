@@ -7,8 +7,8 @@ use super::plan::PlanState;
 use super::targets::Blurred;
 use super::{Renderer, Target};
 use crate::error::{Error, Result};
-use crate::image_io::save_png_atomic;
 use crate::gpu::{self, Access};
+use crate::image_io::save_png_atomic;
 use crate::kernel::{taps, MAX_TAPS};
 use crate::passes::blur::BlurSettings;
 

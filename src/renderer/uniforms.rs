@@ -195,7 +195,12 @@ impl FrameUniforms {
             view_proj: scene.camera.view_proj(aspect).to_cols_array_2d(),
             shadow_view_proj: shadow_view_proj.to_cols_array_2d(),
             camera_pos: scene.camera.position.extend(scene.mm_per_unit).into(),
-            shadow_params: [1.0 / shadow_size as f32, scene.quality.shadow_normal_offset * texel_world, scene.quality.pcf_radius, b(key.is_some())],
+            shadow_params: [
+                1.0 / shadow_size as f32,
+                scene.quality.shadow_normal_offset * texel_world,
+                scene.quality.pcf_radius,
+                b(key.is_some()),
+            ],
             cull: [b(cull.backface), b(cull.distance), b(cull.frustum), cull.max_distance],
             cull_margin: {
                 let (frustum, distance) = cull_margins(scene);

@@ -276,9 +276,29 @@ pub fn from_csv(text: &str) -> Result<Vec<Measured>> {
         head.iter().position(|h| *h == name).ok_or_else(|| Error::invalid("sweep csv", format!("no column {name}")))
     };
     let names = [
-        "groups", "marks", "light_map", "fp32", "kernel", "taps", "passes", "shadow_map", "shadow_normal_offset",
-        "pcf_grid", "pcf_radius", "dilate", "culling", "cull_margin", "image_rel_l2", "image_rel_l2_r",
-        "image_rel_l2_g", "image_rel_l2_b", "image_p99", "image_flip", "kernel_rel_l2", "frame_ms", "memory_bytes",
+        "groups",
+        "marks",
+        "light_map",
+        "fp32",
+        "kernel",
+        "taps",
+        "passes",
+        "shadow_map",
+        "shadow_normal_offset",
+        "pcf_grid",
+        "pcf_radius",
+        "dilate",
+        "culling",
+        "cull_margin",
+        "image_rel_l2",
+        "image_rel_l2_r",
+        "image_rel_l2_g",
+        "image_rel_l2_b",
+        "image_p99",
+        "image_flip",
+        "kernel_rel_l2",
+        "frame_ms",
+        "memory_bytes",
         "pareto",
     ];
     let idx: Vec<usize> = names.iter().map(|n| col(n)).collect::<Result<_>>()?;
@@ -290,8 +310,17 @@ pub fn from_csv(text: &str) -> Result<Vec<Measured>> {
         let num = |k: usize| get(k)?.parse::<f64>().map_err(|_| bad(names[k]));
         let group = |g: &str| -> &'static str {
             [
-                "preset", "kernel", "light map", "floor", "shadow map", "shadow offset", "pcf", "dilation", "culling",
-                "precision", "decomposition",
+                "preset",
+                "kernel",
+                "light map",
+                "floor",
+                "shadow map",
+                "shadow offset",
+                "pcf",
+                "dilation",
+                "culling",
+                "precision",
+                "decomposition",
             ]
             .into_iter()
             .find(|k| *k == g)
@@ -299,8 +328,11 @@ pub fn from_csv(text: &str) -> Result<Vec<Measured>> {
         };
         let pick = |names: &[(&'static str, KernelKind)], v: &str| names.iter().find(|(k, _)| *k == v).map(|x| x.1);
         let kernel = pick(&KernelKind::NAMES, get(4)?).ok_or_else(|| bad("kernel"))?;
-        let dilate =
-            DilateMode::NAMES.iter().find(|(k, _)| *k == get(11).unwrap_or("")).map(|x| x.1).ok_or_else(|| bad("dilate"))?;
+        let dilate = DilateMode::NAMES
+            .iter()
+            .find(|(k, _)| *k == get(11).unwrap_or(""))
+            .map(|x| x.1)
+            .ok_or_else(|| bad("dilate"))?;
         let quality = Quality {
             light_map: num(2)? as u32,
             fp32_light_map: get(3)? == "true",
@@ -454,8 +486,13 @@ pub fn plot(ms: &[Measured], path: &Path, title: &str) -> Result<()> {
                 .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
         }
         for m in ms.iter().filter(|m| m.row.groups.contains(&"preset")) {
-            let name: Vec<&str> =
-                m.row.marks.iter().filter(|k| PRESETS.contains(&k.as_str()) || *k == "paper").map(|k| k.as_str()).collect();
+            let name: Vec<&str> = m
+                .row
+                .marks
+                .iter()
+                .filter(|k| PRESETS.contains(&k.as_str()) || *k == "paper")
+                .map(|k| k.as_str())
+                .collect();
             let at = (m.frame_ms, m.image.rel_l2_all.log10());
             chart
                 .draw_series([

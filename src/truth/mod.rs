@@ -226,13 +226,14 @@ pub fn render(scene: &Scene, settings: &TruthSettings, progress: &(dyn Fn(u64, u
                         let t4 = surface.tangent(hit.tri, hit.bary);
                         let tn = maps[1].at(uv.x, uv.y);
                         let ng = p.normal;
-                        let tangent = (t4.truncate() - ng * ng.dot(t4.truncate())).try_normalize().unwrap_or_else(|| {
-                            if ng.x.abs() < 0.9 {
-                                ng.cross(DVec3::X).normalize()
-                            } else {
-                                ng.cross(DVec3::Y).normalize()
-                            }
-                        });
+                        let tangent =
+                            (t4.truncate() - ng * ng.dot(t4.truncate())).try_normalize().unwrap_or_else(|| {
+                                if ng.x.abs() < 0.9 {
+                                    ng.cross(DVec3::X).normalize()
+                                } else {
+                                    ng.cross(DVec3::Y).normalize()
+                                }
+                            });
                         // The final pass's shading with the truth's M as the light map
                         // (coverage 1) and exact visibility for the specular.
                         let full = shade(&ShadeInput {

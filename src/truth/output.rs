@@ -162,7 +162,13 @@ pub fn save(t: &Truth, dir: &Path, exposure: f64, bg: [u8; 3]) -> Result<Vec<Str
         let exr = format!("truth_{name}.exr");
         save_exr_atomic(&dir.join(&exr), t.width, t.height, img)?;
         let png = format!("truth_{name}.png");
-        save_png_atomic(&dir.join(&png), t.width, t.height, image::ColorType::Rgb8, &encode_rgb8(t, img, exposure, bg))?;
+        save_png_atomic(
+            &dir.join(&png),
+            t.width,
+            t.height,
+            image::ColorType::Rgb8,
+            &encode_rgb8(t, img, exposure, bg),
+        )?;
         names.extend([exr, png]);
     }
     Ok(names)

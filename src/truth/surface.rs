@@ -81,8 +81,10 @@ impl Surface {
     pub fn point(&self, tri: usize, b: [f64; 3]) -> Point {
         let t = self.tris[tri].map(|i| i as usize);
         let pos = self.pos[t[0]] * b[0] + self.pos[t[1]] * b[1] + self.pos[t[2]] * b[2];
-        let face_normal =
-            (self.pos[t[1]] - self.pos[t[0]]).cross(self.pos[t[2]] - self.pos[t[0]]).try_normalize().unwrap_or(DVec3::Z);
+        let face_normal = (self.pos[t[1]] - self.pos[t[0]])
+            .cross(self.pos[t[2]] - self.pos[t[0]])
+            .try_normalize()
+            .unwrap_or(DVec3::Z);
         let n = self.normal[t[0]] * b[0] + self.normal[t[1]] * b[1] + self.normal[t[2]] * b[2];
         let mut lift = DVec3::ZERO;
         for k in 0..3 {

@@ -335,8 +335,9 @@ impl Running {
             .clear(Some(CLEAR_COLOR));
         let cmd = self.presenter.cmd(frame);
         let scene = &self.view.scene;
-        let plan =
-            self.renderer.record(&cmd, &HostFrame { scene, options: self.view.options(), slot: frame.slot(), target })?;
+        let plan = self
+            .renderer
+            .record(&cmd, &HostFrame { scene, options: self.view.options(), slot: frame.slot(), target })?;
         self.caption = match self.view.map {
             Some(m) => Some(self.renderer.record_map_view(
                 &cmd,
@@ -349,13 +350,7 @@ impl Running {
         if self.view.hud {
             let scale = if frame.extent().width >= 1800 { 2 } else { 1 };
             let lines = self.hud(&plan, frame.extent(), scale);
-            self.overlay.record(
-                &cmd,
-                frame.slot(),
-                &lines,
-                Attachment::Host(frame.color()),
-                scale,
-            )?;
+            self.overlay.record(&cmd, frame.slot(), &lines, Attachment::Host(frame.color()), scale)?;
         }
         Ok(plan)
     }
