@@ -496,7 +496,7 @@ fn truth_sweep(
     bar.finish_and_clear();
     println!("truth: {:.1} s{}", t.seconds, if cached { " (from the cache)" } else { "" });
     std::fs::create_dir_all(output).map_err(|e| dermis::Error::Io { path: output.to_path_buf(), source: e })?;
-    out::save(&t, output, scene.exposure as f64, [5, 5, 6])?;
+    out::save(&t, output, scene.exposure as f64, dermis::study::background_rgb8())?;
     let ctx = Context::new(&ContextDesc::default())?;
     let rows = st::grid(quick);
     let bar = indicatif::ProgressBar::new(rows.len() as u64);
@@ -568,8 +568,7 @@ fn truth_command(scene: &Scene, output: &std::path::Path, spacing: f64, compare:
     } else {
         println!("truth: {}x{}, {skin} skin pixels, {:.1} s", t.width, t.height, t.seconds);
     }
-    let bg = [5, 5, 6];
-    for name in out::save(&t, output, scene.exposure as f64, bg)? {
+    for name in out::save(&t, output, scene.exposure as f64, dermis::study::background_rgb8())? {
         println!("wrote {}", output.join(name).display());
     }
     if !compare {

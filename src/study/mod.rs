@@ -436,7 +436,7 @@ pub struct TruthComparison {
     pub flip: Vec<f32>,
     /// The GPU's final image, RGB8.
     pub gpu_rgb8: Vec<u8>,
-    /// The truth's full image, tone-mapped, RGB8 (background from the GPU's).
+    /// The truth's full image, tone-mapped, RGB8 (background: the GPU's clear).
     pub truth_rgb8: Vec<u8>,
 }
 
@@ -456,16 +456,17 @@ pub fn compare_with_truth(r: &mut Renderer, scene: &Scene, truth: &crate::truth:
     let gpu = compare::diffuse_from_light_map(truth, &blurred, size);
     let (_, _, rgba) = r.read_final_rgba8()?;
     let gpu_rgb8: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
-    let bg = [gpu_rgb8[0], gpu_rgb8[1], gpu_rgb8[2]];
-    let mut truth_rgb8 = output::encode_rgb8(truth, &truth.full, scene.exposure as f64, bg);
-    for (i, skin) in truth.skin.iter().enumerate() {
-        if !skin {
-            truth_rgb8[i * 3..i * 3 + 3].copy_from_slice(&gpu_rgb8[i * 3..i * 3 + 3]);
-        }
-    }
-    let (error, relative) = compare::compare(truth, &gpu, Some((&truth_rgb8, &gpu_rgb8)));
+    let truth_rgb8 = output::encode_rgb8(truth, &truth.full, scene.exposure as f64, background_rgb8());
     let flip = compare::flip_map(truth, &truth_rgb8, &gpu_rgb8);
+    let (error, relative) = compare::compare(truth, &gpu, Some(&flip));
     Ok(TruthComparison { error, relative, flip, gpu_rgb8, truth_rgb8 })
+}
+
+/// The renderer's own final image off the head: its clear, as the bytes of the UNORM
+/// target. The truth's images get the same background.
+pub fn background_rgb8() -> [u8; 3] {
+    let c = crate::renderer::CLEAR_COLOR;
+    [0, 1, 2].map(|i| crate::color::unorm8(c[i]))
 }
 
 /// Fails on a NaN or an infinity in a GPU output.

@@ -51,9 +51,9 @@ pub fn diffuse_from_light_map(t: &Truth, blurred: &[f32], size: u32) -> Vec<[f32
         .collect()
 }
 
-/// Per-pixel relative diffuse error (0 off the skin), and the figures. `final_pair` is the
-/// truth's and the GPU's tone-mapped RGB8 images, for ꟻLIP.
-pub fn compare(t: &Truth, gpu: &[[f32; 3]], final_pair: Option<(&[u8], &[u8])>) -> (ImageError, Vec<f32>) {
+/// Per-pixel relative diffuse error (0 off the skin), and the figures. `flip` is the ꟻLIP
+/// map of the final images ([`flip_map`]), when there is one.
+pub fn compare(t: &Truth, gpu: &[[f32; 3]], flip: Option<&[f32]>) -> (ImageError, Vec<f32>) {
     let (mut num, mut den) = ([0.0f64; 3], [0.0f64; 3]);
     let mut norm_sum = 0.0;
     let mut count = 0usize;
@@ -85,8 +85,7 @@ pub fn compare(t: &Truth, gpu: &[[f32; 3]], final_pair: Option<(&[u8], &[u8])>) 
     }
     sorted.sort_by(f64::total_cmp);
     let p99 = sorted.get(((sorted.len() as f64 * 0.99) as usize).min(sorted.len().saturating_sub(1))).copied();
-    let flip = final_pair.map(|(truth_rgb8, gpu_rgb8)| {
-        let map = flip_map(t, truth_rgb8, gpu_rgb8);
+    let flip = flip.map(|map| {
         let s: f64 = map.iter().zip(&t.skin).filter(|(_, s)| **s).map(|(v, _)| *v as f64).sum();
         s / count.max(1) as f64
     });

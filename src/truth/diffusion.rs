@@ -213,8 +213,16 @@ impl<'a> Diffusion<'a> {
             }
         }
         let v: Arc<[[f32; 3]]> = v.into();
-        self.cache[tri].lock().expect("poisoned").push((key, v.clone()));
-        v
+        // Another thread may have filled it meanwhile (the lock is not held while computing):
+        // keep the first, so that the entry is never stored twice.
+        let mut entries = self.cache[tri].lock().expect("poisoned");
+        match entries.iter().find(|(k, _)| *k == key) {
+            Some((_, first)) => first.clone(),
+            None => {
+                entries.push((key, v.clone()));
+                v
+            }
+        }
     }
 
     /// M at `x` (linear rgb) for kernel size `k`; `e_here` is E at x (returned for k = 0).

@@ -177,8 +177,6 @@ pub fn render(scene: &Scene, settings: &TruthSettings, progress: &(dyn Fn(u64, u
     });
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    // The final pass's formulas get positions in mm, so spot lights move to mm too.
-    let mm_lights = scaled_lights(&scene.lights, s);
     std::thread::scope(|sc| {
         for _ in 0..threads.max(1) {
             sc.spawn(|| {
@@ -247,7 +245,7 @@ pub fn render(scene: &Scene, settings: &TruthSettings, progress: &(dyn Fn(u64, u
                             tangent_normal: DVec3::new(tn[0] * 2.0 - 1.0, tn[1] * 2.0 - 1.0, tn[2] * 2.0 - 1.0),
                             ks: maps[2].at(uv.x, uv.y)[0],
                             exponent_t: maps[3].at(uv.x, uv.y)[0],
-                            lights: &mm_lights,
+                            lights: lighting.lights(),
                             key: scene.key_light(),
                             visibility: Some(&vis),
                             params,
@@ -280,18 +278,4 @@ pub fn render(scene: &Scene, settings: &TruthSettings, progress: &(dyn Fn(u64, u
     let mut t = out.into_inner().expect("poisoned");
     t.seconds = start.elapsed().as_secs_f64();
     Ok(t)
-}
-
-/// The scene's lights with spot positions scaled to millimetres.
-fn scaled_lights(lights: &[crate::scene::Light], s: f64) -> Vec<crate::scene::Light> {
-    lights
-        .iter()
-        .map(|l| {
-            let mut l = *l;
-            if let crate::scene::LightKind::Spot { position, .. } = &mut l.kind {
-                *position = (position.as_dvec3() * s).as_vec3();
-            }
-            l
-        })
-        .collect()
 }

@@ -107,14 +107,6 @@ impl Surface {
     }
 }
 
-/// A light in millimetres.
-#[derive(Clone, Copy, Debug)]
-struct MmLight {
-    light: Light,
-    /// Spot position, mm (None: directional).
-    position: Option<DVec3>,
-}
-
 /// A translucent caster: its triangles and what it absorbs.
 struct Caster {
     tracer: Tracer,
@@ -127,7 +119,8 @@ pub const RAY_OFFSET_MM: f64 = 1e-3;
 /// Irradiance with exact visibility.
 pub struct Lighting<'a> {
     surface: &'a Surface,
-    lights: Vec<MmLight>,
+    /// The scene's lights with spot positions in millimetres.
+    lights: Vec<Light>,
     casters: Vec<Caster>,
     key: Option<usize>,
     transmittance: f64,
@@ -139,23 +132,19 @@ impl<'a> Lighting<'a> {
     /// The scene's lights over `surface`.
     pub fn new(scene: &Scene, surface: &'a Surface) -> Lighting<'a> {
         let s = scene.mm_per_unit as f64;
-        let mut lights: Vec<MmLight> = scene
+        // light_at() and the final pass's formulas work in whatever units positions are in:
+        // give them millimetres.
+        let lights = scene
             .lights
             .iter()
-            .map(|l| MmLight {
-                light: *l,
-                position: match l.kind {
-                    LightKind::Directional { .. } => None,
-                    LightKind::Spot { position, .. } => Some(position.as_dvec3() * s),
-                },
+            .map(|l| {
+                let mut l = *l;
+                if let LightKind::Spot { position, .. } = &mut l.kind {
+                    *position = (position.as_dvec3() * s).as_vec3();
+                }
+                l
             })
             .collect();
-        // light_at() works in whatever units the position is in: give it millimetres.
-        for l in &mut lights {
-            if let (LightKind::Spot { position, .. }, Some(p)) = (&mut l.light.kind, l.position) {
-                *position = p.as_vec3();
-            }
-        }
         let casters = scene
             .translucent
             .iter()
@@ -172,19 +161,32 @@ impl<'a> Lighting<'a> {
         Lighting { surface, lights, casters, key, transmittance, bound }
     }
 
+    /// Spot position of light `i`, mm (None: directional).
+    fn position(&self, i: usize) -> Option<DVec3> {
+        match self.lights[i].kind {
+            LightKind::Directional { .. } => None,
+            LightKind::Spot { position, .. } => Some(position.as_dvec3()),
+        }
+    }
+
+    /// The scene's lights, spot positions in millimetres.
+    pub fn lights(&self) -> &[Light] {
+        &self.lights
+    }
+
     /// The ray toward light `i` from `p`: origin (lifted off the surface on the light's
     /// side), direction, and the farthest distance to test.
     fn ray_to(&self, i: usize, p: &Point, l_dir: DVec3) -> (DVec3, f64) {
         let side = if p.face_normal.dot(l_dir) >= 0.0 { 1.0 } else { -1.0 };
         let o = p.shadow_origin + p.face_normal * (side * RAY_OFFSET_MM);
-        let tmax = self.lights[i].position.map_or(f64::INFINITY, |q| (q - o).length());
+        let tmax = self.position(i).map_or(f64::INFINITY, |q| (q - o).length());
         (o, tmax)
     }
 
     /// What reaches `p` from light `i` along the ray (rgb, 0..1): 0 if the mesh blocks it,
     /// else what the translucent casters on the way let through.
     pub fn visibility(&self, i: usize, p: &Point, l_dir: DVec3) -> DVec3 {
-        if !self.lights[i].light.shadows {
+        if !self.lights[i].shadows {
             return DVec3::ONE;
         }
         let (o, tmax) = self.ray_to(i, p, l_dir);
@@ -205,7 +207,7 @@ impl<'a> Lighting<'a> {
     /// from beyond the mesh (or from the spot light) back toward `p`: one closest-hit query
     /// instead of a walk through every crossing.
     pub fn thickness(&self, i: usize, p: &Point, l_dir: DVec3) -> f64 {
-        let reach = match self.lights[i].position {
+        let reach = match self.position(i) {
             Some(q) => (q - p.pos).length(),
             None => {
                 let d = (self.bound.0 - p.pos).length() + self.bound.1;
@@ -221,7 +223,7 @@ impl<'a> Lighting<'a> {
 
     /// Direction to light `i` from `p` and its attenuation.
     pub fn light_dir(&self, i: usize, p: DVec3) -> (DVec3, f64) {
-        light_at(&self.lights[i].light, p)
+        light_at(&self.lights[i], p)
     }
 
     /// Number of lights.
@@ -231,7 +233,7 @@ impl<'a> Lighting<'a> {
 
     /// Radiance of light `i`.
     pub fn radiance(&self, i: usize) -> DVec3 {
-        self.lights[i].light.radiance.as_dvec3()
+        self.lights[i].radiance.as_dvec3()
     }
 
     /// Irradiance at `p` (linear rgb).
