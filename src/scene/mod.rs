@@ -7,6 +7,7 @@ pub mod keys;
 mod mesh;
 mod quality;
 pub mod raster;
+pub mod raycast;
 mod read;
 mod resolve;
 pub mod texture;

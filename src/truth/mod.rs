@@ -19,7 +19,6 @@ pub mod compare;
 pub mod diffusion;
 pub mod output;
 pub mod surface;
-pub mod trace;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;

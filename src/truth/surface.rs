@@ -20,9 +20,9 @@
 
 use glam::{DVec2, DVec3, DVec4};
 
-use super::trace::Tracer;
 use crate::kernel::profile;
 use crate::reference::irradiance::light_at;
+use crate::scene::raycast::Tracer;
 use crate::scene::{Light, LightKind, Scene};
 
 /// The mesh in millimetres with its per-vertex attributes.

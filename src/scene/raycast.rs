@@ -1,5 +1,5 @@
-//! Ray casting for the ground truth: a compressed wide BVH (obvhs's CWBVH, SIMD traversal)
-//! over the mesh's triangles, in millimetres, with the triangle test in f64.
+//! Ray casting over a triangle mesh: a compressed wide BVH (obvhs's CWBVH, SIMD traversal)
+//! with the triangle test in f64. Used by the ground truth and by the maps baked from geometry.
 //!
 //! Why obvhs: of the three crates evaluated it is the one made for exactly this (triangle
 //! BVHs for ray casting, PLOC build, 8-wide nodes), it is on glam like dermis, and it adds
