@@ -19,6 +19,7 @@ layout(location = 0) in vec3 v_pos;
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in vec2 v_uv;
 layout(location = 3) in vec4 v_tangent;
+layout(location = 4) in vec2 v_light_uv;
 layout(location = 0) out vec4 out_color;
 
 vec3 aces_filmic(vec3 x) {
@@ -34,12 +35,13 @@ float fresnel_schlick(float f0, float cos_t) {
 
 void main() {
     vec2 uv = vec2(v_uv.x, 1.0 - v_uv.y);  // images are stored top row first
+    vec2 light_uv = vec2(v_light_uv.x, 1.0 - v_light_uv.y);  // the light map's own UVs
     vec3 Ng = safe_normalize(v_normal, vec3(0.0, 0.0, 1.0));
     vec3 V = safe_normalize(frame.camera_pos.xyz - v_pos, Ng);
 
     // Blurred irradiance, un-premultiplied by coverage (alpha 1 = outside the mesh), so
     // bilinear taps that straddle a UV seam do not darken it.
-    vec4 lm = texture(light_map, uv);
+    vec4 lm = texture(light_map, light_uv);
     vec3 E = lm.rgb / max(1.0 - lm.a, 1e-3);
     vec3 albedo = texture(albedo_map, uv).rgb;
     vec3 color = albedo * E;

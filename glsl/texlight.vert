@@ -5,7 +5,7 @@
 #include "common.glsl"
 layout(location = 0) in vec3 in_pos;
 layout(location = 1) in vec3 in_normal;
-layout(location = 2) in vec2 in_uv;
+layout(location = 6) in vec2 in_light_uv;  // the light map's UVs (Vertex::light_uv)
 layout(location = 4) in float in_stretch;
 layout(location = 5) in float in_cone;
 layout(location = 0) out vec3 v_pos;
@@ -39,5 +39,5 @@ void main() {
     // Covered texels get z in [0.01, 0.99]; the clear (1.0) marks texels no triangle covers.
     float z = CULL_TEST_Z - 0.49 * clamp(score, -1.0, 1.0);
     // OBJ v = 0 is the bottom image row; Vulkan NDC y = -1 is the top row.
-    gl_Position = vec4(in_uv.x * 2.0 - 1.0, 1.0 - 2.0 * in_uv.y, z, 1.0);
+    gl_Position = vec4(in_light_uv.x * 2.0 - 1.0, 1.0 - 2.0 * in_light_uv.y, z, 1.0);
 }

@@ -96,6 +96,7 @@ fn degenerate_geometry() {
             m.vertices[i as usize].uv = [0.33, 0.33];
         }
     }
+    light_uv_from_uv(&mut m);
     m.compute_tangents();
     check("collapsed UVs", &scene_of(m));
     // Slivers: a triangle a million times longer than wide.
@@ -142,6 +143,7 @@ fn normals_tangents_and_uvs() {
             v.uv[0] = 0.7 - v.uv[0];
         }
     }
+    light_uv_from_uv(&mut m);
     m.compute_tangents();
     assert!(m.vertices.iter().all(|v| v.tangent.iter().all(|c| c.is_finite())), "tangents not finite");
     check("mirrored UVs", &scene_of(m));
@@ -150,6 +152,7 @@ fn normals_tangents_and_uvs() {
     for v in &mut m.vertices {
         v.uv = [v.uv[0] * 1.6 - 0.3, v.uv[1] * 1.6 - 0.3];
     }
+    light_uv_from_uv(&mut m);
     m.compute_tangents();
     check("UVs outside [0,1]", &scene_of(m));
     // Overlapping islands: the ears drawn onto the face.
@@ -159,6 +162,7 @@ fn normals_tangents_and_uvs() {
             v.uv[0] -= 0.45;
         }
     }
+    light_uv_from_uv(&mut m);
     m.compute_tangents();
     check("overlapping UV islands", &scene_of(m));
 }
@@ -374,4 +378,12 @@ fn fp32_light_map_and_the_peer_stay_finite() {
     check("sum-of-Gaussians peer", &s);
     s.quality.kernel = dermis::scene::KernelKind::Profile;
     check("profile-matched kernel", &s);
+}
+
+/// These cases break the UVs the light map is laid out in: the light map's UVs follow the
+/// edited texture UVs (no atlas is generated for meshes made in code).
+fn light_uv_from_uv(m: &mut Mesh) {
+    for v in &mut m.vertices {
+        v.light_uv = v.uv;
+    }
 }

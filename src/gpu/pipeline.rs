@@ -217,6 +217,12 @@ impl Pipeline {
             },
             vk::VertexInputAttributeDescription { location: 4, binding: 0, format: vk::Format::R32_SFLOAT, offset: 48 },
             vk::VertexInputAttributeDescription { location: 5, binding: 0, format: vk::Format::R32_SFLOAT, offset: 52 },
+            vk::VertexInputAttributeDescription {
+                location: 6,
+                binding: 0,
+                format: vk::Format::R32G32_SFLOAT,
+                offset: 56,
+            },
         ];
         let used: Vec<vk::VertexInputAttributeDescription>;
         let vertex_input = match desc.vertex_input {

@@ -60,7 +60,7 @@ impl FinalPass {
                     name: &name,
                     vertex: shaders::FINAL_VERT,
                     fragment: Some(shaders::FINAL_FRAG),
-                    vertex_input: VertexInput::Mesh(&[0, 1, 2, 3]),
+                    vertex_input: VertexInput::Mesh(&[0, 1, 2, 3, 6]),
                     color_formats: &[color],
                     color_write_masks: &[],
                     blend: Blend::None,

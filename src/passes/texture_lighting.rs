@@ -85,7 +85,7 @@ impl TextureLightingPass {
                     name: &name,
                     vertex: shaders::TEXLIGHT_VERT,
                     fragment: Some(shaders::TEXLIGHT_FRAG),
-                    vertex_input: VertexInput::Mesh(&[0, 1, 2, 4, 5]),
+                    vertex_input: VertexInput::Mesh(&[0, 1, 4, 5, 6]),
                     color_formats: &[format, format, STRETCH_FORMAT],
                     color_write_masks: &[],
                     blend: Blend::None,

@@ -4,7 +4,7 @@
 
 use glam::Vec3;
 
-use super::raster::for_each_texel;
+use super::raster::{for_each_texel_in, UvSet};
 use super::Mesh;
 
 /// A baked single- or multi-channel float map, row-major, top row first.
@@ -39,14 +39,17 @@ pub struct SurfacePoint {
     pub normal: Vec3,
     /// Interpolated tangent (xyz) and the first vertex's handedness (w).
     pub tangent: glam::Vec4,
+    /// Interpolated texture UV (`Vertex::uv`), whatever set the map is laid out in.
+    pub uv: glam::Vec2,
     /// Index of the triangle.
     pub tri: usize,
 }
 
-/// Bakes `f` over the mesh's UV layout into a `width`×`height` map with `channels`
+/// Bakes `f` over the mesh's layout in `set` into a `width`×`height` map with `channels`
 /// channels; then dilates the result into uncovered texels (`dilate` rings).
 pub fn bake(
     mesh: &Mesh,
+    set: UvSet,
     width: u32,
     height: u32,
     channels: usize,
@@ -57,20 +60,27 @@ pub fn bake(
     let mut data = vec![0.0f32; n * channels];
     let mut covered = vec![false; n];
     let mut tmp = vec![0.0f32; channels];
-    for_each_texel(mesh, width, height, |hit| {
+    for_each_texel_in(mesh, set, width, height, |hit| {
         let t = &mesh.indices[hit.tri * 3..hit.tri * 3 + 3];
         let mut pos = Vec3::ZERO;
         let mut nrm = Vec3::ZERO;
         let mut tan = Vec3::ZERO;
+        let mut uv = glam::Vec2::ZERO;
         for k in 0..3 {
             let v = &mesh.vertices[t[k] as usize];
             pos += Vec3::from(v.pos) * hit.bary[k] as f32;
             nrm += Vec3::from(v.normal) * hit.bary[k] as f32;
             tan += Vec3::from([v.tangent[0], v.tangent[1], v.tangent[2]]) * hit.bary[k] as f32;
+            uv += glam::Vec2::from(v.uv) * hit.bary[k] as f32;
         }
         let w = mesh.vertices[t[0] as usize].tangent[3];
-        let sp =
-            SurfacePoint { pos, normal: nrm.try_normalize().unwrap_or(Vec3::Z), tangent: tan.extend(w), tri: hit.tri };
+        let sp = SurfacePoint {
+            pos,
+            normal: nrm.try_normalize().unwrap_or(Vec3::Z),
+            tangent: tan.extend(w),
+            uv,
+            tri: hit.tri,
+        };
         f(&sp, &mut tmp);
         let i = (hit.y * width + hit.x) as usize;
         data[i * channels..(i + 1) * channels].copy_from_slice(&tmp);

@@ -12,6 +12,7 @@ use glam::{Vec2, Vec3};
 
 use super::bake::{bake, FloatMap, SurfacePoint};
 use super::mesh::{Mesh, Vertex};
+use super::raster::UvSet;
 
 /// Millimetres per unit of the built-in head.
 pub const MM_PER_UNIT: f32 = 45.0;
@@ -272,7 +273,7 @@ fn head_dir(p: Vec3) -> Vec3 {
 pub fn bake_maps(head: &BuiltinHead, size: u32) -> BuiltinMaps {
     let m = &head.mesh;
     let rings = 8;
-    let albedo = bake(m, size, size, 3, rings, |s: &SurfacePoint, out| {
+    let albedo = bake(m, UvSet::Texture, size, size, 3, rings, |s: &SurfacePoint, out| {
         let d = head_dir(s.pos);
         let part = head.part_of(s.tri);
         // Base skin (linear), mottled.
@@ -312,7 +313,7 @@ pub fn bake_maps(head: &BuiltinHead, size: u32) -> BuiltinMaps {
     // Fine bumps: pores as a height field h; normals from its gradient over the surface.
     let eps = 0.004;
     let height = |p: Vec3| value_noise(p * 90.0, 3) * 0.6 + value_noise(p * 23.0, 4) * 0.4;
-    let normal = bake(m, size, size, 3, rings, |s, out| {
+    let normal = bake(m, UvSet::Texture, size, size, 3, rings, |s, out| {
         let v = &m.vertices[m.indices[s.tri * 3] as usize];
         let nrm = s.normal;
         let t = (Vec3::from([v.tangent[0], v.tangent[1], v.tangent[2]])
@@ -327,7 +328,7 @@ pub fn bake_maps(head: &BuiltinHead, size: u32) -> BuiltinMaps {
         let tn = Vec3::new(-dhdt * strength, -dhdb * strength, 1.0).normalize();
         out.copy_from_slice(&(tn * 0.5 + Vec3::splat(0.5)).to_array());
     });
-    let specular = bake(m, size, size, 1, rings, |s, out| {
+    let specular = bake(m, UvSet::Texture, size, size, 1, rings, |s, out| {
         let d = head_dir(s.pos);
         let part = head.part_of(s.tri);
         let tzone = match part {
@@ -339,7 +340,7 @@ pub fn bake_maps(head: &BuiltinHead, size: u32) -> BuiltinMaps {
         };
         out[0] = (0.35 + 0.55 * tzone.min(1.0)) * (0.85 + 0.3 * value_noise(s.pos * 30.0, 9));
     });
-    let exponent = bake(m, size, size, 1, rings, |s, out| {
+    let exponent = bake(m, UvSet::Texture, size, size, 1, rings, |s, out| {
         let d = head_dir(s.pos);
         out[0] = match head.part_of(s.tri) {
             Part::Nose => 0.8,
@@ -347,7 +348,7 @@ pub fn bake_maps(head: &BuiltinHead, size: u32) -> BuiltinMaps {
             Part::Head => 0.4 + 0.4 * gauss2(d.x / 0.25, (d.y - 0.33) / 0.14) * d.z.max(0.0),
         };
     });
-    let kernel_size = bake(m, size, size, 1, rings, |s, out| {
+    let kernel_size = bake(m, UvSet::Light, size, size, 1, rings, |s, out| {
         let d = head_dir(s.pos);
         out[0] = match head.part_of(s.tri) {
             Part::Nose => 0.8,

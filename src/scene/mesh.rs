@@ -7,7 +7,12 @@ use glam::{Vec2, Vec3};
 use crate::error::{Error, Result};
 
 /// One vertex as the GPU sees it (64 bytes): position, normal, uv, tangent (xyz, w =
-/// handedness), UV stretch.
+/// handedness), UV stretch, normal cone, and the light map's UV.
+///
+/// Two UV sets: `uv` samples the material's textures; `light_uv` places the vertex in the
+/// light map (texture-space lighting, the blur, the kernel-size map). They are equal unless
+/// dermis generated a diffusion atlas because the asset's UVs cannot carry the diffusion
+/// (see [`crate::scene::atlas`]).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Vertex {
@@ -23,14 +28,14 @@ pub struct Vertex {
     pub stretch: f32,
     /// Normal cone for the early-Z back-face test (see [`Mesh::normal_cones`]).
     pub cone: f32,
-    /// Padding to 64 bytes.
-    pub pad: [f32; 2],
+    /// Position in the light map, same convention as `uv`.
+    pub light_uv: [f32; 2],
 }
 
 impl Vertex {
     /// A vertex with derived attributes (tangent, stretch) still to compute.
     pub fn new(pos: [f32; 3], normal: [f32; 3], uv: [f32; 2]) -> Vertex {
-        Vertex { pos, normal, uv, tangent: [1.0, 0.0, 0.0, 1.0], stretch: 0.0, cone: 0.0, pad: [0.0; 2] }
+        Vertex { pos, normal, uv, tangent: [1.0, 0.0, 0.0, 1.0], stretch: 0.0, cone: 0.0, light_uv: uv }
     }
 }
 
@@ -221,11 +226,12 @@ impl Mesh {
                 let (va, vb) = (vertices[a as usize], vertices[b as usize]);
                 let avg = |x: &[f32], y: &[f32], i: usize| 0.5 * (x[i] + y[i]);
                 let n = (Vec3::from(va.normal) + Vec3::from(vb.normal)).try_normalize().unwrap_or(Vec3::Z);
-                let v = Vertex::new(
+                let mut v = Vertex::new(
                     [avg(&va.pos, &vb.pos, 0), avg(&va.pos, &vb.pos, 1), avg(&va.pos, &vb.pos, 2)],
                     n.into(),
                     [avg(&va.uv, &vb.uv, 0), avg(&va.uv, &vb.uv, 1)],
                 );
+                v.light_uv = [avg(&va.light_uv, &vb.light_uv, 0), avg(&va.light_uv, &vb.light_uv, 1)];
                 vertices.push(v);
                 (vertices.len() - 1) as u32
             })
@@ -323,7 +329,7 @@ impl Mesh {
             .collect()
     }
 
-    /// Per-vertex UV stretch: mesh units per UV unit, sqrt(3-D area / UV area) of the
+    /// Per-vertex UV stretch of the light map's UVs (`light_uv`): mesh units per UV unit, sqrt(3-D area / UV area) of the
     /// adjacent triangles, weighted by 3-D area. The blur converts its radius from mm to
     /// texels with it. Triangles with collapsed UVs are skipped (their ratio is unbounded);
     /// a vertex with no other triangle gets 0, which the blur treats as "no stretch known".
@@ -334,7 +340,7 @@ impl Mesh {
         for t in self.indices.chunks_exact(3) {
             let v: Vec<&Vertex> = t.iter().map(|&i| &self.vertices[i as usize]).collect();
             let (p0, p1, p2) = (Vec3::from(v[0].pos), Vec3::from(v[1].pos), Vec3::from(v[2].pos));
-            let (u0, u1, u2) = (Vec2::from(v[0].uv), Vec2::from(v[1].uv), Vec2::from(v[2].uv));
+            let (u0, u1, u2) = (Vec2::from(v[0].light_uv), Vec2::from(v[1].light_uv), Vec2::from(v[2].light_uv));
             let a3 = (p1 - p0).cross(p2 - p0).length() as f64 * 0.5;
             let e1 = u1 - u0;
             let e2 = u2 - u0;

@@ -19,14 +19,40 @@ pub struct Hit {
     pub edge_distance: f64,
 }
 
-/// Calls `f` for every texel centre inside a triangle of `mesh`, triangle by triangle.
-pub fn for_each_texel(mesh: &Mesh, width: u32, height: u32, mut f: impl FnMut(Hit)) {
+/// Which of a vertex's two UV sets a map is laid out in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UvSet {
+    /// `Vertex::uv`: the material's textures (albedo, normal, specular, exponent).
+    Texture,
+    /// `Vertex::light_uv`: the light map and what the blur reads beside it (the kernel-size
+    /// map).
+    Light,
+}
+
+impl UvSet {
+    /// The vertex's coordinates in this set.
+    pub fn of(self, v: &crate::scene::Vertex) -> [f32; 2] {
+        match self {
+            UvSet::Texture => v.uv,
+            UvSet::Light => v.light_uv,
+        }
+    }
+}
+
+/// Calls `f` for every texel centre of the light map inside a triangle of `mesh`, triangle
+/// by triangle ([`for_each_texel_in`] with [`UvSet::Light`]).
+pub fn for_each_texel(mesh: &Mesh, width: u32, height: u32, f: impl FnMut(Hit)) {
+    for_each_texel_in(mesh, UvSet::Light, width, height, f)
+}
+
+/// Calls `f` for every texel centre inside a triangle of `mesh` laid out in `set`.
+pub fn for_each_texel_in(mesh: &Mesh, set: UvSet, width: u32, height: u32, mut f: impl FnMut(Hit)) {
     let (w, h) = (width as f64, height as f64);
     for (ti, t) in mesh.indices.chunks_exact(3).enumerate() {
         let p: Vec<[f64; 2]> = t
             .iter()
             .map(|&i| {
-                let uv = mesh.vertices[i as usize].uv;
+                let uv = set.of(&mesh.vertices[i as usize]);
                 [uv[0] as f64 * w, (1.0 - uv[1] as f64) * h]
             })
             .collect();

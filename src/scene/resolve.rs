@@ -7,6 +7,7 @@ use glam::Vec3;
 use super::bake::{bake, FloatMap};
 use super::builtin_head;
 use super::file::{CameraFile, LightFile, MapSource, MaterialFile, SceneFile, DEFAULT_SCENE};
+use super::raster::UvSet;
 use super::texture::{TexelFormat, TextureData};
 use super::validate::{self};
 use super::{Material, Mesh, Scene};
@@ -37,6 +38,7 @@ impl SceneFile {
         let maps = head.as_ref().map(|h| builtin_head::bake_maps(h, m.bake_size));
         let unscaled = |v: [f32; 3]| Vec3::from(v) * self.scale;
         let load = |src: &Option<MapSource>,
+                    set: UvSet,
                     fmt: TexelFormat,
                     default: [f32; 4],
                     builtin_map: Option<&FloatMap>,
@@ -68,7 +70,7 @@ impl SceneFile {
                         .iter()
                         .map(|r| (unscaled(r.center), r.radius.max(1e-6) * self.scale, r.value))
                         .collect();
-                    let map = bake(&mesh, m.bake_size, m.bake_size, 1, 8, |s, out| {
+                    let map = bake(&mesh, set, m.bake_size, m.bake_size, 1, 8, |s, out| {
                         let mut v = base_v[0];
                         for (c, r, val) in &regions {
                             let t = ((s.pos - *c).length() / r).clamp(0.0, 1.0);
@@ -84,11 +86,39 @@ impl SceneFile {
         let paths = mesh.material_paths.clone();
         let bm = maps.as_ref();
         let material = Material {
-            albedo: load(&m.albedo, TexelFormat::Srgba8, [0.62, 0.4, 0.32, 1.0], bm.map(|b| &b.albedo), &paths.albedo)?,
-            normal: load(&m.normal, TexelFormat::Rgba8, [0.5, 0.5, 1.0, 1.0], bm.map(|b| &b.normal), &paths.normal)?,
-            specular: load(&m.specular, TexelFormat::R8, [0.5; 4], bm.map(|b| &b.specular), &paths.specular)?,
-            exponent: load(&m.exponent, TexelFormat::R8, [0.5; 4], bm.map(|b| &b.exponent), &None)?,
-            kernel_size_map: load(&m.kernel_size, TexelFormat::R8, [0.5; 4], bm.map(|b| &b.kernel_size), &None)?,
+            albedo: load(
+                &m.albedo,
+                UvSet::Texture,
+                TexelFormat::Srgba8,
+                [0.62, 0.4, 0.32, 1.0],
+                bm.map(|b| &b.albedo),
+                &paths.albedo,
+            )?,
+            normal: load(
+                &m.normal,
+                UvSet::Texture,
+                TexelFormat::Rgba8,
+                [0.5, 0.5, 1.0, 1.0],
+                bm.map(|b| &b.normal),
+                &paths.normal,
+            )?,
+            specular: load(
+                &m.specular,
+                UvSet::Texture,
+                TexelFormat::R8,
+                [0.5; 4],
+                bm.map(|b| &b.specular),
+                &paths.specular,
+            )?,
+            exponent: load(&m.exponent, UvSet::Texture, TexelFormat::R8, [0.5; 4], bm.map(|b| &b.exponent), &None)?,
+            kernel_size_map: load(
+                &m.kernel_size,
+                UvSet::Light,
+                TexelFormat::R8,
+                [0.5; 4],
+                bm.map(|b| &b.kernel_size),
+                &None,
+            )?,
             max_radius_mm: m.max_radius_mm,
             exponent_range: m.exponent_range,
             specular_scale: m.specular_scale,

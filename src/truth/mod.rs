@@ -68,7 +68,8 @@ pub struct Truth {
     pub full: Vec<[f32; 3]>,
     /// Linear albedo at the pixel's surface point.
     pub albedo: Vec<[f32; 3]>,
-    /// UV of the pixel's surface point (OBJ convention, v up).
+    /// Light-map UV (`Vertex::light_uv`) of the pixel's surface point (OBJ convention, v
+    /// up): where the comparison reads the GPU's light map.
     pub uv: Vec<[f32; 2]>,
     /// Seconds it took (0 when read from the cache).
     pub seconds: f64,
@@ -209,7 +210,8 @@ pub fn render(scene: &Scene, settings: &TruthSettings, progress: &(dyn Fn(u64, u
                         };
                         let p = surface.point(hit.tri, hit.bary);
                         let uv = surface.uv(hit.tri, hit.bary);
-                        let k = maps[4].at(uv.x, uv.y)[0];
+                        let luv = surface.light_uv(hit.tri, hit.bary);
+                        let k = maps[4].at(luv.x, luv.y)[0];
                         let mx = diffusion.exitance(p.pos, k, || lighting.irradiance(&p), &mut scratch);
                         let al = maps[0].at(uv.x, uv.y);
                         let albedo = DVec3::new(al[0], al[1], al[2]);
@@ -253,7 +255,7 @@ pub fn render(scene: &Scene, settings: &TruthSettings, progress: &(dyn Fn(u64, u
                             rim: true,
                         });
                         let f = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
-                        row.push(Some((f(diffuse), f(full), f(albedo), [uv.x as f32, uv.y as f32])));
+                        row.push(Some((f(diffuse), f(full), f(albedo), [luv.x as f32, luv.y as f32])));
                     }
                     {
                         let mut o = out.lock().expect("poisoned");

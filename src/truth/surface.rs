@@ -31,8 +31,10 @@ pub struct Surface {
     pub pos: Vec<DVec3>,
     /// Vertex normals (unit).
     pub normal: Vec<DVec3>,
-    /// Vertex UVs (OBJ convention, v up).
+    /// Vertex UVs (OBJ convention, v up): the material's textures.
     pub uv: Vec<DVec2>,
+    /// Vertex light-map UVs (`Vertex::light_uv`): the kernel-size map and the light map.
+    pub light_uv: Vec<DVec2>,
     /// Vertex tangents (xyz, w = handedness).
     pub tangent: Vec<DVec4>,
     /// Triangle corners.
@@ -64,10 +66,11 @@ impl Surface {
         let pos: Vec<DVec3> = m.vertices.iter().map(|v| d3(v.pos) * s).collect();
         let normal = m.vertices.iter().map(|v| d3(v.normal).try_normalize().unwrap_or(DVec3::Z)).collect();
         let uv = m.vertices.iter().map(|v| DVec2::new(v.uv[0] as f64, v.uv[1] as f64)).collect();
+        let light_uv = m.vertices.iter().map(|v| DVec2::new(v.light_uv[0] as f64, v.light_uv[1] as f64)).collect();
         let tangent = m.vertices.iter().map(|v| DVec4::from(v.tangent.map(|c| c as f64))).collect();
         let tris: Vec<[u32; 3]> = m.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
         let tracer = Tracer::new(tris.iter().map(|t| t.map(|i| pos[i as usize])).collect());
-        Surface { pos, normal, uv, tangent, tris, tracer }
+        Surface { pos, normal, uv, light_uv, tangent, tris, tracer }
     }
 
     /// The point at barycentric `b` of triangle `tri`.
@@ -98,6 +101,12 @@ impl Surface {
     pub fn uv(&self, tri: usize, b: [f64; 3]) -> DVec2 {
         let t = self.tris[tri].map(|i| i as usize);
         self.uv[t[0]] * b[0] + self.uv[t[1]] * b[1] + self.uv[t[2]] * b[2]
+    }
+
+    /// Light-map UV at barycentric `b`.
+    pub fn light_uv(&self, tri: usize, b: [f64; 3]) -> DVec2 {
+        let t = self.tris[tri].map(|i| i as usize);
+        self.light_uv[t[0]] * b[0] + self.light_uv[t[1]] * b[1] + self.light_uv[t[2]] * b[2]
     }
 
     /// Tangent (xyz) and handedness at barycentric `b`.
