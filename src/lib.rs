@@ -8,6 +8,7 @@
 // once; written as indices they read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod cache;
 pub mod color;
 pub mod error;
 #[allow(unsafe_code)]

@@ -32,17 +32,18 @@ fn obj_loader_errors() {
         ("empty.obj", vec![], "empty"),
         ("blank.obj", b"\n\n# nothing\n".to_vec(), "no triangles"),
         ("malformed.obj", b"v 0 0 zero\nf 1 2 3\n".to_vec(), "parse"),
-        ("no_uv.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n".to_vec(), "no UVs"),
         ("out_of_range.obj", format!("{tri}f 1/1/1 2/2/1 9/3/1\n").into_bytes(), ""),
         ("nan.obj", b"v 0 0 nan\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n".to_vec(), "NaN"),
-        ("not_utf8.obj", vec![b'v', b' ', 0xff, 0xfe, b'\n'], "UTF-8"),
+        // Bytes that are not UTF-8 are read as common tools read them (tests/any_head.rs);
+        // where they stand for a number, the number does not parse.
+        ("not_utf8.obj", vec![b'v', b' ', 0xff, 0xfe, b'\n'], "parse"),
     ];
     for (name, bytes, needle) in cases {
         let e = obj_error(name, &bytes);
         println!("{name}: {e}");
         assert!(e.contains(needle), "{name}: {e}");
     }
-    // Normals are optional (computed); UVs are not.
+    // Normals are optional (computed); so are UVs (a generated atlas: tests/any_head.rs).
     let p = tmp("no_normals.obj");
     std::fs::write(&p, "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n").unwrap();
     assert!(Mesh::load_obj(&p).is_ok());

@@ -49,10 +49,14 @@ fn malformed_scenes_are_clear_errors() {
 }
 
 #[test]
-fn obj_without_uvs_is_an_error() {
+fn obj_without_uvs_loads_marked_for_an_atlas() {
     let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n";
-    let e = Mesh::parse_obj(obj, Path::new("nouv.obj"), None).unwrap_err().to_string();
-    assert!(e.contains("nouv.obj") && e.contains("no UVs"), "{e}");
+    let m = Mesh::parse_obj(obj, Path::new("nouv.obj"), None).unwrap();
+    assert!(m.uv_missing && m.triangle_count() == 1);
+    // Some models with UVs and some without is refused: no one layout fits both.
+    let mixed = "o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\no b\nv 0 0 1\nv 1 0 1\nv 0 1 1\nf 4 5 6\n";
+    let e = Mesh::parse_obj(mixed, Path::new("mixed.obj"), None).unwrap_err().to_string();
+    assert!(e.contains("mixed.obj") && e.contains("no UVs"), "{e}");
 }
 
 #[test]

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand, ValueEnum};
-use dermis::scene::View;
+use dermis::scene::{LoadOptions, View};
 use dermis::{Context, ContextDesc, FrameOptions, Renderer, Scene};
 
 #[derive(Parser)]
@@ -90,6 +90,19 @@ enum Command {
     },
     /// Print the Vulkan devices, the one dermis picks, its driver and the limits dermis uses.
     Info,
+    /// Check a mesh file (OBJ, glTF, GLB) for what dermis needs: its size, its textures, and
+    /// whether its UVs can carry the diffusion (collapsed, overlapping, flipped, outside
+    /// [0, 1]); where they cannot, make the diffusion atlas dermis would use and check it.
+    Check {
+        /// The mesh file.
+        mesh: PathBuf,
+        /// Millimetres per mesh unit (for the size it prints).
+        #[arg(long, default_value_t = 45.0)]
+        mm_per_unit: f32,
+        /// Make the atlas even when the mesh's UVs pass.
+        #[arg(long)]
+        atlas: bool,
+    },
     /// Write a scene with every key at its default, commented (a scene needs only `mesh` and
     /// what differs from these). To stdout, or to a file with -o.
     Init {
@@ -139,12 +152,17 @@ enum Command {
         /// Output PNG.
         #[arg(short, long, default_value = "dermis.png")]
         output: PathBuf,
-        /// Render any OBJ instead of a scene: its MTL textures or a default skin, framed automatically.
+        /// Render any mesh (OBJ, glTF, GLB) instead of a scene: its textures or a default skin,
+        /// framed automatically.
         #[arg(long, conflicts_with = "scene")]
         mesh: Option<PathBuf>,
         /// Millimetres per unit for --mesh.
         #[arg(long, default_value_t = 45.0)]
         mm_per_unit: f32,
+        /// Refuse a texture the mesh file names that cannot be read (default: a warning and
+        /// the default skin for that map).
+        #[arg(long)]
+        strict: bool,
         /// Write every intermediate map as a PNG into this folder.
         #[arg(long)]
         dump: Option<PathBuf>,
@@ -376,6 +394,10 @@ fn run(cli: Cli) -> dermis::Result<()> {
             }
             Ok(())
         }
+        Command::Check { mesh, mm_per_unit, atlas } => {
+            print!("{}", dermis::scene::uv_check::check_mesh_file(&mesh, mm_per_unit, atlas)?);
+            Ok(())
+        }
         Command::Info => {
             for d in dermis::gpu::list_devices()? {
                 let status = if d.rejected.is_empty() {
@@ -413,6 +435,7 @@ fn run(cli: Cli) -> dermis::Result<()> {
             output,
             mesh,
             mm_per_unit,
+            strict,
             dump,
             timings,
             plan,
@@ -424,9 +447,16 @@ fn run(cli: Cli) -> dermis::Result<()> {
             no_blur,
             culling,
         } => {
+            let opts = LoadOptions { strict };
             let mut scene = match (scene, mesh) {
-                (Some(s), _) => load(&s)?,
-                (None, Some(m)) => Scene::from_mesh(&m, mm_per_unit)?,
+                (Some(s), _) => load_with(&s, &opts)?,
+                (None, Some(m)) => {
+                    let (scene, notes) = Scene::from_mesh_with(&m, mm_per_unit, &opts)?;
+                    for n in notes {
+                        eprintln!("dermis: {}: {n}", m.display());
+                    }
+                    scene
+                }
                 (None, None) => Scene::builtin_default()?,
             };
             scene.set_view(view);
@@ -614,7 +644,11 @@ fn truth_command(scene: &Scene, output: &std::path::Path, spacing: f64, compare:
 }
 
 fn load(path: &std::path::Path) -> dermis::Result<Scene> {
-    let (scene, notes) = Scene::load_with_notes(path)?;
+    load_with(path, &LoadOptions::default())
+}
+
+fn load_with(path: &std::path::Path, opts: &LoadOptions) -> dermis::Result<Scene> {
+    let (scene, notes) = Scene::load_with(path, opts)?;
     for n in notes {
         eprintln!("dermis: {}: {n}", path.display());
     }

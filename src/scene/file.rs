@@ -7,6 +7,7 @@ use std::path::Path;
 
 use glam::Vec3;
 
+use super::atlas::UvMode;
 use super::quality::{Quality, PRESETS};
 use super::validate::{self, Problem};
 use super::{Camera, Light, LightKind};
@@ -19,12 +20,14 @@ pub const DEFAULT_MM_PER_UNIT: f32 = 45.0;
 /// A scene file as written, with every key it leaves out at its default.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneFile {
-    /// `"builtin"` or a path to an OBJ. The one key a file must have.
+    /// `"builtin"` or a path to an OBJ, glTF or GLB file. The one key a file must have.
     pub mesh: String,
     /// Millimetres per mesh unit (default [`DEFAULT_MM_PER_UNIT`]).
     pub mm_per_unit: f32,
     /// Uniform scale applied to the mesh at load (mm_per_unit is divided by it).
     pub scale: f32,
+    /// Which UVs the light map uses: the asset's, or a generated diffusion atlas.
+    pub uv: UvMode,
     /// Material maps.
     pub material: MaterialFile,
     /// Lights. When there are none, [`SceneFile::resolve`] adds [`LightFile::default_key`]
@@ -51,6 +54,7 @@ impl Default for SceneFile {
             mesh: "builtin".into(),
             mm_per_unit: DEFAULT_MM_PER_UNIT,
             scale: 1.0,
+            uv: UvMode::Auto,
             material: MaterialFile::default(),
             lights: vec![],
             translucent: vec![],

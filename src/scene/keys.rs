@@ -7,6 +7,7 @@
 
 use std::sync::OnceLock;
 
+use super::atlas::UvMode;
 use super::file::{
     CameraFile, LightFile, MapSource, MaterialFile, OutputFile, SceneFile, TranslucentFile, DEFAULT_MM_PER_UNIT,
     MAX_BAKE_SIZE, MAX_SIZE,
@@ -157,7 +158,7 @@ fn build() -> Vec<KeyDoc> {
     let t = TranslucentFile::default();
     let k = |table, key, default, example, doc: &str| KeyDoc { table, key, default, example, doc: doc.to_string() };
     let v = |table, key, value: String, doc: &str| k(table, key, Value(value), None, doc);
-    let map = "\"builtin\" (the built-in head's map; for another mesh its MTL texture, else a constant skin default), \
+    let map = "\"builtin\" (the built-in head's map; for another mesh its MTL or glTF texture, else a constant skin default), \
                an image path, or { value = v, regions = [{ center, radius, value }] } baked by dermis (mesh units)";
     let src = |m: &Option<MapSource>| match m {
         None => s("builtin"),
@@ -165,15 +166,16 @@ fn build() -> Vec<KeyDoc> {
         Some(MapSource::Value { .. }) => unreachable!("no map defaults to a baked value"),
     };
     vec![
-        k(Top, "mesh", Required, Some("\"builtin\""), "\"builtin\" (a head dermis builds) or an OBJ path, relative to this file; UVs are required"),
+        k(Top, "mesh", Required, Some("\"builtin\""), "\"builtin\" (a head dermis builds), or an OBJ, glTF or GLB path, relative to this file"),
         v(Top, "mm_per_unit", f(top.mm_per_unit), &format!("millimetres per mesh unit (the built-in head and the scan: {DEFAULT_MM_PER_UNIT})")),
         v(Top, "scale", f(top.scale), "uniform scale applied to the mesh at load (mm_per_unit is divided by it)"),
+        v(Top, "uv", s(top.uv.name()), &format!("{}: the light map's UVs: the mesh's where `dermis check` finds they can carry the diffusion, else a generated atlas; always the atlas; always the mesh's (the textures keep the mesh's UVs)", choices(&UvMode::NAMES))),
         k(Top, "preset", Otherwise("none"), Some("\"default\""), &format!("a quality preset, {}: sets light_map, shadow_map, blur_taps, blur_passes and kernel, overriding [quality]; left out: none, [quality] as written", PRESETS.map(s).join(", "))),
         v(Material, "albedo", src(&m.albedo), &format!("albedo (sRGB): {map}")),
         v(Material, "normal", src(&m.normal), "tangent-space normal map, green = +v (OpenGL); same choices as albedo"),
         v(Material, "specular", src(&m.specular), "specular intensity map; same choices"),
         v(Material, "exponent", src(&m.exponent), "specular exponent map, 0..1 over exponent_range; same choices"),
-        v(Material, "kernel_size", src(&m.kernel_size), "blur size map, 0..1 of max_radius_mm; same choices"),
+        v(Material, "kernel_size", src(&m.kernel_size), "blur size map, 0..1 of max_radius_mm; same choices, and \"auto\": baked from the mesh's thickness (the default for a mesh that brings none)"),
         v(Material, "max_radius_mm", f(m.max_radius_mm), "blur radius (mm) where the kernel-size map is 1 (uniform kernel)"),
         v(Material, "exponent_range", fa(&m.exponent_range), "specular exponent at map 0 and at map 1"),
         v(Material, "specular_scale", f(m.specular_scale), "specular scale"),

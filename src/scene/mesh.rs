@@ -1,4 +1,4 @@
-//! Triangle meshes: OBJ loading through tobj, tangent frames, bounds.
+//! Triangle meshes: OBJ loading through tobj (glTF in [`super::gltf`]), tangent frames, bounds.
 
 use std::path::{Path, PathBuf};
 
@@ -48,39 +48,97 @@ pub struct Mesh {
     pub indices: Vec<u32>,
     /// Texture paths the OBJ's material names, resolved against the OBJ's folder.
     pub material_paths: MaterialPaths,
+    /// The file had no UVs: every `uv` is zero until a diffusion atlas gives the mesh some.
+    pub uv_missing: bool,
 }
 
-/// Textures named by an OBJ's MTL file.
-#[derive(Clone, Debug, Default)]
+/// Textures the mesh file names (an OBJ's MTL, a glTF's material).
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct MaterialPaths {
-    /// `map_Kd`.
-    pub albedo: Option<PathBuf>,
-    /// `map_Bump` (tangent-space normal map).
-    pub normal: Option<PathBuf>,
+    /// `map_Kd`; glTF `baseColorTexture`.
+    pub albedo: Option<MapRef>,
+    /// `map_Bump` (tangent-space normal map); glTF `normalTexture`.
+    pub normal: Option<MapRef>,
     /// `map_Ks`.
-    pub specular: Option<PathBuf>,
+    pub specular: Option<MapRef>,
 }
 
-/// Largest OBJ file dermis reads (bytes). Larger claims fail before any parsing.
+/// A texture a mesh file names.
+#[derive(Clone, PartialEq)]
+pub enum MapRef {
+    /// An image file, resolved against the mesh file's folder.
+    File(PathBuf),
+    /// An encoded image (PNG, JPEG) carried inside the mesh file: a GLB's buffer view or a
+    /// data URI. `name` says where it came from in messages.
+    Encoded {
+        /// Where it came from, for messages (`head.glb, image 0`).
+        name: String,
+        /// The encoded bytes.
+        bytes: std::sync::Arc<Vec<u8>>,
+    },
+}
+
+impl std::fmt::Debug for MapRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MapRef::File(p) => write!(f, "File({})", p.display()),
+            MapRef::Encoded { name, bytes } => write!(f, "Encoded({name}, {} bytes)", bytes.len()),
+        }
+    }
+}
+
+impl MapRef {
+    /// Where the texture is, as messages name it.
+    pub fn name(&self) -> String {
+        match self {
+            MapRef::File(p) => p.display().to_string(),
+            MapRef::Encoded { name, .. } => name.clone(),
+        }
+    }
+}
+
+/// Largest mesh file dermis reads (bytes). Larger claims fail before any parsing.
 pub const MAX_OBJ_BYTES: u64 = 512 << 20;
 
+/// Reads a mesh file whole, refusing empty files and files over [`MAX_OBJ_BYTES`] before
+/// reading them.
+pub(super) fn read_limited(path: &Path) -> Result<Vec<u8>> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::asset(path, e))?;
+    if meta.len() == 0 {
+        return Err(Error::asset(path, "empty file"));
+    }
+    if meta.len() > MAX_OBJ_BYTES {
+        return Err(Error::asset(path, format!("{} bytes is over dermis's {} byte limit", meta.len(), MAX_OBJ_BYTES)));
+    }
+    std::fs::read(path).map_err(|e| Error::asset(path, e))
+}
+
+/// A path as a file names it, with Windows separators made portable (MTL files written on
+/// Windows say `textures\skin.png`).
+fn portable_path(s: &str) -> PathBuf {
+    PathBuf::from(s.trim().replace('\\', "/"))
+}
+
 impl Mesh {
-    /// Loads an OBJ: triangulated, single index, with normals and UVs required.
+    /// Loads a mesh file by its extension: `.gltf` and `.glb` through [`Mesh::load_gltf`],
+    /// anything else as OBJ.
+    pub fn load(path: &Path) -> Result<Mesh> {
+        match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
+            Some("gltf") | Some("glb") => Mesh::load_gltf(path),
+            _ => Mesh::load_obj(path),
+        }
+    }
+
+    /// Loads an OBJ, triangulated, single index. Normals are computed where the file has
+    /// none; a file without UVs loads with [`Mesh::uv_missing`] set (the scene then gives it
+    /// a generated atlas). Accepted as common tools accept them: bytes that are not UTF-8
+    /// (in comments and names), backslashes in the MTL's paths, `vt` lines with a third
+    /// coordinate, and negative (relative) indices.
     pub fn load_obj(path: &Path) -> Result<Mesh> {
-        let meta = std::fs::metadata(path).map_err(|e| Error::asset(path, e))?;
-        if meta.len() == 0 {
-            return Err(Error::asset(path, "empty file"));
-        }
-        if meta.len() > MAX_OBJ_BYTES {
-            return Err(Error::asset(
-                path,
-                format!("{} bytes is over dermis's {} byte limit", meta.len(), MAX_OBJ_BYTES),
-            ));
-        }
-        let bytes = std::fs::read(path).map_err(|e| Error::asset(path, e))?;
-        let text = std::str::from_utf8(&bytes).map_err(|e| Error::asset(path, format!("not UTF-8: {e}")))?;
+        let bytes = read_limited(path)?;
+        let text = String::from_utf8_lossy(&bytes);
         let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        Self::parse_obj(text, path, Some(&dir))
+        Self::parse_obj(&text, path, Some(&dir))
     }
 
     /// Parses OBJ text. `dir` resolves `mtllib` (none: materials ignored).
@@ -88,7 +146,11 @@ impl Mesh {
         let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
         let mut reader = std::io::BufReader::new(text.as_bytes());
         let (models, materials) = tobj::load_obj_buf(&mut reader, &opts, |mtl| match dir {
-            Some(d) => tobj::load_mtl(d.join(mtl)),
+            Some(d) => {
+                let p = d.join(portable_path(&mtl.to_string_lossy()));
+                let bytes = std::fs::read(p).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+                tobj::load_mtl_buf(&mut std::io::BufReader::new(String::from_utf8_lossy(&bytes).as_bytes()))
+            }
             None => Err(tobj::LoadError::OpenFileFailed),
         })
         .map_err(|e| Error::asset(path, format!("OBJ parse error: {e}")))?;
@@ -96,23 +158,25 @@ impl Mesh {
             return Err(Error::asset(path, "no geometry"));
         }
         let mut mesh = Mesh::default();
+        let mut with_uvs = 0;
+        let mut without_uvs = 0;
         for m in &models {
             let g = &m.mesh;
             let n = g.positions.len() / 3;
             if n == 0 || g.indices.is_empty() {
                 continue;
             }
-            if g.texcoords.len() / 2 != n {
-                return Err(Error::asset(
-                    path,
-                    format!("model '{}' has no UVs (vt); texture-space lighting needs them", m.name),
-                ));
+            let has_uvs = g.texcoords.len() / 2 == n;
+            if has_uvs {
+                with_uvs += 1;
+            } else {
+                without_uvs += 1;
             }
             let has_normals = g.normals.len() / 3 == n;
             let base = mesh.vertices.len() as u32;
             for i in 0..n {
                 let p = [g.positions[3 * i], g.positions[3 * i + 1], g.positions[3 * i + 2]];
-                let uv = [g.texcoords[2 * i], g.texcoords[2 * i + 1]];
+                let uv = if has_uvs { [g.texcoords[2 * i], g.texcoords[2 * i + 1]] } else { [0.0; 2] };
                 let nrm =
                     if has_normals { [g.normals[3 * i], g.normals[3 * i + 1], g.normals[3 * i + 2]] } else { [0.0; 3] };
                 if p.iter().chain(uv.iter()).chain(nrm.iter()).any(|v| !v.is_finite()) {
@@ -136,9 +200,16 @@ impl Mesh {
         if mesh.indices.is_empty() {
             return Err(Error::asset(path, "no triangles"));
         }
+        if with_uvs > 0 && without_uvs > 0 {
+            return Err(Error::asset(
+                path,
+                format!("{without_uvs} of its {} models have no UVs (vt) and the others do", with_uvs + without_uvs),
+            ));
+        }
+        mesh.uv_missing = with_uvs == 0;
         if let (Ok(mats), Some(d)) = (materials, dir) {
             if let Some(mat) = mats.first() {
-                let res = |p: &Option<String>| p.as_ref().map(|s| d.join(s));
+                let res = |p: &Option<String>| p.as_ref().map(|s| MapRef::File(d.join(portable_path(s))));
                 mesh.material_paths = MaterialPaths {
                     albedo: res(&mat.diffuse_texture),
                     normal: res(&mat.normal_texture),
@@ -150,8 +221,39 @@ impl Mesh {
         Ok(mesh)
     }
 
+    /// Writes the mesh as OBJ text: `v`, `vt` (the texture UVs; none when
+    /// [`Mesh::uv_missing`]), `vn` and `f` with one index for all three, floats in their
+    /// shortest exact form, so that reading it back gives the same mesh. `mtllib` names an
+    /// MTL file to reference, if any.
+    pub fn write_obj(&self, w: &mut impl std::io::Write, mtllib: Option<&str>) -> std::io::Result<()> {
+        writeln!(w, "# written by dermis {}", env!("CARGO_PKG_VERSION"))?;
+        if let Some(m) = mtllib {
+            writeln!(w, "mtllib {m}\nusemtl skin")?;
+        }
+        for v in &self.vertices {
+            writeln!(w, "v {} {} {}", v.pos[0], v.pos[1], v.pos[2])?;
+        }
+        if !self.uv_missing {
+            for v in &self.vertices {
+                writeln!(w, "vt {} {}", v.uv[0], v.uv[1])?;
+            }
+        }
+        for v in &self.vertices {
+            writeln!(w, "vn {} {} {}", v.normal[0], v.normal[1], v.normal[2])?;
+        }
+        for t in self.indices.chunks_exact(3) {
+            let [a, b, c] = [t[0] + 1, t[1] + 1, t[2] + 1];
+            if self.uv_missing {
+                writeln!(w, "f {a}//{a} {b}//{b} {c}//{c}")?;
+            } else {
+                writeln!(w, "f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}")?;
+            }
+        }
+        Ok(())
+    }
+
     /// Area-weighted vertex normals for vertices from `first` on.
-    fn compute_normals_range(&mut self, first: usize) {
+    pub(super) fn compute_normals_range(&mut self, first: usize) {
         let mut acc = vec![Vec3::ZERO; self.vertices.len()];
         for t in self.indices.chunks_exact(3) {
             let [a, b, c] = [t[0] as usize, t[1] as usize, t[2] as usize];
@@ -243,7 +345,8 @@ impl Mesh {
                 (midpoint(a, b, &mut vertices), midpoint(b, c, &mut vertices), midpoint(c, a, &mut vertices));
             indices.extend_from_slice(&[a, ab, ca, ab, b, bc, ca, bc, c, ab, bc, ca]);
         }
-        let mut m = Mesh { vertices, indices, material_paths: self.material_paths.clone() };
+        let mut m =
+            Mesh { vertices, indices, material_paths: self.material_paths.clone(), uv_missing: self.uv_missing };
         m.compute_tangents();
         m
     }

@@ -1,8 +1,10 @@
 //! The scene: mesh, material maps, lights, camera, quality and output, read from TOML.
 
+pub mod atlas;
 pub mod bake;
 pub mod builtin_head;
 mod file;
+mod gltf_file;
 pub mod keys;
 mod mesh;
 mod quality;
@@ -11,6 +13,7 @@ pub mod raycast;
 mod read;
 mod resolve;
 pub mod texture;
+pub mod uv_check;
 mod validate;
 
 use glam::{Mat4, Vec3};
@@ -19,8 +22,9 @@ pub use file::{
     CameraFile, LightFile, MapSource, MaterialFile, OutputFile, Region, SceneFile, TranslucentFile, ValueOrRgb,
     DEFAULT_MM_PER_UNIT, DEFAULT_SCENE, MAX_BAKE_SIZE, MAX_SIZE,
 };
-pub use mesh::{MaterialPaths, Mesh, Vertex, MAX_OBJ_BYTES};
+pub use mesh::{MapRef, MaterialPaths, Mesh, Vertex, MAX_OBJ_BYTES};
 pub use quality::{DilateMode, KernelKind, Quality, PRESETS};
+pub use resolve::LoadOptions;
 pub use texture::{TexelFormat, TextureData};
 pub use validate::{format_problems, Problem, MAX_BLUR_PASSES, MAX_PCF_GRID};
 

@@ -6,6 +6,7 @@ use std::ops::Range;
 
 use toml_edit::{ImDocument, Item, TableLike, Value};
 
+use super::atlas::UvMode;
 use super::file::{
     CameraFile, LightFile, MapSource, MaterialFile, OutputFile, Region, SceneFile, TranslucentFile, ValueOrRgb,
 };
@@ -27,6 +28,7 @@ pub(super) fn read(text: &str) -> Result<(SceneFile, Vec<Problem>), toml_edit::T
     }
     r.num(&root, "mm_per_unit", &mut f.mm_per_unit);
     r.num(&root, "scale", &mut f.scale);
+    r.choice(&root, "uv", &UvMode::NAMES, &mut f.uv);
     f.preset = r.text(&root, "preset");
     if let Some(t) = r.table(&root, Table::Material) {
         r.material(&t, &mut f.material);

@@ -4,20 +4,42 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 
+use super::atlas::{with_atlas, UvMode};
 use super::bake::{bake, FloatMap};
 use super::builtin_head;
 use super::file::{CameraFile, LightFile, MapSource, MaterialFile, SceneFile, DEFAULT_SCENE};
+use super::mesh::MapRef;
 use super::raster::UvSet;
 use super::texture::{TexelFormat, TextureData};
+use super::uv_check::check_uvs;
 use super::validate::{self};
 use super::{Material, Mesh, Scene};
 use crate::error::{Error, Result};
+
+/// How a scene is loaded.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// Refuse what is otherwise a warning: a texture the mesh file names that cannot be read
+    /// (by default: a note, and the default skin for that map).
+    pub strict: bool,
+}
 
 impl SceneFile {
     /// Resolves the file into a [`Scene`]: loads or bakes every map. `base` is the folder
     /// relative paths start from; `path` names the file in errors. A file with no light gets
     /// [`LightFile::default_key`] (see [`SceneFile::notes`]).
     pub fn resolve(&self, base: &Path, path: &Path) -> Result<Scene> {
+        let (scene, notes) = self.resolve_with_notes(base, path, &LoadOptions::default())?;
+        for n in notes {
+            log::warn!("{}: {n}", path.display());
+        }
+        Ok(scene)
+    }
+
+    /// [`SceneFile::resolve`], returning what dermis decided on the way that a user should
+    /// hear about: the UV check's verdict and the atlas, textures it could not read and
+    /// replaced, and [`SceneFile::notes`].
+    pub fn resolve_with_notes(&self, base: &Path, path: &Path, opts: &LoadOptions) -> Result<(Scene, Vec<String>)> {
         let problems = self.validate();
         if !problems.is_empty() {
             return Err(validate::problems_error(path, &problems));
@@ -25,42 +47,67 @@ impl SceneFile {
         let bad = |msg: String| Error::asset(path, msg);
         let quality = self.effective_quality().ok_or_else(|| bad("unknown preset".into()))?;
         let m = &self.material;
+        let mut notes = self.notes();
 
         let builtin = self.mesh == "builtin";
-        let head = builtin.then(|| builtin_head::build(1));
+        let mut head = builtin.then(|| builtin_head::build(1));
+        let mesh_path = if builtin { PathBuf::from("builtin") } else { base.join(&self.mesh) };
         let mut mesh = match &head {
             Some(h) => h.mesh.clone(),
-            None => Mesh::load_obj(&base.join(&self.mesh))?,
+            None => Mesh::load(&mesh_path)?,
         };
         if self.scale != 1.0 {
             mesh.scale(self.scale);
         }
+        let (mesh, atlas_note) = diffusion_uvs(mesh, self.uv, &mesh_path)?;
+        notes.extend(atlas_note);
+        if let Some(h) = head.as_mut() {
+            h.mesh = mesh.clone();
+        }
+        let atlas = mesh.vertices.iter().any(|v| v.uv != v.light_uv);
         let maps = head.as_ref().map(|h| builtin_head::bake_maps(h, m.bake_size));
         let unscaled = |v: [f32; 3]| Vec3::from(v) * self.scale;
+        let notes_cell = std::cell::RefCell::new(&mut notes);
+        // A texture the mesh file names: read it, or (unless strict) say why not and use the
+        // default.
+        let named = |r: &MapRef, fmt: TexelFormat, default: [f32; 4]| -> Result<TextureData> {
+            let read = match r {
+                MapRef::File(p) => TextureData::load(p, fmt),
+                MapRef::Encoded { name, bytes } => TextureData::decode(bytes, Path::new(name), fmt),
+            };
+            match read {
+                Ok(t) => Ok(t),
+                Err(e) if !opts.strict => {
+                    notes_cell.borrow_mut().push(format!("{e}; using the default for that map (--strict refuses)"));
+                    Ok(TextureData::constant(fmt, default))
+                }
+                Err(e) => Err(e),
+            }
+        };
         let load = |src: &Option<MapSource>,
                     set: UvSet,
                     fmt: TexelFormat,
                     default: [f32; 4],
                     builtin_map: Option<&FloatMap>,
-                    mtl: &Option<PathBuf>|
+                    mtl: &Option<MapRef>|
          -> Result<TextureData> {
             let is_builtin = match src {
                 None => true,
                 Some(MapSource::Named(s)) => s == "builtin",
                 Some(MapSource::Value { .. }) => false,
             };
-            match src {
+            let texture = match src {
                 _ if is_builtin => {
                     if let Some(map) = builtin_map {
-                        Ok(TextureData::from_map(map, fmt))
-                    } else if let Some(p) = mtl {
-                        TextureData::load(p, fmt)
+                        return Ok(TextureData::from_map(map, fmt));
+                    } else if let Some(r) = mtl {
+                        named(r, fmt, default)?
                     } else {
-                        Ok(TextureData::constant(fmt, default))
+                        return Ok(TextureData::constant(fmt, default));
                     }
                 }
                 None => unreachable!("None is builtin"),
-                Some(MapSource::Named(file)) => TextureData::load(&base.join(file), fmt),
+                Some(MapSource::Named(file)) => TextureData::load(&base.join(file), fmt)?,
                 Some(MapSource::Value { value, regions }) => {
                     let base_v = value.rgb();
                     if regions.is_empty() {
@@ -79,9 +126,14 @@ impl SceneFile {
                         }
                         out[0] = v;
                     });
-                    Ok(TextureData::from_map(&map, fmt))
+                    return Ok(TextureData::from_map(&map, fmt));
                 }
+            };
+            // An image laid out in the asset's UVs, for a map read in the light map's.
+            if set == UvSet::Light && atlas && texture.width * texture.height > 1 {
+                return Ok(resample_to_light_uvs(&mesh, &texture, m.bake_size));
             }
+            Ok(texture)
         };
         let paths = mesh.material_paths.clone();
         let bm = maps.as_ref();
@@ -131,7 +183,7 @@ impl SceneFile {
             let color = Vec3::from(t.color);
             let caster = match &t.mesh {
                 Some(file) => {
-                    let mut m = Mesh::load_obj(&base.join(file))?;
+                    let mut m = Mesh::load(&base.join(file))?;
                     m.scale(self.scale);
                     super::Translucent { mesh: m, color, opacity: t.opacity }
                 }
@@ -154,7 +206,7 @@ impl SceneFile {
         }
         let (centre, radius) = mesh.bounding_sphere();
         let camera = self.camera.camera(centre, radius, self.scale);
-        Ok(Scene {
+        let scene = Scene {
             mesh,
             mm_per_unit: self.mm_per_unit / self.scale,
             material,
@@ -164,8 +216,70 @@ impl SceneFile {
             quality,
             output: [self.output.width, self.output.height],
             exposure: self.output.exposure,
-        })
+        };
+        Ok((scene, notes))
     }
+}
+
+/// The mesh with the UVs its light map will use: the asset's, or a generated atlas when
+/// `mode` asks for one or (`auto`) when [`check_uvs`] finds the asset's cannot carry the
+/// diffusion. Returns what was decided and why, for the user.
+fn diffusion_uvs(mesh: Mesh, mode: UvMode, file: &Path) -> Result<(Mesh, Option<String>)> {
+    let report = check_uvs(&mesh, UvSet::Texture);
+    let why = match mode {
+        UvMode::Mesh if report.missing => {
+            return Err(Error::asset(
+                file,
+                "uv = \"mesh\", but the mesh has no UVs (\"auto\" or \"atlas\" generate them)",
+            ))
+        }
+        UvMode::Mesh => {
+            return Ok((
+                mesh,
+                report.atlas_reason().map(|r| format!("uv = \"mesh\" keeps UVs that cannot carry the diffusion: {r}")),
+            ))
+        }
+        UvMode::Atlas => "the scene asks for one (uv = \"atlas\")".to_string(),
+        UvMode::Auto => match report.atlas_reason() {
+            Some(r) => r,
+            None => return Ok((mesh, None)),
+        },
+    };
+    // Textures keep the asset's UVs unless it has none worth sampling through.
+    let texture_uvs_usable = !report.missing && report.collapsed < 0.5;
+    let (out, info) = with_atlas(&mesh, texture_uvs_usable, file)?;
+    let note = format!(
+        "generated a diffusion atlas because {why}: {} charts ({}), {:.0} % of the page, {} -> {} vertices, {:.2} s{}; \
+         the light map uses it, {}",
+        info.charts,
+        if info.repacked { "the asset's islands repacked, mirrored ones flipped" } else { "unwrapped from scratch" },
+        100.0 * info.utilization,
+        info.vertices.0,
+        info.vertices.1,
+        info.seconds,
+        if info.cached { " (cached)" } else { "" },
+        if texture_uvs_usable { "the textures keep the asset's UVs" } else { "and so do the textures" },
+    );
+    Ok((out, Some(note)))
+}
+
+/// A map laid out in the asset's UVs, baked into the light map's (for the kernel-size map
+/// when an atlas replaced the light map's UVs).
+fn resample_to_light_uvs(mesh: &Mesh, t: &TextureData, size: u32) -> TextureData {
+    let channels = match t.format {
+        TexelFormat::R8 => 1,
+        _ => 4,
+    };
+    let map = bake(mesh, UvSet::Light, size, size, channels, 8, |s, out| {
+        // Nearest texel at the asset's UV (v up; rows top first), clamped.
+        let x = ((s.uv.x * t.width as f32) as i64).clamp(0, t.width as i64 - 1) as usize;
+        let y = (((1.0 - s.uv.y) * t.height as f32) as i64).clamp(0, t.height as i64 - 1) as usize;
+        let i = (y * t.width as usize + x) * channels;
+        for c in 0..channels {
+            out[c] = t.bytes[i + c] as f32 / 255.0;
+        }
+    });
+    TextureData::from_map(&map, t.format)
 }
 
 impl Scene {
@@ -182,9 +296,13 @@ impl Scene {
     /// Loads a scene file, and returns with it what the file left to dermis that a user
     /// should hear about ([`SceneFile::notes`]).
     pub fn load_with_notes(path: &Path) -> Result<(Scene, Vec<String>)> {
+        Scene::load_with(path, &LoadOptions::default())
+    }
+
+    /// [`Scene::load_with_notes`] with [`LoadOptions`].
+    pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<(Scene, Vec<String>)> {
         let f = SceneFile::load(path)?;
-        let scene = f.resolve(path.parent().unwrap_or(Path::new(".")), path)?;
-        Ok((scene, f.notes()))
+        f.resolve_with_notes(path.parent().unwrap_or(Path::new(".")), path, opts)
     }
 
     /// The default scene: the built-in head, a warm key light from the upper left front,
@@ -194,14 +312,19 @@ impl Scene {
         SceneFile::parse(DEFAULT_SCENE, p)?.resolve(Path::new("."), p)
     }
 
-    /// Any OBJ with its MTL's textures (default skin where absent), framed automatically,
-    /// lit by the default lights.
-    pub fn from_mesh(obj: &Path, mm_per_unit: f32) -> Result<Scene> {
+    /// Any mesh (OBJ with its MTL's textures, glTF with its material's), the default skin
+    /// where it brings none, framed automatically, lit by the default lights.
+    pub fn from_mesh(mesh: &Path, mm_per_unit: f32) -> Result<Scene> {
+        Scene::from_mesh_with(mesh, mm_per_unit, &LoadOptions::default()).map(|(s, _)| s)
+    }
+
+    /// [`Scene::from_mesh`] with [`LoadOptions`], returning what dermis decided.
+    pub fn from_mesh_with(mesh: &Path, mm_per_unit: f32, opts: &LoadOptions) -> Result<(Scene, Vec<String>)> {
         let mut f = SceneFile::parse(DEFAULT_SCENE, Path::new("assets/default.toml"))?;
-        f.mesh = obj.display().to_string();
+        f.mesh = mesh.display().to_string();
         f.mm_per_unit = mm_per_unit;
         f.camera = CameraFile::default();
         f.material = MaterialFile::default();
-        f.resolve(Path::new("."), obj)
+        f.resolve_with_notes(Path::new("."), mesh, opts)
     }
 }

@@ -13,18 +13,15 @@ use crate::scene::{Mesh, Scene, TextureData};
 /// Bumped whenever the truth's maths changes, so that old cache entries are not reused.
 const TRUTH_VERSION: u64 = 2;
 
-/// FNV-1a, 64-bit: stable across Rust releases, unlike `DefaultHasher`.
-struct Fnv(u64);
+/// The truth's key: the shared hash with the scene's parts fed in.
+struct Fnv(crate::cache::Fnv);
 
 impl Fnv {
     fn bytes(&mut self, b: &[u8]) {
-        for &x in b {
-            self.0 ^= x as u64;
-            self.0 = self.0.wrapping_mul(0x100_0000_01b3);
-        }
+        self.0.bytes(b);
     }
     fn u64(&mut self, v: u64) {
-        self.bytes(&v.to_le_bytes());
+        self.0.u64(v);
     }
     fn mesh(&mut self, m: &Mesh) {
         self.u64(m.vertices.len() as u64);
@@ -42,7 +39,7 @@ impl Fnv {
 /// lights, translucent casters, camera, output size, exposure and the truth's settings —
 /// not the quality knobs.
 pub fn scene_hash(scene: &Scene, settings: &TruthSettings) -> u64 {
-    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    let mut h = Fnv(crate::cache::Fnv::default());
     h.u64(TRUTH_VERSION);
     h.mesh(&scene.mesh);
     h.u64(scene.mm_per_unit.to_bits() as u64);
@@ -64,18 +61,12 @@ pub fn scene_hash(scene: &Scene, settings: &TruthSettings) -> u64 {
         h.bytes(format!("{:?}{:?}", c.color, c.opacity).as_bytes());
     }
     h.u64(settings.spacing.to_bits());
-    h.0
+    h.0 .0
 }
 
-/// Where cached truths live: `$DERMIS_CACHE_DIR`, else `$XDG_CACHE_HOME/dermis`, else
-/// `~/.cache/dermis`, else the system's temporary folder; then `truth/`.
+/// Where cached truths live: [`crate::cache::dir`]`("truth")`.
 pub fn cache_dir() -> PathBuf {
-    let base = std::env::var_os("DERMIS_CACHE_DIR")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("XDG_CACHE_HOME").map(|p| PathBuf::from(p).join("dermis")))
-        .or_else(|| std::env::var_os("HOME").map(|p| PathBuf::from(p).join(".cache/dermis")))
-        .unwrap_or_else(|| std::env::temp_dir().join("dermis"));
-    base.join("truth")
+    crate::cache::dir("truth")
 }
 
 const MAGIC: &[u8; 8] = b"DRMTRTH1";
@@ -129,12 +120,7 @@ pub fn render_cached(
     }
     let t = render(scene, settings, progress)?;
     // The cache is an optimisation: failing to write it is not an error.
-    if std::fs::create_dir_all(path.parent().unwrap_or(Path::new("."))).is_ok() {
-        let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
-        if std::fs::write(&tmp, encode_truth(&t)).is_ok() {
-            let _ = std::fs::rename(&tmp, &path);
-        }
-    }
+    let _ = crate::cache::write_atomic(&path, &encode_truth(&t));
     Ok((t, false))
 }
 

@@ -1,0 +1,230 @@
+//! glTF 2.0: the built-in head written as a GLB (positions, normals, UVs, tangents, indices,
+//! its albedo and normal maps embedded as PNGs) renders as the same head written as an OBJ
+//! with an MTL, within 1/255; malformed files get errors that name the file and the problem.
+//!
+//! The files are written by the test: the JSON is checked by `gltf-json`'s types before it
+//! is packed, so a test file is itself valid glTF where it is meant to be.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use dermis::scene::{builtin_head, Mesh, SceneFile, TextureData};
+use dermis::{Error, FrameOptions, Renderer, Scene};
+
+fn dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dermis-gltf-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn png(t: &TextureData) -> Vec<u8> {
+    let mut out = std::io::Cursor::new(vec![]);
+    let color = if t.bytes.len() == (t.width * t.height) as usize {
+        image::ExtendedColorType::L8
+    } else {
+        image::ExtendedColorType::Rgba8
+    };
+    image::write_buffer_with_format(&mut out, &t.bytes, t.width, t.height, color, image::ImageFormat::Png).unwrap();
+    out.into_inner()
+}
+
+/// A GLB of `mesh` with `images` (PNG bytes) as the base colour and normal textures.
+fn glb(mesh: &Mesh, albedo: &[u8], normal: &[u8]) -> Vec<u8> {
+    let mut bin: Vec<u8> = vec![];
+    let mut views = vec![];
+    let mut push = |bytes: &[u8], target: Option<u32>| {
+        while bin.len() % 4 != 0 {
+            bin.push(0);
+        }
+        let t = target.map_or(String::new(), |t| format!(r#","target":{t}"#));
+        views.push(format!(r#"{{"buffer":0,"byteOffset":{},"byteLength":{}{t}}}"#, bin.len(), bytes.len()));
+        bin.extend_from_slice(bytes);
+    };
+    let n = mesh.vertices.len();
+    let pos: Vec<[f32; 3]> = mesh.vertices.iter().map(|v| v.pos).collect();
+    let nrm: Vec<[f32; 3]> = mesh.vertices.iter().map(|v| v.normal).collect();
+    // glTF's v grows down the image.
+    let uv: Vec<[f32; 2]> = mesh.vertices.iter().map(|v| [v.uv[0], 1.0 - v.uv[1]]).collect();
+    let tan: Vec<[f32; 4]> = mesh.vertices.iter().map(|v| v.tangent).collect();
+    push(bytemuck::cast_slice(&pos), Some(34962));
+    push(bytemuck::cast_slice(&nrm), Some(34962));
+    push(bytemuck::cast_slice(&uv), Some(34962));
+    push(bytemuck::cast_slice(&tan), Some(34962));
+    push(bytemuck::cast_slice(&mesh.indices), Some(34963));
+    push(albedo, None);
+    push(normal, None);
+    let (lo, hi) = mesh.bounds();
+    let json = format!(
+        r#"{{
+  "asset": {{"version": "2.0", "generator": "dermis tests"}},
+  "scene": 0,
+  "scenes": [{{"nodes": [0]}}],
+  "nodes": [{{"mesh": 0}}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2, "TANGENT": 3}},
+                               "indices": 4, "material": 0}}]}}],
+  "materials": [{{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0}}}}, "normalTexture": {{"index": 1}}}}],
+  "textures": [{{"source": 0}}, {{"source": 1}}],
+  "images": [{{"bufferView": 5, "mimeType": "image/png"}}, {{"bufferView": 6, "mimeType": "image/png"}}],
+  "accessors": [
+    {{"bufferView": 0, "componentType": 5126, "count": {n}, "type": "VEC3", "min": [{}, {}, {}], "max": [{}, {}, {}]}},
+    {{"bufferView": 1, "componentType": 5126, "count": {n}, "type": "VEC3"}},
+    {{"bufferView": 2, "componentType": 5126, "count": {n}, "type": "VEC2"}},
+    {{"bufferView": 3, "componentType": 5126, "count": {n}, "type": "VEC4"}},
+    {{"bufferView": 4, "componentType": 5125, "count": {}, "type": "SCALAR"}}
+  ],
+  "bufferViews": [{}],
+  "buffers": [{{"byteLength": {}}}]
+}}"#,
+        lo.x,
+        lo.y,
+        lo.z,
+        hi.x,
+        hi.y,
+        hi.z,
+        mesh.indices.len(),
+        views.join(","),
+        bin.len()
+    );
+    let root: gltf_json::Root = gltf_json::deserialize::from_str(&json).expect("the test's glTF JSON");
+    let json = gltf_json::serialize::to_vec(&root).unwrap();
+    let glb = gltf::binary::Glb {
+        header: gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
+        json: json.into(),
+        bin: Some(bin.into()),
+    };
+    glb.to_vec().unwrap()
+}
+
+fn scene(mesh: &Path, d: &Path) -> Scene {
+    let text = format!(
+        r#"mesh = "{}"
+[material]
+specular = "specular.png"
+exponent = "exponent.png"
+kernel_size = "kernel_size.png"
+[[light]]
+kind = "directional"
+direction = [-0.5, 0.4, 0.75]
+intensity = 2.0
+shadows = true
+[quality]
+light_map = 512
+shadow_map = 1024
+[output]
+width = 256
+height = 256
+"#,
+        mesh.display()
+    );
+    let p = d.join("scene.toml");
+    SceneFile::parse(&text, &p).unwrap().resolve(d, &p).unwrap()
+}
+
+fn render(s: &Scene, name: &str) -> Vec<u8> {
+    let ctx = common::ctx();
+    let mut r = Renderer::new(&ctx, s).unwrap();
+    r.poison_targets().unwrap();
+    r.render(s, &FrameOptions::default()).unwrap();
+    let (w, h, px) = r.read_final_rgba8().unwrap();
+    common::assert_clean(&ctx);
+    image::save_buffer(common::out_dir("gltf").join(format!("{name}.png")), &px, w, h, image::ColorType::Rgba8)
+        .unwrap();
+    px
+}
+
+#[test]
+fn glb_renders_as_the_obj() {
+    let d = dir().join("round_trip");
+    std::fs::create_dir_all(&d).unwrap();
+    let head = builtin_head::build(1);
+    let maps = builtin_head::bake_maps(&head, 256);
+    let tex = |m, f| TextureData::from_map(m, f);
+    use dermis::scene::TexelFormat::{Rgba8, Srgba8, R8};
+    let (albedo, normal) = (png(&tex(&maps.albedo, Srgba8)), png(&tex(&maps.normal, Rgba8)));
+    for (name, m) in [("specular", &maps.specular), ("exponent", &maps.exponent), ("kernel_size", &maps.kernel_size)] {
+        std::fs::write(d.join(format!("{name}.png")), png(&tex(m, R8))).unwrap();
+    }
+    std::fs::write(d.join("albedo.png"), &albedo).unwrap();
+    std::fs::write(d.join("normal.png"), &normal).unwrap();
+    std::fs::write(d.join("head.mtl"), "newmtl skin\nmap_Kd albedo.png\nmap_Bump normal.png\n").unwrap();
+    let mut f = std::io::BufWriter::new(std::fs::File::create(d.join("head.obj")).unwrap());
+    head.mesh.write_obj(&mut f, Some("head.mtl")).unwrap();
+    drop(f);
+    std::fs::write(d.join("head.glb"), glb(&head.mesh, &albedo, &normal)).unwrap();
+
+    let (obj, glb) = (scene(&d.join("head.obj"), &d), scene(&d.join("head.glb"), &d));
+    assert_eq!(obj.mesh.triangle_count(), glb.mesh.triangle_count());
+    assert!(matches!(glb.mesh.material_paths.albedo, Some(dermis::scene::MapRef::Encoded { .. })));
+    assert_eq!(glb.material.albedo.bytes, obj.material.albedo.bytes, "the embedded albedo");
+    let (a, b) = (render(&obj, "obj"), render(&glb, "glb"));
+    let lit = a.chunks_exact(4).filter(|p| p[..3].iter().any(|&c| c > 20)).count();
+    assert!(lit > 5000, "only {lit} lit pixels: is the image black?");
+    let max = a.iter().zip(&b).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+    println!("GLB against OBJ: max difference {max}/255 over {} pixels ({lit} lit)", a.len() / 4);
+    assert!(max <= 1, "the GLB renders {max}/255 away from the OBJ");
+}
+
+fn gltf_error(name: &str, bytes: &[u8], needle: &str) {
+    let p = dir().join(name);
+    std::fs::write(&p, bytes).unwrap();
+    let e = Mesh::load(&p).expect_err(name);
+    assert!(matches!(e, Error::Asset { .. }), "{name}: {e:?}");
+    let s = e.to_string();
+    println!("{name}: {s}");
+    assert!(s.contains(name), "{name}: the error does not name the file: {s}");
+    assert!(s.contains(needle), "{name}: {s}");
+}
+
+#[test]
+fn malformed_gltf_gets_errors() {
+    let tri = |extra: &str, accessors: &str, buffers: &str| {
+        format!(
+            r#"{{"asset": {{"version": "2.0"}}, "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}{extra}}}]}}],
+"nodes": [{{"mesh": 0}}], "accessors": [{accessors}],
+"bufferViews": [{{"buffer": 0, "byteLength": 36}}], "buffers": [{buffers}]}}"#
+        )
+    };
+    let pos = r#"{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}"#;
+    let data = "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA";
+    let ok_buffer = format!(r#"{{"byteLength": 36, "uri": "{data}"}}"#);
+    // The well-formed file loads (so the cases below fail for their one defect).
+    let p = dir().join("ok.gltf");
+    std::fs::write(&p, tri("", pos, &ok_buffer)).unwrap();
+    let m = Mesh::load(&p).unwrap();
+    assert_eq!(m.triangle_count(), 1);
+    assert!(m.uv_missing);
+
+    gltf_error("empty.glb", b"", "empty");
+    gltf_error("truncated.glb", &b"glTF\x02\x00\x00\x00\xff\x00\x00\x00JSON"[..], "not a valid glTF");
+    gltf_error("not_json.gltf", b"{ this is not json", "not a valid glTF");
+    gltf_error("no_asset.gltf", br#"{"meshes": []}"#, "not a valid glTF");
+    gltf_error(
+        "bad_accessor.gltf",
+        tri("", pos, &ok_buffer).replace(r#""POSITION": 0"#, r#""POSITION": 7"#).as_bytes(),
+        "accessor 7",
+    );
+    gltf_error(
+        "short_buffer.gltf",
+        tri("", pos, &ok_buffer).replace(r#""byteLength": 36, "uri""#, r#""byteLength": 360, "uri""#).as_bytes(),
+        "",
+    );
+    gltf_error(
+        "missing_bin.gltf",
+        tri("", pos, r#"{"byteLength": 36, "uri": "nowhere.bin"}"#).as_bytes(),
+        "nowhere.bin",
+    );
+    gltf_error(
+        "bad_base64.gltf",
+        tri("", pos, r#"{"byteLength": 36, "uri": "data:application/octet-stream;base64,@@@@"}"#).as_bytes(),
+        "base64",
+    );
+    gltf_error("points.gltf", tri(r#", "mode": 0"#, pos, &ok_buffer).as_bytes(), "no triangles");
+    // Read from the positions' bytes: 1.0f32 as a u32 is 1065353216.
+    let idx = r#"{"bufferView": 0, "byteOffset": 12, "componentType": 5125, "count": 3, "type": "SCALAR"}"#;
+    gltf_error(
+        "bad_index.gltf",
+        tri(r#", "indices": 1"#, &format!("{pos}, {idx}"), &ok_buffer).as_bytes(),
+        "out of range",
+    );
+}
