@@ -4,6 +4,7 @@ pub mod atlas;
 pub mod bake;
 pub mod builtin_head;
 mod file;
+pub mod geometry;
 mod gltf_file;
 pub mod keys;
 mod mesh;
