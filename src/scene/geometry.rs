@@ -181,6 +181,49 @@ pub fn geometry_map_from(mesh: &Mesh, thickness: &[f32], openness: &[f32], size:
     TextureData::from_map(&map, TexelFormat::Rgba8)
 }
 
+/// The auto kernel-size map's value where the body is thick (0..1 of `max_radius_mm`): the
+/// base the real head's hand-placed regions use (0.45 × 6 mm = 2.7 mm).
+pub const AUTO_KERNEL_BASE: f32 = 0.45;
+
+/// The kernel size for a point whose body under it is `thickness_mm` thick (`kernel_size =
+/// "auto"`):
+///
+/// k(t) = k₀ + (1 − k₀) · (1 − smoothstep(R/2, 2R, t)),
+///
+/// with k₀ = [`AUTO_KERNEL_BASE`] and R the profile's reach (4 standard deviations of d'Eon's
+/// widest Gaussian, 10.9 mm). Why: the profile is measured on a semi-infinite slab, where
+/// light entering within R of a point is what reaches it. Where the body under a point is
+/// thicker than 2R, that holds and the base kernel applies. Where it is thinner than R/2
+/// (the ear's cartilage, the alae, the eyelids over the eye), light entering on either side
+/// of the part reaches the point: the part scatters as one volume and glows through, so the
+/// light a point sees comes from farther away and the kernel takes its full size.
+pub fn auto_kernel_size_at(thickness_mm: f32) -> f32 {
+    let r = profile_reach_mm() as f32;
+    let (lo, hi) = (0.5 * r, 2.0 * r);
+    let x = ((thickness_mm - lo) / (hi - lo)).clamp(0.0, 1.0);
+    let s = x * x * (3.0 - 2.0 * x);
+    AUTO_KERNEL_BASE + (1.0 - AUTO_KERNEL_BASE) * (1.0 - s)
+}
+
+/// The profile's reach, mm: 4 standard deviations of d'Eon's widest Gaussian (the kernel
+/// layer's `profile::reach_mm`, which the scene may not import).
+pub fn profile_reach_mm() -> f64 {
+    4.0 * crate::shader_constants::DEON_GAUSSIANS.iter().map(|g| g.0).fold(0.0f64, f64::max).sqrt()
+}
+
+/// The auto kernel-size map ([`auto_kernel_size_at`] of the [`inward_thickness`] at each
+/// vertex, interpolated), laid out in the light map's UVs like every kernel-size map.
+pub fn auto_kernel_size(mesh: &Mesh, mm_per_unit: f32, size: u32) -> TextureData {
+    let k: Vec<f32> = inward_thickness(mesh, mm_per_unit).into_iter().map(auto_kernel_size_at).collect();
+    let map = bake(mesh, UvSet::Light, size.max(1), size.max(1), 1, 8, |s, out| {
+        let t = &mesh.indices[s.tri * 3..s.tri * 3 + 3];
+        let corner = |j: usize| Vec3::from(mesh.vertices[t[j] as usize].pos);
+        let b = barycentric(s.pos, [corner(0), corner(1), corner(2)]);
+        out[0] = (0..3).map(|j| k[t[j] as usize] * b[j]).sum();
+    });
+    TextureData::from_map(&map, TexelFormat::R8)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -281,5 +324,15 @@ mod tests {
         }
         assert!(map.bytes.chunks_exact(4).any(|t| t[0] == lo || t[0] == lo + 1));
         assert!(map.bytes.chunks_exact(4).any(|t| t[0] == hi || t[0] == hi - 1));
+    }
+
+    #[test]
+    fn auto_kernel_size_is_full_on_thin_parts_and_base_on_thick_ones() {
+        assert!((auto_kernel_size_at(1.0) - 1.0).abs() < 1e-6);
+        assert!((auto_kernel_size_at(f32::INFINITY) - AUTO_KERNEL_BASE).abs() < 1e-6);
+        assert!((auto_kernel_size_at(40.0) - AUTO_KERNEL_BASE).abs() < 1e-6);
+        let mid = auto_kernel_size_at(12.0);
+        assert!(mid > AUTO_KERNEL_BASE && mid < 1.0, "{mid}");
+        assert!(auto_kernel_size_at(8.0) > auto_kernel_size_at(16.0));
     }
 }

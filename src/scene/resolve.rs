@@ -8,6 +8,7 @@ use super::atlas::{with_atlas, UvMode};
 use super::bake::{bake, FloatMap};
 use super::builtin_head;
 use super::file::{CameraFile, LightFile, MapSource, MaterialFile, SceneFile, DEFAULT_SCENE};
+use super::geometry;
 use super::mesh::MapRef;
 use super::raster::UvSet;
 use super::texture::{TexelFormat, TextureData};
@@ -137,6 +138,22 @@ impl SceneFile {
         };
         let paths = mesh.material_paths.clone();
         let bm = maps.as_ref();
+        // `kernel_size = "auto"`, and the default for a mesh that brings no kernel-size map.
+        let mm_per_unit = self.mm_per_unit / self.scale;
+        let kernel_auto = match &m.kernel_size {
+            Some(MapSource::Named(s)) if s == "auto" => true,
+            None => !builtin,
+            Some(MapSource::Named(s)) if s == "builtin" => !builtin,
+            _ => false,
+        };
+        if kernel_auto {
+            notes_cell.borrow_mut().push(format!(
+                "kernel_size: \"auto\", baked from the mesh's inward thickness (full size below {:.1} mm, {} above {:.1} mm)",
+                0.5 * geometry::profile_reach_mm(),
+                geometry::AUTO_KERNEL_BASE,
+                2.0 * geometry::profile_reach_mm()
+            ));
+        }
         let material = Material {
             albedo: load(
                 &m.albedo,
@@ -163,14 +180,12 @@ impl SceneFile {
                 &paths.specular,
             )?,
             exponent: load(&m.exponent, UvSet::Texture, TexelFormat::R8, [0.5; 4], bm.map(|b| &b.exponent), &None)?,
-            kernel_size_map: load(
-                &m.kernel_size,
-                UvSet::Light,
-                TexelFormat::R8,
-                [0.5; 4],
-                bm.map(|b| &b.kernel_size),
-                &None,
-            )?,
+            kernel_size_map: match kernel_auto {
+                true => geometry::auto_kernel_size(&mesh, mm_per_unit, m.bake_size),
+                false => {
+                    load(&m.kernel_size, UvSet::Light, TexelFormat::R8, [0.5; 4], bm.map(|b| &b.kernel_size), &None)?
+                }
+            },
             max_radius_mm: m.max_radius_mm,
             exponent_range: m.exponent_range,
             specular_scale: m.specular_scale,
@@ -208,7 +223,7 @@ impl SceneFile {
         let camera = self.camera.camera(centre, radius, self.scale);
         let scene = Scene {
             mesh,
-            mm_per_unit: self.mm_per_unit / self.scale,
+            mm_per_unit,
             material,
             lights,
             translucent,
