@@ -126,7 +126,9 @@ fn others(default: &str) -> Vec<String> {
         d if d.starts_with('[') => {
             vec![format!("[{}]", d.trim_matches(['[', ']']).split(',').map(shift).collect::<Vec<_>>().join(", "))]
         }
-        d if d.starts_with('"') => ["\"sog\"", "\"uniform\"", "\"off\"", "\"map.png\""].map(String::from).to_vec(),
+        d if d.starts_with('"') => {
+            ["\"sog\"", "\"uniform\"", "\"off\"", "\"map.png\"", "\"atlas\""].map(String::from).to_vec()
+        }
         d if d.contains('.') => vec![shift(d)],
         d => vec![(d.parse::<u64>().unwrap() + 1).to_string()],
     }
