@@ -22,6 +22,18 @@ layout(location = 3) in vec4 v_tangent;
 layout(location = 4) in vec2 v_light_uv;
 layout(location = 0) out vec4 out_color;
 
+#ifdef DERMIS_SCREEN_OUTPUTS
+// The screen-space diffusion's G-buffer (build.rs compiles this file a second time with
+// DERMIS_SCREEN_OUTPUTS, as final_screen.frag; glsl/ssss.frag blurs it):
+// out_color = (unblurred irradiance E, kernel size), then the specular and rim (added after
+// the blur), the albedo (applied after the blur, as the truth applies it: albedo x M), and
+// the view depth in mesh units (0 off the skin).
+layout(set = 0, binding = 6) uniform sampler2D kernel_size_map;
+layout(location = 1) out vec4 out_specular;
+layout(location = 2) out vec4 out_albedo;
+layout(location = 3) out float out_depth;
+#endif
+
 vec3 aces_filmic(vec3 x) {
     // Narkowicz 2015 fit of the ACES curve.
     return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
@@ -96,6 +108,13 @@ void main() {
         }
     }
     color += spec_only;
+#ifdef DERMIS_SCREEN_OUTPUTS
+    out_color = vec4(E, textureLod(kernel_size_map, light_uv, 0.0).r);
+    out_specular = vec4(color - albedo * E, 1.0);
+    out_albedo = vec4(albedo, 1.0);
+    out_depth = 1.0 / gl_FragCoord.w;  // clip w: the view depth
+    return;
+#endif
     vec3 outc = OUTPUT_MODE == 1 ? spec_only : color;
     vec3 mapped = aces_filmic(outc * frame.final_params.x);
     out_color = vec4(srgb_encode(mapped), 1.0);

@@ -8,6 +8,9 @@ pub const MAX_LIGHTS: usize = 4;
 /// Most taps in a blur table (`MAX_TAPS` in the shaders: the tap table's array is twice it).
 pub const MAX_TAPS: usize = 64;
 
+/// Most taps in a 1-D pass of the screen-space diffusion (`MAX_SCREEN_TAPS` in the shaders).
+pub const MAX_SCREEN_TAPS: usize = 63;
+
 /// The depth the blur passes draw at (`CULL_TEST_Z`): texels whose texture-lighting depth
 /// is below it run the blur, the others are culled by early-Z.
 pub const CULL_TEST_Z: f32 = 0.5;
@@ -38,6 +41,7 @@ pub fn glsl_macros() -> Vec<(&'static str, String)> {
     vec![
         ("MAX_LIGHTS", MAX_LIGHTS.to_string()),
         ("MAX_TAPS", MAX_TAPS.to_string()),
+        ("MAX_SCREEN_TAPS", MAX_SCREEN_TAPS.to_string()),
         ("CULL_TEST_Z", lit(CULL_TEST_Z as f64)),
         ("THICKNESS_MAX_MM", lit(THICKNESS_MAX_MM as f64)),
         ("PROFILE_GAUSSIANS", DEON_GAUSSIANS.len().to_string()),

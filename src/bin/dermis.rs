@@ -48,6 +48,18 @@ enum Command {
         /// output folder (nothing is rendered).
         #[arg(long)]
         replot: bool,
+        /// Texture space against screen space: every diffusion path (texture space at each
+        /// preset, culled and unculled; the screen-space peer) at --views and --sizes: frame
+        /// and diffusion time, and the image error where the truth of that view and size is
+        /// cached (`dermis truth --view V --size S` makes it). paths.csv, paths.md, paths.png.
+        #[arg(long, conflicts_with = "truth")]
+        paths: bool,
+        /// With --paths: output sides (square images), comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "512,1024,2048")]
+        sizes: Vec<u32>,
+        /// With --paths: views, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "front,profile,back,close,far", value_parser = view_parser())]
+        views: Vec<View>,
     },
     /// How cost grows with work: frame and per-pass GPU time against light-map size, mesh
     /// triangles, lights and output size, one at a time, with fitted exponents (time ∝
@@ -144,6 +156,9 @@ enum Command {
         /// Start with the camera spinning.
         #[arg(long)]
         spin: bool,
+        /// Where the diffusion runs (default: the scene's; key `D` switches it).
+        #[arg(long, value_enum)]
+        diffusion: Option<DiffusionArg>,
     },
     /// Render a scene (the built-in default when none is given) to a PNG.
     Render {
@@ -193,7 +208,26 @@ enum Command {
         /// Early-Z culling of the blur (default: the scene's).
         #[arg(long, value_enum)]
         culling: Option<OnOff>,
+        /// Where the diffusion runs (default: the scene's `quality.diffusion`).
+        #[arg(long, value_enum)]
+        diffusion: Option<DiffusionArg>,
     },
+}
+
+/// `--diffusion`: texture space (the paper) or screen space (the peer).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum DiffusionArg {
+    Texture,
+    Screen,
+}
+
+impl DiffusionArg {
+    fn mode(self) -> dermis::scene::Diffusion {
+        match self {
+            DiffusionArg::Texture => dermis::scene::Diffusion::Texture,
+            DiffusionArg::Screen => dermis::scene::Diffusion::Screen,
+        }
+    }
 }
 
 fn main() -> ExitCode {
@@ -239,11 +273,14 @@ fn parse_resize(s: &str) -> Result<(u32, [u32; 2]), String> {
 fn run(cli: Cli) -> dermis::Result<()> {
     match cli.cmd {
         #[cfg(feature = "viewer")]
-        Command::View { scene, size, vsync, mut keys, screenshot_after, frames, output, resize_after, spin } => {
-            let scene = match scene {
+        Command::View { scene, size, vsync, mut keys, screenshot_after, frames, output, resize_after, spin, diffusion } => {
+            let mut scene = match scene {
                 Some(s) => load(&s)?,
                 None => Scene::builtin_default()?,
             };
+            if let Some(d) = diffusion {
+                scene.quality.diffusion = d.mode();
+            }
             if spin {
                 keys.insert(0, "o".into());
             }
@@ -312,7 +349,14 @@ fn run(cli: Cli) -> dermis::Result<()> {
             scene.set_view(view);
             truth_command(&scene, &output, spacing, !no_compare)
         }
-        Command::Sweep { scene, output, quick, samples, repeats, truth, size, replot } => {
+        Command::Sweep { scene, output, quick, samples, repeats, truth, size, replot, paths, sizes, views } => {
+            if paths {
+                let scene = match scene {
+                    Some(s) => load(&s)?,
+                    None => Scene::builtin_default()?,
+                };
+                return paths_sweep(&scene, &output, &views, &sizes, repeats, replot);
+            }
             if truth && replot {
                 let p = output.join("sweep_truth.csv");
                 let text = std::fs::read_to_string(&p).map_err(|e| dermis::Error::Io { path: p.clone(), source: e })?;
@@ -446,6 +490,7 @@ fn run(cli: Cli) -> dermis::Result<()> {
             no_transmittance,
             no_blur,
             culling,
+            diffusion,
         } => {
             let opts = LoadOptions { strict };
             let mut scene = match (scene, mesh) {
@@ -468,6 +513,9 @@ fn run(cli: Cli) -> dermis::Result<()> {
             }
             if let Some(c) = culling {
                 scene.quality.culling = c == OnOff::On;
+            }
+            if let Some(d) = diffusion {
+                scene.quality.diffusion = d.mode();
             }
             let mut opts = FrameOptions::default();
             opts.variant.specular = !no_specular;
@@ -569,6 +617,59 @@ fn truth_sweep(
     ] {
         dermis::image_io::save_png_atomic(&output.join(name), w, h, image::ColorType::Rgb8, &px)?;
         println!("wrote {}", output.join(name).display());
+    }
+    Ok(())
+}
+
+/// `dermis sweep --paths`: texture space against screen space at each view and size.
+fn paths_sweep(
+    scene: &Scene,
+    output: &std::path::Path,
+    views: &[View],
+    sizes: &[u32],
+    repeats: usize,
+    replot: bool,
+) -> dermis::Result<()> {
+    use dermis::study::paths;
+    std::fs::create_dir_all(output).map_err(|e| dermis::Error::Io { path: output.to_path_buf(), source: e })?;
+    let write = |name: &str, text: String| -> dermis::Result<()> {
+        let p = output.join(name);
+        std::fs::write(&p, text).map_err(|e| dermis::Error::Io { path: p.clone(), source: e })?;
+        println!("wrote {}", p.display());
+        Ok(())
+    };
+    let (ms, machine) = if replot {
+        let p = output.join("paths.csv");
+        let text = std::fs::read_to_string(&p).map_err(|e| dermis::Error::Io { path: p.clone(), source: e })?;
+        (paths::from_csv(&text)?, "(replotted from paths.csv)".to_string())
+    } else {
+        let ctx = Context::new(&ContextDesc::default())?;
+        let n = views.len() * sizes.len() * paths::paths().len();
+        let bar = indicatif::ProgressBar::new(n as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        let settings = dermis::truth::TruthSettings::default();
+        let ms = paths::run(&ctx, scene, views, sizes, repeats, &|s| dermis::truth::output::cached(s, &settings), |m| {
+            bar.set_message(format!("{} {} {}: {:.0} ms", m.view.name(), m.size, m.path, m.frame_ms));
+            bar.inc(1);
+        })?;
+        bar.finish_and_clear();
+        let (_, driver) = ctx.driver_info();
+        write("paths.csv", paths::csv(&ms))?;
+        (ms, format!("{} ({driver})", ctx.device_name()))
+    };
+    write("paths.md", paths::markdown(&ms, &machine))?;
+    let mut sizes: Vec<u32> = ms.iter().filter(|m| m.error.is_some()).map(|m| m.size).collect();
+    sizes.sort();
+    sizes.dedup();
+    for s in sizes {
+        let png = output.join(format!("paths_{s}.png"));
+        match paths::plot(&ms, s, &png, &format!("dermis: image error against frame time, {s}² (texture: circles, filled = culled; screen: triangles)")) {
+            Ok(()) => println!("wrote {}", png.display()),
+            Err(e) => eprintln!("dermis: no plot: {e}"),
+        }
     }
     Ok(())
 }

@@ -121,3 +121,90 @@ pub fn table(q: &crate::scene::Quality) -> Vec<Tap> {
         crate::scene::KernelKind::Sog => poisson_disc(1, q.seed),
     }
 }
+
+/// One tap of the screen-space diffusion's 1-D kernel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SeparableTap {
+    /// Offset along the pass's axis, mm at kernel size 1 (signed).
+    pub offset_mm: f32,
+    /// Weight per channel: the marginal's integral over the tap's interval (the taps'
+    /// weights sum to 1 per channel).
+    pub weight: [f32; 3],
+    /// The marginal K(|offset|) per channel, mm⁻¹: what the follow-surface weighting divides
+    /// by (a tap whose sample lies off the plane gets K(3-D distance) / K(offset) of its weight).
+    pub marginal: [f32; 3],
+}
+
+/// The screen-space diffusion's 1-D kernel (Jimenez et al. 2015's layout, built here from
+/// d'Eon's profile): `n` taps (odd; an even `n` gets one more), the centre and `m = n / 2`
+/// on either side at ±R (j/m)² for j = 1..=m, R the profile's reach (4 σ of its widest
+/// Gaussian), so that taps crowd where the narrow Gaussians are. Each tap's weight is the
+/// integral of the profile's marginal K (the 1-D kernel whose step response is the 2-D
+/// profile's) over its interval, bounded halfway to its neighbours; the outermost intervals
+/// reach to infinity, so no mass is lost and each channel sums to 1. Centre first, then
+/// +o₁, −o₁, +o₂, −o₂, ...
+pub fn separable_kernel(n: usize) -> Vec<SeparableTap> {
+    use super::profile::{marginal, marginal_interval, reach_mm};
+    let m = (n.max(1) / 2).max(1);
+    let r = reach_mm();
+    let o = |j: usize| r * (j as f64 / m as f64).powi(2);
+    // Interval boundaries: b(j) between tap j and tap j + 1; b(m) = ∞.
+    let b = |j: usize| if j >= m { f64::INFINITY } else { 0.5 * (o(j) + o(j + 1)) };
+    let to32 = |v: [f64; 3]| v.map(|x| x as f32);
+    let centre = marginal_interval(-b(0), b(0));
+    let mut taps = vec![SeparableTap { offset_mm: 0.0, weight: to32(centre), marginal: to32(marginal(0.0)) }];
+    for j in 1..=m {
+        let w = marginal_interval(b(j - 1), b(j));
+        for sign in [1.0, -1.0] {
+            taps.push(SeparableTap {
+                offset_mm: (sign * o(j)) as f32,
+                weight: to32(w),
+                marginal: to32(marginal(o(j))),
+            });
+        }
+    }
+    for c in 0..3 {
+        let s: f32 = taps.iter().map(|t| t.weight[c]).sum();
+        for t in &mut taps {
+            t.weight[c] /= s.max(1e-30);
+        }
+    }
+    taps
+}
+
+/// Packs the 1-D kernel as `ssss.frag`'s `vec4 taps[2 * MAX_SCREEN_TAPS]`:
+/// (offset, K_r, K_g, K_b), (w_r, w_g, w_b, 0).
+pub fn pack_separable(taps: &[SeparableTap]) -> Vec<[f32; 4]> {
+    let max = crate::shader_constants::MAX_SCREEN_TAPS;
+    let mut out = vec![[0.0f32; 4]; 2 * max];
+    for (i, t) in taps.iter().take(max).enumerate() {
+        out[2 * i] = [t.offset_mm, t.marginal[0], t.marginal[1], t.marginal[2]];
+        out[2 * i + 1] = [t.weight[0], t.weight[1], t.weight[2], 0.0];
+    }
+    out
+}
+
+#[cfg(test)]
+mod separable_tests {
+    use super::*;
+
+    /// The kernel's per-channel weights sum to 1, it is symmetric, and its variance is the
+    /// profile's per-axis variance Σ wᵢ vᵢ within 5 % (the interval quadrature).
+    #[test]
+    fn separable_kernel_sums_and_variance() {
+        for n in [17, 21, 25] {
+            let k = separable_kernel(n);
+            assert_eq!(k.len(), n);
+            for c in 0..3 {
+                let s: f32 = k.iter().map(|t| t.weight[c]).sum();
+                assert!((s - 1.0).abs() < 1e-5, "{n} {c} {s}");
+                let var: f64 = k.iter().map(|t| t.weight[c] as f64 * (t.offset_mm as f64).powi(2)).sum();
+                let want: f64 = crate::kernel::profile::DEON_GAUSSIANS.iter().map(|g| g.0 * g.1[c]).sum();
+                assert!((var / want - 1.0).abs() < 0.05, "taps {n} channel {c}: variance {var} against {want}");
+            }
+            for j in 0..n / 2 {
+                assert_eq!(k[1 + 2 * j].offset_mm, -k[2 + 2 * j].offset_mm);
+            }
+        }
+    }
+}

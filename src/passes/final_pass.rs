@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::screen_space::{ScreenTargets, GBUFFER_FORMATS};
 use super::{GpuMesh, Samplers, COLOR_FORMAT, DEPTH_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
@@ -41,27 +42,59 @@ pub struct MaterialImages<'a> {
 pub struct FinalPass {
     ctx: Context,
     pipelines: PipelineCache<(FinalVariant, vk::Format, vk::Format)>,
+    /// The screen variant (`final_screen.frag`: the G-buffer of the screen-space
+    /// diffusion), by depth format.
+    screen_pipelines: PipelineCache<(FinalVariant, vk::Format)>,
 }
 
 impl FinalPass {
     /// Creates the pass; variants are built on first use and cached.
     pub fn new(ctx: &Context) -> Result<Self> {
-        let p = FinalPass { ctx: ctx.clone(), pipelines: PipelineCache::default() };
+        let p = FinalPass {
+            ctx: ctx.clone(),
+            pipelines: PipelineCache::default(),
+            screen_pipelines: PipelineCache::default(),
+        };
         p.pipeline(FinalVariant { specular: true, rim: true, specular_only: false }, COLOR_FORMAT, DEPTH_FORMAT)?;
         Ok(p)
     }
 
     fn pipeline(&self, v: FinalVariant, color: vk::Format, depth: vk::Format) -> Result<Arc<Pipeline>> {
-        self.pipelines.get((v, color, depth), || {
-            let name = format!("dermis.final.s{}r{}o{}", v.specular as u8, v.rim as u8, v.specular_only as u8);
+        self.pipelines.get((v, color, depth), || self.build(v, &[color], depth))
+    }
+
+    fn screen_pipeline(&self, v: FinalVariant, depth: vk::Format) -> Result<Arc<Pipeline>> {
+        self.screen_pipelines.get((v, depth), || self.build(v, &GBUFFER_FORMATS, depth))
+    }
+
+    /// The plain pipeline (one colour attachment) or the screen variant (the G-buffer).
+    fn build(&self, v: FinalVariant, colors: &[vk::Format], depth: vk::Format) -> Result<Arc<Pipeline>> {
+        {
+            let screen = colors.len() > 1;
+            let name = format!(
+                "dermis.final{}.s{}r{}o{}",
+                if screen { ".screen" } else { "" },
+                v.specular as u8,
+                v.rim as u8,
+                v.specular_only as u8
+            );
+            let bindings: &[BindingKind] = &[
+                BindingKind::Uniform,
+                BindingKind::SampledImage,
+                BindingKind::SampledImage,
+                BindingKind::SampledImage,
+                BindingKind::SampledImage,
+                BindingKind::SampledImage,
+                BindingKind::SampledImage,
+            ];
             let p = Arc::new(Pipeline::new(
                 &self.ctx,
                 &PipelineDesc {
                     name: &name,
                     vertex: shaders::FINAL_VERT,
-                    fragment: Some(shaders::FINAL_FRAG),
+                    fragment: Some(if screen { shaders::FINAL_SCREEN_FRAG } else { shaders::FINAL_FRAG }),
                     vertex_input: VertexInput::Mesh(&[0, 1, 2, 3, 6]),
-                    color_formats: &[color],
+                    color_formats: colors,
                     color_write_masks: &[],
                     blend: Blend::None,
                     depth: Some(DepthState {
@@ -72,20 +105,14 @@ impl FinalPass {
                         dynamic_bias: false,
                     }),
                     cull: vk::CullModeFlags::NONE,
-                    bindings: &[
-                        BindingKind::Uniform,
-                        BindingKind::SampledImage,
-                        BindingKind::SampledImage,
-                        BindingKind::SampledImage,
-                        BindingKind::SampledImage,
-                        BindingKind::SampledImage,
-                    ],
+                    // The screen variant also reads the kernel-size map (binding 6).
+                    bindings: &bindings[..if screen { 7 } else { 6 }],
                     push_constant_size: 0,
                     specialization: &[(0, v.specular as u32), (1, v.rim as u32), (2, v.specular_only as u32)],
                 },
             )?);
             Ok(p)
-        })
+        }
     }
 
     /// Records the pass into colour and depth attachments already in attachment layouts
@@ -136,6 +163,60 @@ impl FinalPass {
                 Bind::Sampled(material.normal, &samplers.material),
                 Bind::Sampled(material.specular, &samplers.material),
                 Bind::Sampled(material.exponent, &samplers.material),
+            ],
+        );
+        cmd.bind_mesh(&mesh.vertices, &mesh.indices);
+        cmd.draw_indexed(mesh.index_count);
+        cmd.end_rendering();
+        cmd.end_label();
+        Ok(())
+    }
+
+    /// Records the screen variant: the same shading, written as the screen-space
+    /// diffusion's G-buffer (`gbuffer`, cleared here) instead of a colour image, and the
+    /// depth into `depth` (a depth attachment already in `DEPTH_ATTACHMENT_OPTIMAL`; cleared
+    /// first when `clear_depth`). The light map is read unblurred.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_screen(
+        &self,
+        cmd: &Cmd<'_>,
+        gbuffer: &ScreenTargets,
+        depth: Attachment<'_>,
+        clear_depth: bool,
+        light_map: &Image,
+        material: &MaterialImages<'_>,
+        kernel_size_map: &Image,
+        samplers: &Samplers,
+        mesh: &GpuMesh,
+        frame: &Buffer,
+        variant: FinalVariant,
+    ) -> Result<()> {
+        let pipeline = self.screen_pipeline(variant, depth.format())?;
+        cmd.transition(&[
+            (light_map, Access::FragmentSampled),
+            (material.albedo, Access::FragmentSampled),
+            (material.normal, Access::FragmentSampled),
+            (material.specular, Access::FragmentSampled),
+            (material.exponent, Access::FragmentSampled),
+            (kernel_size_map, Access::FragmentSampled),
+        ]);
+        let targets = gbuffer.gbuffer();
+        cmd.discard(&targets.map(|t| (t, Access::ColorAttachment)));
+        cmd.begin_label("final (screen G-buffer)");
+        let dl = if clear_depth { Load::ClearDepth(1.0) } else { Load::Load };
+        let colors: Vec<_> = targets.iter().map(|t| (Attachment::Image(t), Load::Clear([0.0; 4]))).collect();
+        cmd.begin_rendering_views(depth.extent(), &colors, Some((depth, dl, true)));
+        cmd.bind_pipeline(&pipeline);
+        cmd.push_bindings(
+            &pipeline,
+            &[
+                Bind::Uniform(frame),
+                Bind::Sampled(light_map, &samplers.linear),
+                Bind::Sampled(material.albedo, &samplers.material),
+                Bind::Sampled(material.normal, &samplers.material),
+                Bind::Sampled(material.specular, &samplers.material),
+                Bind::Sampled(material.exponent, &samplers.material),
+                Bind::Sampled(kernel_size_map, &samplers.linear),
             ],
         );
         cmd.bind_mesh(&mesh.vertices, &mesh.indices);

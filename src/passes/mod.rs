@@ -10,6 +10,7 @@ pub mod final_pass;
 pub mod inspect;
 #[cfg(feature = "viewer")]
 pub mod overlay;
+pub mod screen_space;
 pub mod shadow;
 pub mod sum_of_gaussians;
 pub mod texture_lighting;

@@ -15,17 +15,8 @@
 use super::blur::bilinear;
 use crate::kernel::profile::DEON_GAUSSIANS;
 
-/// erf(x), Abramowitz & Stegun 7.1.26 (|error| < 1.5e-7).
-pub fn erf(x: f64) -> f64 {
-    let s = x.signum();
-    let x = x.abs();
-    let t = 1.0 / (1.0 + 0.327_591_1 * x);
-    let y = 1.0
-        - (((((1.061_405_429 * t - 1.453_152_027) * t) + 1.421_413_741) * t - 0.284_496_736) * t + 0.254_829_592)
-            * t
-            * (-x * x).exp();
-    s * y
-}
+/// The error function (shared with the kernel, which builds its interval weights with it).
+pub use crate::kernel::profile::erf;
 
 /// Integral over [a, b] of a 1-D Gaussian of variance `v`.
 fn gauss_interval(v: f64, a: f64, b: f64) -> f64 {

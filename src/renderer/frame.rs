@@ -12,6 +12,7 @@ use crate::gpu::{Access, Attachment, Cmd};
 use crate::kernel::{taps, MAX_TAPS};
 use crate::passes::blur::{BlurPush, BlurSettings};
 use crate::passes::final_pass::MaterialImages;
+use crate::passes::screen_space::{FinalDepth, ScreenPush, ScreenTargets};
 use crate::passes::shadow::TranslucentCaster;
 use crate::passes::sum_of_gaussians::SogTargets;
 use crate::passes::texture_lighting::LightMapTargets;
@@ -23,9 +24,10 @@ impl Renderer {
         &mut self,
         scene: &Scene,
         slot: usize,
-        aspect: f32,
+        extent: [u32; 2],
         opts: &FrameOptions,
     ) -> Result<FramePlan> {
+        let aspect = extent[0] as f32 / extent[1].max(1) as f32;
         // Free what no frame in flight can still use: anything retired at least one full
         // round of slots ago (the host waited for each slot's fence before reusing it).
         let n = self.slots.len() as u64;
@@ -56,6 +58,22 @@ impl Renderer {
         let packed = &self.tap_cache.as_ref().expect("filled above").1;
         let s = &mut self.slots[slot];
         s.taps.write(0, bytemuck::cast_slice(packed))?;
+        if plan.screen {
+            let n = q.screen_taps;
+            if self.screen_tap_cache.as_ref().map(|c| c.0) != Some(n) {
+                self.screen_tap_cache = Some((n, taps::pack_separable(&taps::separable_kernel(n as usize))));
+            }
+            let packed = &self.screen_tap_cache.as_ref().expect("filled above").1;
+            self.slots[slot].screen_taps.write(0, bytemuck::cast_slice(packed))?;
+            let size = [extent[0].max(1), extent[1].max(1)];
+            if self.screen_targets.as_ref().map(|t| t.extent()) != Some(size) {
+                let new = Box::new(ScreenTargets::new(&self.ctx, size[0], size[1])?);
+                if let Some(old) = self.screen_targets.replace(new) {
+                    self.retired.push((now, Retired::Screen(old)));
+                }
+            }
+        }
+        let s = &mut self.slots[slot];
         // The slot keeps a copy for `timings`, read after the frame's fence.
         s.plan = Some(plan.clone());
         s.names.clear();
@@ -212,19 +230,48 @@ impl Renderer {
                 (Attachment::Image(&o.color), Attachment::Image(&o.depth), Some(CLEAR_COLOR))
             }
         };
-        self.final_pass.record(
-            cmd,
-            color,
-            depth,
-            clear,
-            light,
-            &material,
-            &self.samplers,
-            &self.mesh,
-            frame_ubo,
-            plan.final_variant,
-            plan.draw,
-        )?;
+        if plan.screen {
+            let st = self.screen_targets.as_ref().expect("prepare made the screen targets");
+            let final_depth = match output {
+                Output::Host(h) => FinalDepth::Host(h.depth()),
+                Output::Own => FinalDepth::Own(&self.own.as_ref().expect("made above").depth),
+            };
+            self.final_pass.record_screen(
+                cmd,
+                st,
+                depth,
+                clear.is_some(),
+                light,
+                &material,
+                &self.material.kernel_size_map,
+                &self.samplers,
+                &self.mesh,
+                frame_ubo,
+                plan.final_variant,
+            )?;
+            mark("final", names);
+            let push = screen_push(scene, st.extent());
+            let screen_taps = &self.slots[slot].screen_taps;
+            self.screen.record_blur(cmd, st, &final_depth, depth.format(), screen_taps, &self.samplers, &push, |p| {
+                mark(if p == 0 { "screen.blur.h" } else { "screen.blur.v" }, names)
+            })?;
+            self.screen.record_composite(cmd, st, color, clear, &final_depth, depth.format(), frame_ubo, &self.samplers)?;
+            mark("screen.composite", names);
+        } else {
+            self.final_pass.record(
+                cmd,
+                color,
+                depth,
+                clear,
+                light,
+                &material,
+                &self.samplers,
+                &self.mesh,
+                frame_ubo,
+                plan.final_variant,
+                plan.draw,
+            )?;
+        }
         match output {
             Output::Host(h) => {
                 cmd.host_image_barrier(h.color(), Access::ColorAttachment, h.color_states().1);
@@ -235,7 +282,9 @@ impl Renderer {
                 cmd.transition(&[(&o.color, Access::FragmentSampled), (&o.depth, Access::FragmentSampled)]);
             }
         }
-        mark("final", names);
+        if !plan.screen {
+            mark("final", names);
+        }
         Ok(in_b)
     }
 }
@@ -264,5 +313,18 @@ pub fn blur_settings(scene: &Scene) -> BlurSettings {
             max_radius_texels: (q.light_map as f32 * 0.125).max(1.0),
             gutter_radius_texels: GUTTER_RADIUS_TEXELS,
         },
+    }
+}
+
+/// The screen-space diffusion's horizontal pass for `scene` at an output of `extent`.
+pub fn screen_push(scene: &Scene, extent: [u32; 2]) -> ScreenPush {
+    let half_fov = (scene.camera.fov_deg.clamp(0.1, 179.0).to_radians() * 0.5).tan();
+    ScreenPush {
+        dir: [1.0, 0.0],
+        inv_size: [1.0 / extent[0].max(1) as f32, 1.0 / extent[1].max(1) as f32],
+        proj_scale: extent[1] as f32 * 0.5 / half_fov,
+        mm_per_unit: scene.mm_per_unit,
+        tap_count: scene.quality.screen_taps.min(crate::shader_constants::MAX_SCREEN_TAPS as u32) as i32,
+        follow_surface: 1.0,
     }
 }

@@ -19,12 +19,13 @@ use crate::kernel::MAX_TAPS;
 use crate::passes::blur::BlurPass;
 use crate::passes::final_pass::{FinalPass, FinalVariant};
 use crate::passes::inspect::InspectPass;
+use crate::passes::screen_space::{ScreenSpacePass, ScreenTargets};
 use crate::passes::shadow::{ShadowPass, TranslucentCaster};
 use crate::passes::sum_of_gaussians::SumOfGaussiansPass;
 use crate::passes::texture_lighting::TextureLightingPass;
 use crate::passes::{GpuMesh, Samplers};
 use crate::scene::Scene;
-pub use frame::blur_settings;
+pub use frame::{blur_settings, screen_push};
 use host::Output;
 pub use host::{HostFrame, HostTarget};
 pub use map_view::MapView;
@@ -104,6 +105,18 @@ pub enum Target {
     /// The final image's depth (1 where the head is not: its coverage, for comparing a
     /// host's frame with [`Renderer::render`]'s on the head's pixels only).
     FinalDepth,
+    /// Screen-space diffusion: the irradiance (rgb) and kernel size (a) after both 1-D
+    /// passes (before them, it held the final pass's unblurred irradiance).
+    ScreenDiffuse,
+    /// Screen-space diffusion: the first (horizontal) pass's output; alpha −1 where the
+    /// pass was culled ([`crate::passes::screen_space::PING_CLEAR`]).
+    ScreenPing,
+    /// Screen-space diffusion: specular and rim.
+    ScreenSpecular,
+    /// Screen-space diffusion: linear albedo.
+    ScreenAlbedo,
+    /// Screen-space diffusion: view depth (mesh units), 0 off the skin.
+    ScreenDepth,
 }
 
 /// Renders a [`Scene`]. Create once; call [`Renderer::render`] per frame.
@@ -135,6 +148,11 @@ pub struct Renderer {
     retired: Vec<(u64, Retired)>,
     result: Blurred,
     sog: SumOfGaussiansPass,
+    screen: ScreenSpacePass,
+    /// The screen-space diffusion's targets, at the last screen frame's output size.
+    screen_targets: Option<Box<ScreenTargets>>,
+    /// The packed screen-space kernel and the tap count it was built for.
+    screen_tap_cache: Option<(u32, Vec<[f32; 4]>)>,
     plan_state: PlanState,
     /// The mesh's bounding sphere.
     bound: (glam::Vec3, f32),
@@ -156,6 +174,8 @@ const TIMESTAMPS: u32 = 32;
 struct FrameSlot {
     frame: Buffer,
     taps: Buffer,
+    /// The screen-space diffusion's 1-D kernel.
+    screen_taps: Buffer,
     /// Names of the passes whose timestamps the last frame in this slot wrote.
     names: Vec<String>,
     plan: Option<FramePlan>,
@@ -169,6 +189,7 @@ enum Retired {
     Own(Box<OwnTarget>),
     Mesh(Box<GpuMesh>),
     Material(Box<GpuMaterial>),
+    Screen(Box<ScreenTargets>),
 }
 
 impl Renderer {
@@ -202,6 +223,13 @@ impl Renderer {
                         ctx,
                         &format!("dermis.slot{i}.blur_taps"),
                         (MAX_TAPS * 32) as u64,
+                        vk::BufferUsageFlags::UNIFORM_BUFFER,
+                        MemoryLocation::CpuToGpu,
+                    )?,
+                    screen_taps: Buffer::new(
+                        ctx,
+                        &format!("dermis.slot{i}.screen_taps"),
+                        (crate::shader_constants::MAX_SCREEN_TAPS * 32) as u64,
                         vk::BufferUsageFlags::UNIFORM_BUFFER,
                         MemoryLocation::CpuToGpu,
                     )?,
@@ -241,6 +269,9 @@ impl Renderer {
             retired: vec![],
             result: Blurred::A,
             sog: SumOfGaussiansPass::new(ctx)?,
+            screen: ScreenSpacePass::new(ctx),
+            screen_targets: None,
+            screen_tap_cache: None,
             plan_state: PlanState::default(),
             bound: scene.mesh.bounding_sphere(),
             kernel_nonzero: m.kernel_size_map.bytes.iter().any(|b| *b > 0),
@@ -260,7 +291,7 @@ impl Renderer {
     pub fn render(&mut self, scene: &Scene, opts: &FrameOptions) -> Result<FrameTimings> {
         validate(scene)?;
         self.own_target(scene.output)?;
-        let plan = self.prepare(scene, 0, scene.output[0] as f32 / scene.output[1].max(1) as f32, opts)?;
+        let plan = self.prepare(scene, 0, scene.output, opts)?;
         let ctx = self.ctx.clone();
         let in_b = ctx.one_shot(|cmd| self.record_frame(cmd, scene, &plan, 0, Output::Own))?;
         self.finish(scene, &plan, in_b);
@@ -291,7 +322,7 @@ impl Renderer {
         }
         validate(frame.scene)?;
         let e = frame.target.extent();
-        let plan = self.prepare(frame.scene, frame.slot, e.width as f32 / e.height.max(1) as f32, &frame.options)?;
+        let plan = self.prepare(frame.scene, frame.slot, [e.width, e.height], &frame.options)?;
         let in_b = self.record_frame(cmd, frame.scene, &plan, frame.slot, Output::Host(&frame.target))?;
         self.finish(frame.scene, &plan, in_b);
         Ok(plan)

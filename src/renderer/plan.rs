@@ -19,6 +19,11 @@ pub struct FramePlan {
     pub lighting: bool,
     /// How the light map is blurred this frame.
     pub blur: BlurPath,
+    /// Screen-space diffusion (`quality.diffusion = "screen"`): the light map is not
+    /// blurred; the final pass writes the G-buffer, two separable 1-D passes blur the
+    /// irradiance on the skin's pixels and a composite adds the specular. Runs every frame
+    /// that draws (it depends on the camera), whether or not the light map is reused.
+    pub screen: bool,
     /// Draw the mesh in the final pass (false: the mesh is out of view; only the clear).
     pub draw: bool,
     /// Lighting-pass shader variant.
@@ -92,6 +97,9 @@ impl std::fmt::Display for FramePlan {
                 writeln!(f, "blur passes:             {passes}{}", if culled { " (early-Z culled)" } else { "" })?
             }
             BlurPath::SumOfGaussians => writeln!(f, "blur passes:             sum of Gaussians (the peer)")?,
+        }
+        if self.screen {
+            writeln!(f, "screen-space diffusion:  G-buffer, 2 separable passes on the skin's pixels, composite")?;
         }
         writeln!(f, "final pass:              {}", if self.draw { "draw" } else { "clear only" })?;
         writeln!(
@@ -205,12 +213,14 @@ pub fn plan(
     let (c, r) = bound;
     let key = scene.key_light();
     let mut reasons = vec![];
+    let screen_mode = scene.quality.diffusion == crate::scene::Diffusion::Screen;
     if force_full {
         return FramePlan {
             shadow: true,
             translucent_shadow: !scene.translucent.is_empty(),
             lighting: true,
-            blur: BlurPath::new(scene, scene.quality.blur_passes, scene.quality.culling),
+            blur: if screen_mode { BlurPath::None } else { BlurPath::new(scene, scene.quality.blur_passes, scene.quality.culling) },
+            screen: screen_mode && scene.quality.blur_passes > 0,
             draw: true,
             lighting_variant: LightingVariant {
                 translucent_shadow: !scene.translucent.is_empty(),
@@ -231,6 +241,7 @@ pub fn plan(
             translucent_shadow: false,
             lighting: false,
             blur: BlurPath::None,
+            screen: false,
             draw: false,
             lighting_variant: LightingVariant::default(),
             final_variant: requested,
@@ -291,6 +302,18 @@ pub fn plan(
     } else {
         scene.quality.blur_passes
     };
+    // Screen-space diffusion blurs the image, not the light map.
+    let screen = screen_mode && blur_passes > 0;
+    let blur_passes = if screen {
+        reasons.push(
+            "screen-space diffusion: the light map is not blurred; the final pass writes the irradiance, specular \
+             and depth, two 1-D passes blur the skin's pixels, a composite adds the specular"
+                .into(),
+        );
+        0
+    } else {
+        blur_passes
+    };
     let lighting_variant = LightingVariant {
         translucent_shadow: translucent,
         transmittance,
@@ -333,6 +356,7 @@ pub fn plan(
         translucent_shadow: shadow_run && translucent,
         lighting,
         blur: BlurPath::new(scene, blur, cull_blur),
+        screen,
         draw: true,
         lighting_variant,
         final_variant: FinalVariant { rim, ..requested },

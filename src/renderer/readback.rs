@@ -99,7 +99,8 @@ impl Renderer {
         let t = &self.targets;
         let own = self.own.as_ref().map(|o| &o.color);
         let sog = t.sog.iter().flat_map(|s| s.iter());
-        for img in [&t.light_a, &t.light_b, &t.stretch].into_iter().chain(sog).chain(own) {
+        let screen = self.screen_targets.iter().flat_map(|s| s.all());
+        for img in [&t.light_a, &t.light_b, &t.stretch].into_iter().chain(sog).chain(own).chain(screen) {
             gpu::poison(&self.ctx, img, f32::NAN, Access::FragmentSampled)?;
         }
         self.plan_state = PlanState::default();
@@ -117,6 +118,22 @@ impl Renderer {
             Target::Blurred => self.blurred_image(self.result),
             Target::Stretch => &t.stretch,
             Target::CullDepth => &t.cull_depth,
+            Target::ScreenDiffuse
+            | Target::ScreenPing
+            | Target::ScreenSpecular
+            | Target::ScreenAlbedo
+            | Target::ScreenDepth => {
+                let st = self.screen_targets.as_ref().ok_or_else(|| {
+                    Error::invalid("read", "the screen-space targets exist after a frame with diffusion = \"screen\"")
+                })?;
+                match target {
+                    Target::ScreenDiffuse => &st.diffuse,
+                    Target::ScreenPing => &st.ping,
+                    Target::ScreenSpecular => &st.specular,
+                    Target::ScreenAlbedo => &st.albedo,
+                    _ => &st.depth,
+                }
+            }
             Target::Final | Target::FinalDepth => match &self.own {
                 Some(o) if target == Target::Final => &o.color,
                 Some(o) => &o.depth,

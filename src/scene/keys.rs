@@ -14,7 +14,8 @@ use super::file::{
 };
 use super::quality::PRESETS;
 use super::validate::{MAX_BLUR_PASSES, MAX_PCF_GRID};
-use super::{DilateMode, KernelKind, MAX_LIGHTS};
+use super::{DilateMode, Diffusion, KernelKind, MAX_LIGHTS};
+use crate::shader_constants::MAX_SCREEN_TAPS;
 
 /// A table of the scene format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -196,6 +197,8 @@ fn build() -> Vec<KeyDoc> {
         v(Quality, "cull_margin", f(q.cull_margin), "culling margin, in blur reaches"),
         v(Quality, "seed", q.seed.to_string(), "seed of the Poisson tap table"),
         v(Quality, "fp32_light_map", q.fp32_light_map.to_string(), "RGBA32F light maps instead of RGBA16F"),
+        v(Quality, "diffusion", s(q.diffusion.name()), &format!("{}: where the subsurface diffusion runs: the light map (the paper) or the image (Jimenez 2015)", choices(&Diffusion::NAMES))),
+        v(Quality, "screen_taps", q.screen_taps.to_string(), &format!("taps per 1-D pass of the screen-space diffusion, odd, 3..={MAX_SCREEN_TAPS}")),
         v(Output, "width", o.width.to_string(), &format!("image width, pixels, 1..={MAX_SIZE}")),
         v(Output, "height", o.height.to_string(), &format!("image height, pixels, 1..={MAX_SIZE}")),
         v(Output, "exposure", f(o.exposure), "exposure multiplier before tone mapping"),

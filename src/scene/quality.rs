@@ -67,6 +67,32 @@ impl KernelKind {
     }
 }
 
+/// Where the subsurface diffusion runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Diffusion {
+    /// In texture space (the paper): the light map is blurred before the final pass.
+    #[default]
+    Texture,
+    /// In screen space (Jimenez et al. 2015, the modern engines' peer): the final pass writes
+    /// the unblurred irradiance, the specular and the depth; two separable 1-D passes blur
+    /// the irradiance on the skin's pixels; a composite adds albedo and specular.
+    Screen,
+}
+
+impl Diffusion {
+    /// Every mode, as a scene file names it.
+    pub const NAMES: [(&'static str, Diffusion); 2] = [("texture", Diffusion::Texture), ("screen", Diffusion::Screen)];
+
+    /// The name a scene file uses.
+    pub fn name(self) -> &'static str {
+        Self::NAMES.iter().find(|(_, k)| *k == self).map_or("texture", |(n, _)| n)
+    }
+}
+
+/// Taps of the screen-space kernel's default (each of its two 1-D passes), odd: the centre
+/// and as many on either side.
+pub const DEFAULT_SCREEN_TAPS: u32 = 25;
+
 /// The `[quality]` table.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Quality {
@@ -99,6 +125,10 @@ pub struct Quality {
     pub seed: u64,
     /// RGBA32F light maps instead of RGBA16F (twice the memory and bandwidth).
     pub fp32_light_map: bool,
+    /// Where the diffusion runs: texture space (the paper) or screen space (the peer).
+    pub diffusion: Diffusion,
+    /// Taps of each 1-D pass of the screen-space diffusion (odd, 3..=63).
+    pub screen_taps: u32,
 }
 
 /// The names [`Quality::preset`] takes.
@@ -151,6 +181,8 @@ impl Default for Quality {
             cull_margin: 1.0,
             seed: 1,
             fp32_light_map: false,
+            diffusion: Diffusion::Texture,
+            screen_taps: DEFAULT_SCREEN_TAPS,
         };
         base.preset("default").unwrap_or(base)
     }

@@ -12,7 +12,7 @@ use super::file::{
 };
 use super::keys::{self, Table};
 use super::validate::Problem;
-use super::{DilateMode, KernelKind, Quality};
+use super::{DilateMode, Diffusion, KernelKind, Quality};
 
 /// The file's values (defaults where a key is left out or wrong) and every problem, in file
 /// order; or the TOML syntax error (one: the parser stops there).
@@ -482,6 +482,8 @@ impl Reader {
             q.seed = s;
         }
         self.flag(t, "fp32_light_map", &mut q.fp32_light_map);
+        self.choice(t, "diffusion", &Diffusion::NAMES, &mut q.diffusion);
+        self.u32(t, "screen_taps", &mut q.screen_taps);
         self.finish(t);
     }
 

@@ -84,6 +84,13 @@ impl Quality {
         non_negative("quality.pcf_radius", self.pcf_radius, &mut p);
         non_negative("quality.shadow_normal_offset", self.shadow_normal_offset, &mut p);
         non_negative("quality.cull_margin", self.cull_margin, &mut p);
+        in_range("quality.screen_taps", self.screen_taps, 3, crate::shader_constants::MAX_SCREEN_TAPS as u32, &mut p);
+        if self.screen_taps % 2 == 0 {
+            p.push(Problem::new(
+                "quality.screen_taps",
+                format!("quality.screen_taps = {} is even: the kernel is the centre and as many taps on either side", self.screen_taps),
+            ));
+        }
         p
     }
 }

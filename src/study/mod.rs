@@ -9,6 +9,8 @@
 //! reference value. Both the GPU blur and the reference start from the same unblurred
 //! light map of the same frame, so the shadow map and lighting knobs do not enter the error.
 
+pub mod paths;
+
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -451,9 +453,18 @@ pub fn compare_with_truth(r: &mut Renderer, scene: &Scene, truth: &crate::truth:
         ));
     }
     r.render(scene, &FrameOptions::default())?;
-    let (size, _, _, blurred) = r.read(Target::Blurred)?;
-    check_finite("blurred light map", &blurred)?;
-    let gpu = compare::diffuse_from_light_map(truth, &blurred, size);
+    let gpu = if scene.quality.diffusion == crate::scene::Diffusion::Screen {
+        // The image's own diffusion: the blurred irradiance at each pixel, times the truth's
+        // albedo there (as the light map's is), 0 where the GPU drew no skin.
+        let (_, _, _, e) = r.read(Target::ScreenDiffuse)?;
+        let (_, _, _, z) = r.read(Target::ScreenDepth)?;
+        check_finite("screen-space irradiance", &e)?;
+        compare::diffuse_from_image(truth, &e, &z)
+    } else {
+        let (size, _, _, blurred) = r.read(Target::Blurred)?;
+        check_finite("blurred light map", &blurred)?;
+        compare::diffuse_from_light_map(truth, &blurred, size)
+    };
     let (_, _, rgba) = r.read_final_rgba8()?;
     let gpu_rgb8: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
     let truth_rgb8 = output::encode_rgb8(truth, &truth.full, scene.exposure as f64, background_rgb8());

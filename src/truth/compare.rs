@@ -51,6 +51,23 @@ pub fn diffuse_from_light_map(t: &Truth, blurred: &[f32], size: u32) -> Vec<[f32
         .collect()
 }
 
+/// The screen-space path's diffuse radiance at the truth's pixels: the truth's albedo × the
+/// blurred irradiance image (RGBA, the output's size, top row first) at the same pixel, 0
+/// where the image's depth (`depth`, 0 off the skin) says the GPU drew no skin there.
+pub fn diffuse_from_image(t: &Truth, irradiance: &[f32], depth: &[f32]) -> Vec<[f32; 3]> {
+    t.skin
+        .iter()
+        .enumerate()
+        .map(|(i, skin)| {
+            if !skin || depth[i] <= 0.0 {
+                return [0.0; 3];
+            }
+            let a = t.albedo[i];
+            [0, 1, 2].map(|c| a[c] * irradiance[i * 4 + c])
+        })
+        .collect()
+}
+
 /// Per-pixel relative diffuse error (0 off the skin), and the figures. `flip` is the ꟻLIP
 /// map of the final images ([`flip_map`]), when there is one.
 pub fn compare(t: &Truth, gpu: &[[f32; 3]], flip: Option<&[f32]>) -> (ImageError, Vec<f32>) {

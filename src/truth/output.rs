@@ -107,6 +107,12 @@ fn decode_truth(b: &[u8]) -> Option<Truth> {
     Some(Truth { width: w, height: h, skin, diffuse, full, albedo, uv, seconds })
 }
 
+/// The truth of `scene` if the cache holds it (nothing is computed).
+pub fn cached(scene: &Scene, settings: &TruthSettings) -> Option<Truth> {
+    let path = cache_dir().join(format!("{:016x}.truth", scene_hash(scene, settings)));
+    std::fs::read(&path).ok().and_then(|b| decode_truth(&b))
+}
+
 /// The cached truth of `scene`, or a fresh one (then cached). Returns it and whether it
 /// came from the cache.
 pub fn render_cached(
