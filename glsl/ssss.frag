@@ -12,6 +12,10 @@ layout(early_fragment_tests) in;
 #include "common.glsl"
 #include "profile.glsl"
 
+// Follow-surface weighting on (the push constant's flag picks this pipeline variant; off,
+// the compiler drops the per-tap profile evaluation).
+layout(constant_id = 0) const bool FOLLOW_SURFACE = true;
+
 layout(set = 0, binding = 0) uniform sampler2D src;    // rgb: E (or the first pass's output), a: k
 layout(set = 0, binding = 1) uniform sampler2D depth;  // view depth, mesh units; 0 off the skin
 layout(std140, set = 0, binding = 2) uniform Taps {
@@ -24,7 +28,7 @@ layout(push_constant) uniform Push {
     float proj_scale;    // pixels per mesh unit at view depth 1: (height / 2) / tan(fov / 2)
     float mm_per_unit;
     int tap_count;
-    float follow_surface;  // 1: weight by the 3-D distance; 0: by the screen offset alone
+    float follow_surface;  // 1: weight by the 3-D distance; 0: by the screen offset alone (FOLLOW_SURFACE)
 } pc;
 layout(location = 0) out vec4 out_color;
 
@@ -58,10 +62,11 @@ void main() {
         vec3 e = textureLod(src, at, 0.0).rgb;
         float z = textureLod(depth, at, 0.0).r;
         // 3-D distance in units of the kernel size: sqrt(offset^2 + (dz / k)^2).
-        float dz = (z - zc) * pc.mm_per_unit / k;
-        float rho = sqrt(t0.x * t0.x + pc.follow_surface * dz * dz);
-        vec3 f = min(marginal(rho) / max(t0.yzw, vec3(1e-30)), vec3(1.0));
-        w *= mix(vec3(1.0), f, bvec3(pc.follow_surface > 0.5));
+        if (FOLLOW_SURFACE) {
+            float dz = (z - zc) * pc.mm_per_unit / k;
+            float rho = sqrt(t0.x * t0.x + dz * dz);
+            w *= min(marginal(rho) / max(t0.yzw, vec3(1e-30)), vec3(1.0));
+        }
         // Selects, not products: a tap off the skin reads whatever the clear left.
         bool tap_skin = z > 0.0;
         sum += mix(vec3(0.0), e * w, bvec3(tap_skin));

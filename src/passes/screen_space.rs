@@ -140,7 +140,7 @@ impl FinalDepth<'_> {
 /// The blur and composite pipelines.
 pub struct ScreenSpacePass {
     ctx: Context,
-    blur: PipelineCache<vk::Format>,
+    blur: PipelineCache<(vk::Format, bool)>,
     composite: PipelineCache<(vk::Format, vk::Format)>,
 }
 
@@ -155,8 +155,8 @@ impl ScreenSpacePass {
         DepthState { format, test: true, write: false, compare: vk::CompareOp::GREATER, dynamic_bias: false }
     }
 
-    fn blur_pipeline(&self, depth: vk::Format) -> Result<std::sync::Arc<Pipeline>> {
-        self.blur.get(depth, || {
+    fn blur_pipeline(&self, depth: vk::Format, follow: bool) -> Result<std::sync::Arc<Pipeline>> {
+        self.blur.get((depth, follow), || {
             Ok(std::sync::Arc::new(Pipeline::new(
                 &self.ctx,
                 &PipelineDesc {
@@ -171,7 +171,7 @@ impl ScreenSpacePass {
                     cull: vk::CullModeFlags::NONE,
                     bindings: &[BindingKind::SampledImage, BindingKind::SampledImage, BindingKind::Uniform],
                     push_constant_size: std::mem::size_of::<ScreenPush>() as u32,
-                    specialization: &[],
+                    specialization: &[(0, follow as u32)],
                 },
             )?))
         })
@@ -219,7 +219,7 @@ impl ScreenSpacePass {
         push: &ScreenPush,
         mut on_pass: impl FnMut(u32),
     ) -> Result<()> {
-        let pipeline = self.blur_pipeline(depth_format)?;
+        let pipeline = self.blur_pipeline(depth_format, push.follow_surface > 0.5)?;
         depth.to_test(cmd);
         let ext = t.diffuse.extent;
         // Horizontal: diffuse → ping (cleared, so the culled background holds PING_CLEAR).

@@ -325,6 +325,6 @@ pub fn screen_push(scene: &Scene, extent: [u32; 2]) -> ScreenPush {
         proj_scale: extent[1] as f32 * 0.5 / half_fov,
         mm_per_unit: scene.mm_per_unit,
         tap_count: scene.quality.screen_taps.min(crate::shader_constants::MAX_SCREEN_TAPS as u32) as i32,
-        follow_surface: 1.0,
+        follow_surface: if scene.quality.screen_follow_surface { 1.0 } else { 0.0 },
     }
 }

@@ -199,6 +199,7 @@ fn build() -> Vec<KeyDoc> {
         v(Quality, "fp32_light_map", q.fp32_light_map.to_string(), "RGBA32F light maps instead of RGBA16F"),
         v(Quality, "diffusion", s(q.diffusion.name()), &format!("{}: where the subsurface diffusion runs: the light map (the paper) or the image (Jimenez 2015)", choices(&Diffusion::NAMES))),
         v(Quality, "screen_taps", q.screen_taps.to_string(), &format!("taps per 1-D pass of the screen-space diffusion, odd, 3..={MAX_SCREEN_TAPS}")),
+        v(Quality, "screen_follow_surface", q.screen_follow_surface.to_string(), "screen-space diffusion: weight taps by their 3-D distance (depth included), so light does not cross silhouettes"),
         v(Output, "width", o.width.to_string(), &format!("image width, pixels, 1..={MAX_SIZE}")),
         v(Output, "height", o.height.to_string(), &format!("image height, pixels, 1..={MAX_SIZE}")),
         v(Output, "exposure", f(o.exposure), "exposure multiplier before tone mapping"),

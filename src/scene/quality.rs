@@ -129,6 +129,10 @@ pub struct Quality {
     pub diffusion: Diffusion,
     /// Taps of each 1-D pass of the screen-space diffusion (odd, 3..=63).
     pub screen_taps: u32,
+    /// Screen-space diffusion: weight each tap by the profile at its 3-D distance (its
+    /// depth off the centre's plane included), so light does not cross silhouettes; off, by
+    /// its screen offset alone (cheaper).
+    pub screen_follow_surface: bool,
 }
 
 /// The names [`Quality::preset`] takes.
@@ -183,6 +187,7 @@ impl Default for Quality {
             fp32_light_map: false,
             diffusion: Diffusion::Texture,
             screen_taps: DEFAULT_SCREEN_TAPS,
+            screen_follow_surface: true,
         };
         base.preset("default").unwrap_or(base)
     }

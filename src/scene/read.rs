@@ -484,6 +484,7 @@ impl Reader {
         self.flag(t, "fp32_light_map", &mut q.fp32_light_map);
         self.choice(t, "diffusion", &Diffusion::NAMES, &mut q.diffusion);
         self.u32(t, "screen_taps", &mut q.screen_taps);
+        self.flag(t, "screen_follow_surface", &mut q.screen_follow_surface);
         self.finish(t);
     }
 

@@ -50,7 +50,8 @@ pub struct PathMeasured {
 
 /// The paths: texture space at each preset, unculled and culled; screen space with the
 /// `default` and `fast` presets' light and shadow maps (its irradiance still comes from the
-/// texture-lighting pass), 25 and 17 taps.
+/// texture-lighting pass), 25 and 17 taps, and 25 without the follow-surface weighting
+/// ("flat").
 pub fn paths() -> Vec<DiffusionPath> {
     let base = Quality::default();
     let mut out = vec![];
@@ -63,10 +64,12 @@ pub fn paths() -> Vec<DiffusionPath> {
             });
         }
     }
-    for (p, taps) in [("default", 25), ("default", 17), ("fast", 25)] {
+    for (p, taps, follow) in [("default", 25, true), ("default", 17, true), ("default", 25, false), ("fast", 25, true)] {
         let q = base.preset(p).expect("a preset");
-        out.push(DiffusionPath
-            { name: format!("screen {p} {taps}"), quality: Quality { diffusion: Diffusion::Screen, screen_taps: taps, ..q } });
+        out.push(DiffusionPath {
+            name: format!("screen {p} {taps}{}", if follow { "" } else { " flat" }),
+            quality: Quality { diffusion: Diffusion::Screen, screen_taps: taps, screen_follow_surface: follow, ..q },
+        });
     }
     out
 }
