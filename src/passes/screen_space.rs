@@ -30,7 +30,7 @@ pub const SCREEN_DEPTH_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
 /// The formats of the final pass's screen outputs, in attachment order.
 pub const GBUFFER_FORMATS: [vk::Format; 4] =
     [SCREEN_COLOR_FORMAT, SCREEN_COLOR_FORMAT, SCREEN_COLOR_FORMAT, SCREEN_DEPTH_FORMAT];
-/// What the first pass's target holds where it did not run (the culled background): alpha
+/// What each 1-D pass's target holds where it did not run (the culled background): alpha
 /// −1 (a pixel the pass ran on holds k ≥ 0 there, or −2 off the skin).
 pub const PING_CLEAR: [f32; 4] = [0.0, 0.0, 0.0, -1.0];
 
@@ -62,11 +62,12 @@ const _: () = {
 
 /// The screen-space targets, at the output's size.
 pub struct ScreenTargets {
-    /// rgb: irradiance E (unblurred from the final pass; blurred after the second pass),
-    /// a: kernel size.
+    /// rgb: the final pass's unblurred irradiance E, a: kernel size.
     pub diffuse: Image,
     /// The first (horizontal) pass's output.
     pub ping: Image,
+    /// The second (vertical) pass's output: the blurred irradiance, a: kernel size.
+    pub out: Image,
     /// rgb: specular and rim.
     pub specular: Image,
     /// rgb: linear albedo.
@@ -82,6 +83,7 @@ impl ScreenTargets {
         Ok(ScreenTargets {
             diffuse: img("dermis.screen.diffuse", SCREEN_COLOR_FORMAT)?,
             ping: img("dermis.screen.ping", SCREEN_COLOR_FORMAT)?,
+            out: img("dermis.screen.out", SCREEN_COLOR_FORMAT)?,
             specular: img("dermis.screen.specular", SCREEN_COLOR_FORMAT)?,
             albedo: img("dermis.screen.albedo", SCREEN_COLOR_FORMAT)?,
             depth: img("dermis.screen.depth", SCREEN_DEPTH_FORMAT)?,
@@ -99,8 +101,8 @@ impl ScreenTargets {
     }
 
     /// Every image (for poisoning).
-    pub fn all(&self) -> [&Image; 5] {
-        [&self.diffuse, &self.ping, &self.specular, &self.albedo, &self.depth]
+    pub fn all(&self) -> [&Image; 6] {
+        [&self.diffuse, &self.ping, &self.out, &self.specular, &self.albedo, &self.depth]
     }
 }
 
@@ -223,15 +225,15 @@ impl ScreenSpacePass {
         depth.to_test(cmd);
         let ext = t.diffuse.extent;
         // Horizontal: diffuse → ping (cleared, so the culled background holds PING_CLEAR).
-        // Vertical: ping → diffuse (whose unblurred irradiance the first pass consumed).
-        for (i, (src, dst, dir)) in [(&t.diffuse, &t.ping, [1.0, 0.0]), (&t.ping, &t.diffuse, [0.0, 1.0])]
+        // Vertical: ping → out.
+        for (i, (src, dst, dir)) in [(&t.diffuse, &t.ping, [1.0, 0.0]), (&t.ping, &t.out, [0.0, 1.0])]
             .into_iter()
             .enumerate()
         {
             cmd.begin_label(if i == 0 { "screen blur h" } else { "screen blur v" });
             cmd.transition(&[(src, Access::FragmentSampled), (&t.depth, Access::FragmentSampled)]);
             cmd.discard(&[(dst, Access::ColorAttachment)]);
-            let load = if i == 0 { Load::Clear(PING_CLEAR) } else { Load::Load };
+            let load = Load::Clear(PING_CLEAR);
             cmd.begin_rendering_views(ext, &[(Attachment::Image(dst), load)], Some((depth.attachment(), Load::Load, false)));
             cmd.bind_pipeline(&pipeline);
             cmd.push_bindings(
@@ -265,7 +267,7 @@ impl ScreenSpacePass {
     ) -> Result<()> {
         let pipeline = self.composite_pipeline(color.format(), depth_format)?;
         cmd.transition(&[
-            (&t.diffuse, Access::FragmentSampled),
+            (&t.out, Access::FragmentSampled),
             (&t.specular, Access::FragmentSampled),
             (&t.albedo, Access::FragmentSampled),
             (&t.depth, Access::FragmentSampled),
@@ -279,7 +281,7 @@ impl ScreenSpacePass {
             &pipeline,
             &[
                 Bind::Uniform(frame),
-                Bind::Sampled(&t.diffuse, &samplers.nearest),
+                Bind::Sampled(&t.out, &samplers.nearest),
                 Bind::Sampled(&t.specular, &samplers.nearest),
                 Bind::Sampled(&t.albedo, &samplers.nearest),
                 Bind::Sampled(&t.depth, &samplers.nearest),

@@ -3,4 +3,5 @@ pub mod blur;
 pub mod convolution;
 pub mod final_pass;
 pub mod irradiance;
+pub mod screen_space;
 pub mod sum_of_gaussians;

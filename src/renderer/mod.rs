@@ -105,9 +105,11 @@ pub enum Target {
     /// The final image's depth (1 where the head is not: its coverage, for comparing a
     /// host's frame with [`Renderer::render`]'s on the head's pixels only).
     FinalDepth,
-    /// Screen-space diffusion: the irradiance (rgb) and kernel size (a) after both 1-D
-    /// passes (before them, it held the final pass's unblurred irradiance).
+    /// Screen-space diffusion: the final pass's unblurred irradiance (rgb) and kernel size (a).
     ScreenDiffuse,
+    /// Screen-space diffusion: the irradiance after both 1-D passes (rgb), kernel size (a);
+    /// alpha −1 where the passes were culled.
+    ScreenBlurred,
     /// Screen-space diffusion: the first (horizontal) pass's output; alpha −1 where the
     /// pass was culled ([`crate::passes::screen_space::PING_CLEAR`]).
     ScreenPing,

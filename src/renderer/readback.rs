@@ -119,6 +119,7 @@ impl Renderer {
             Target::Stretch => &t.stretch,
             Target::CullDepth => &t.cull_depth,
             Target::ScreenDiffuse
+            | Target::ScreenBlurred
             | Target::ScreenPing
             | Target::ScreenSpecular
             | Target::ScreenAlbedo
@@ -128,6 +129,7 @@ impl Renderer {
                 })?;
                 match target {
                     Target::ScreenDiffuse => &st.diffuse,
+                    Target::ScreenBlurred => &st.out,
                     Target::ScreenPing => &st.ping,
                     Target::ScreenSpecular => &st.specular,
                     Target::ScreenAlbedo => &st.albedo,

@@ -456,7 +456,7 @@ pub fn compare_with_truth(r: &mut Renderer, scene: &Scene, truth: &crate::truth:
     let gpu = if scene.quality.diffusion == crate::scene::Diffusion::Screen {
         // The image's own diffusion: the blurred irradiance at each pixel, times the truth's
         // albedo there (as the light map's is), 0 where the GPU drew no skin.
-        let (_, _, _, e) = r.read(Target::ScreenDiffuse)?;
+        let (_, _, _, e) = r.read(Target::ScreenBlurred)?;
         let (_, _, _, z) = r.read(Target::ScreenDepth)?;
         check_finite("screen-space irradiance", &e)?;
         compare::diffuse_from_image(truth, &e, &z)
