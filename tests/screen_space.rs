@@ -55,7 +55,8 @@ fn step_scene() -> Scene {
     s.quality.pcf_grid = 1;
     s.quality.blur_passes = 1;
     s.quality.diffusion = Diffusion::Screen;
-    s.camera = Camera { position: Vec3::new(0.0, 0.0, 100.0), target: Vec3::ZERO, fov_deg: 30.0, near: 1.0, far: 400.0 };
+    s.camera =
+        Camera { position: Vec3::new(0.0, 0.0, 100.0), target: Vec3::ZERO, fov_deg: 30.0, near: 1.0, far: 400.0 };
     s.output = [SIZE, SIZE];
     s
 }
@@ -81,7 +82,8 @@ fn step_edge_matches_the_profiles_convolution() {
     let ctx = common::ctx();
     let scene = step_scene();
     let r = render_poisoned(&ctx, &scene);
-    let (e, out, depth) = (read(&r, Target::ScreenDiffuse), read(&r, Target::ScreenBlurred), read(&r, Target::ScreenDepth));
+    let (e, out, depth) =
+        (read(&r, Target::ScreenDiffuse), read(&r, Target::ScreenBlurred), read(&r, Target::ScreenDepth));
     let w = SIZE as usize;
     assert!(depth.iter().all(|z| *z > 0.0), "the plane fills the image");
     let y = w / 2;
@@ -190,7 +192,13 @@ fn the_background_test_culls_no_skin_pixel() {
         let img = read(&r, t);
         for i in 0..depth.len() {
             // The G-buffer's skin is where the final pass drew the mesh.
-            assert_eq!(depth[i] > 0.0, final_depth[i] < 1.0, "pixel {i}: screen depth {} final {}", depth[i], final_depth[i]);
+            assert_eq!(
+                depth[i] > 0.0,
+                final_depth[i] < 1.0,
+                "pixel {i}: screen depth {} final {}",
+                depth[i],
+                final_depth[i]
+            );
             if depth[i] > 0.0 {
                 assert!(img[i * 4 + 3] >= 0.0, "{t:?}: skin pixel {i} was culled (alpha {})", img[i * 4 + 3]);
                 skin += 1;

@@ -273,7 +273,18 @@ fn parse_resize(s: &str) -> Result<(u32, [u32; 2]), String> {
 fn run(cli: Cli) -> dermis::Result<()> {
     match cli.cmd {
         #[cfg(feature = "viewer")]
-        Command::View { scene, size, vsync, mut keys, screenshot_after, frames, output, resize_after, spin, diffusion } => {
+        Command::View {
+            scene,
+            size,
+            vsync,
+            mut keys,
+            screenshot_after,
+            frames,
+            output,
+            resize_after,
+            spin,
+            diffusion,
+        } => {
             let mut scene = match scene {
                 Some(s) => load(&s)?,
                 None => Scene::builtin_default()?,
@@ -651,10 +662,11 @@ fn paths_sweep(
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         let settings = dermis::truth::TruthSettings::default();
-        let ms = paths::run(&ctx, scene, views, sizes, repeats, &|s| dermis::truth::output::cached(s, &settings), |m| {
-            bar.set_message(format!("{} {} {}: {:.0} ms", m.view.name(), m.size, m.path, m.frame_ms));
-            bar.inc(1);
-        })?;
+        let ms =
+            paths::run(&ctx, scene, views, sizes, repeats, &|s| dermis::truth::output::cached(s, &settings), |m| {
+                bar.set_message(format!("{} {} {}: {:.0} ms", m.view.name(), m.size, m.path, m.frame_ms));
+                bar.inc(1);
+            })?;
         bar.finish_and_clear();
         let (_, driver) = ctx.driver_info();
         write("paths.csv", paths::csv(&ms))?;
@@ -666,7 +678,14 @@ fn paths_sweep(
     sizes.dedup();
     for s in sizes {
         let png = output.join(format!("paths_{s}.png"));
-        match paths::plot(&ms, s, &png, &format!("dermis: image error against frame time, {s}² (texture: circles, filled = culled; screen: triangles)")) {
+        match paths::plot(
+            &ms,
+            s,
+            &png,
+            &format!(
+                "dermis: image error against frame time, {s}² (texture: circles, filled = culled; screen: triangles)"
+            ),
+        ) {
             Ok(()) => println!("wrote {}", png.display()),
             Err(e) => eprintln!("dermis: no plot: {e}"),
         }

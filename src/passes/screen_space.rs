@@ -226,19 +226,26 @@ impl ScreenSpacePass {
         let ext = t.diffuse.extent;
         // Horizontal: diffuse → ping (cleared, so the culled background holds PING_CLEAR).
         // Vertical: ping → out.
-        for (i, (src, dst, dir)) in [(&t.diffuse, &t.ping, [1.0, 0.0]), (&t.ping, &t.out, [0.0, 1.0])]
-            .into_iter()
-            .enumerate()
+        for (i, (src, dst, dir)) in
+            [(&t.diffuse, &t.ping, [1.0, 0.0]), (&t.ping, &t.out, [0.0, 1.0])].into_iter().enumerate()
         {
             cmd.begin_label(if i == 0 { "screen blur h" } else { "screen blur v" });
             cmd.transition(&[(src, Access::FragmentSampled), (&t.depth, Access::FragmentSampled)]);
             cmd.discard(&[(dst, Access::ColorAttachment)]);
             let load = Load::Clear(PING_CLEAR);
-            cmd.begin_rendering_views(ext, &[(Attachment::Image(dst), load)], Some((depth.attachment(), Load::Load, false)));
+            cmd.begin_rendering_views(
+                ext,
+                &[(Attachment::Image(dst), load)],
+                Some((depth.attachment(), Load::Load, false)),
+            );
             cmd.bind_pipeline(&pipeline);
             cmd.push_bindings(
                 &pipeline,
-                &[Bind::Sampled(src, &samplers.nearest), Bind::Sampled(&t.depth, &samplers.nearest), Bind::Uniform(taps)],
+                &[
+                    Bind::Sampled(src, &samplers.nearest),
+                    Bind::Sampled(&t.depth, &samplers.nearest),
+                    Bind::Uniform(taps),
+                ],
             );
             let p = ScreenPush { dir, ..*push };
             cmd.push_constants(&pipeline, bytemuck::bytes_of(&p));

@@ -252,10 +252,26 @@ impl Renderer {
             mark("final", names);
             let push = screen_push(scene, st.extent());
             let screen_taps = &self.slots[slot].screen_taps;
-            self.screen.record_blur(cmd, st, &final_depth, depth.format(), screen_taps, &self.samplers, &push, |p| {
-                mark(if p == 0 { "screen.blur.h" } else { "screen.blur.v" }, names)
-            })?;
-            self.screen.record_composite(cmd, st, color, clear, &final_depth, depth.format(), frame_ubo, &self.samplers)?;
+            self.screen.record_blur(
+                cmd,
+                st,
+                &final_depth,
+                depth.format(),
+                screen_taps,
+                &self.samplers,
+                &push,
+                |p| mark(if p == 0 { "screen.blur.h" } else { "screen.blur.v" }, names),
+            )?;
+            self.screen.record_composite(
+                cmd,
+                st,
+                color,
+                clear,
+                &final_depth,
+                depth.format(),
+                frame_ubo,
+                &self.samplers,
+            )?;
             mark("screen.composite", names);
         } else {
             self.final_pass.record(

@@ -219,7 +219,11 @@ pub fn plan(
             shadow: true,
             translucent_shadow: !scene.translucent.is_empty(),
             lighting: true,
-            blur: if screen_mode { BlurPath::None } else { BlurPath::new(scene, scene.quality.blur_passes, scene.quality.culling) },
+            blur: if screen_mode {
+                BlurPath::None
+            } else {
+                BlurPath::new(scene, scene.quality.blur_passes, scene.quality.culling)
+            },
             screen: screen_mode && scene.quality.blur_passes > 0,
             draw: true,
             lighting_variant: LightingVariant {

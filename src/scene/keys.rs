@@ -14,7 +14,7 @@ use super::file::{
 };
 use super::quality::PRESETS;
 use super::validate::{MAX_BLUR_PASSES, MAX_PCF_GRID};
-use super::{DilateMode, Diffusion, KernelKind, MAX_LIGHTS};
+use super::{Diffusion, DilateMode, KernelKind, MAX_LIGHTS};
 use crate::shader_constants::MAX_SCREEN_TAPS;
 
 /// A table of the scene format.

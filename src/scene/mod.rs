@@ -24,7 +24,7 @@ pub use file::{
     DEFAULT_MM_PER_UNIT, DEFAULT_SCENE, MAX_BAKE_SIZE, MAX_SIZE,
 };
 pub use mesh::{MapRef, MaterialPaths, Mesh, Vertex, MAX_OBJ_BYTES};
-pub use quality::{DilateMode, Diffusion, KernelKind, Quality, DEFAULT_SCREEN_TAPS, PRESETS};
+pub use quality::{Diffusion, DilateMode, KernelKind, Quality, DEFAULT_SCREEN_TAPS, PRESETS};
 pub use resolve::LoadOptions;
 pub use texture::{TexelFormat, TextureData};
 pub use validate::{format_problems, Problem, MAX_BLUR_PASSES, MAX_PCF_GRID};

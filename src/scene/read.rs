@@ -12,7 +12,7 @@ use super::file::{
 };
 use super::keys::{self, Table};
 use super::validate::Problem;
-use super::{DilateMode, Diffusion, KernelKind, Quality};
+use super::{Diffusion, DilateMode, KernelKind, Quality};
 
 /// The file's values (defaults where a key is left out or wrong) and every problem, in file
 /// order; or the TOML syntax error (one: the parser stops there).

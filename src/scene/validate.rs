@@ -88,7 +88,10 @@ impl Quality {
         if self.screen_taps % 2 == 0 {
             p.push(Problem::new(
                 "quality.screen_taps",
-                format!("quality.screen_taps = {} is even: the kernel is the centre and as many taps on either side", self.screen_taps),
+                format!(
+                    "quality.screen_taps = {} is even: the kernel is the centre and as many taps on either side",
+                    self.screen_taps
+                ),
             ));
         }
         p

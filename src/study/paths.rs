@@ -64,7 +64,8 @@ pub fn paths() -> Vec<DiffusionPath> {
             });
         }
     }
-    for (p, taps, follow) in [("default", 25, true), ("default", 17, true), ("default", 25, false), ("fast", 25, true)] {
+    for (p, taps, follow) in [("default", 25, true), ("default", 17, true), ("default", 25, false), ("fast", 25, true)]
+    {
         let q = base.preset(p).expect("a preset");
         out.push(DiffusionPath {
             name: format!("screen {p} {taps}{}", if follow { "" } else { " flat" }),

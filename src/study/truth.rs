@@ -86,6 +86,13 @@ pub fn grid(quick: bool) -> Vec<Row> {
         add("preset", Some(p.to_string()), base.preset(p).expect("a preset"));
     }
     add("preset", Some("paper".into()), Quality { culling: base.culling, ..Quality::seed_blur() });
+    // The screen-space peer (Jimenez 2015) on each preset's light and shadow maps.
+    for p in PRESETS {
+        let q = base.preset(p).expect("a preset");
+        add("screen", Some(format!("screen {p}")), Quality { diffusion: crate::scene::Diffusion::Screen, ..q });
+    }
+    add("screen", None, Quality { diffusion: crate::scene::Diffusion::Screen, screen_taps: 17, ..base });
+    add("screen", None, Quality { diffusion: crate::scene::Diffusion::Screen, screen_follow_surface: false, ..base });
     // The blur: kernel, taps, passes.
     let sizes: &[u32] = if quick { &[512] } else { &[512, 1024] };
     let taps: &[u32] = if quick { &[8, 32] } else { &[8, 16, 32] };
@@ -173,7 +180,9 @@ pub fn run(
         let memory = ctx.allocated_bytes().unwrap_or(0);
         // The image against the truth, as a user renders it (culling as the row says).
         let c = compare_with_truth(&mut r, &scene, truth)?;
-        // The kernel-only error: the same frame's blur against its own unblurred map.
+        let screen = scene.quality.diffusion == crate::scene::Diffusion::Screen;
+        // The kernel-only error: the same frame's blur against its own unblurred map (none
+        // for the screen-space peer: it does not blur the light map).
         let mut plain = scene.clone();
         plain.quality.culling = false;
         let key = unblurred_key(&plain.quality);
@@ -182,7 +191,7 @@ pub fn run(
         }
         let reference = &refs.iter().find(|(k, _)| *k == key).expect("made above").1;
         r.render(&plain, &FrameOptions { force_full: true, ..FrameOptions::default() })?;
-        let (kernel, _) = blur_error(&r, reference)?;
+        let kernel = if screen { [f64::NAN; 3] } else { blur_error(&r, reference)?.0 };
         // Time: every pass run, culling as the row says.
         let full = FrameOptions { force_full: true, ..FrameOptions::default() };
         r.render(&scene, &full)?;
@@ -210,6 +219,19 @@ pub fn run(
 
 /// A row's settings in a few words.
 pub fn describe(q: &Quality) -> String {
+    if q.diffusion == crate::scene::Diffusion::Screen {
+        return format!(
+            "screen {} taps{} lm {}{} sm {} off {} pcf {}/{}",
+            q.screen_taps,
+            if q.screen_follow_surface { "" } else { " flat" },
+            q.light_map,
+            if q.fp32_light_map { " fp32" } else { "" },
+            q.shadow_map,
+            q.shadow_normal_offset,
+            q.pcf_grid,
+            q.pcf_radius
+        );
+    }
     format!(
         "lm {}{} {} {}x{} sm {} off {} pcf {}/{} {} {}",
         q.light_map,
@@ -230,14 +252,15 @@ pub fn describe(q: &Quality) -> String {
 pub fn csv(ms: &[Measured]) -> String {
     let mut s = String::from(
         "groups,marks,light_map,fp32,kernel,taps,passes,shadow_map,shadow_normal_offset,pcf_grid,pcf_radius,dilate,culling,cull_margin,\
-         image_rel_l2,image_rel_l2_r,image_rel_l2_g,image_rel_l2_b,image_p99,image_flip,kernel_rel_l2,frame_ms,memory_bytes,pareto\n",
+         image_rel_l2,image_rel_l2_r,image_rel_l2_g,image_rel_l2_b,image_p99,image_flip,kernel_rel_l2,frame_ms,memory_bytes,pareto,\
+         diffusion,screen_taps,screen_follow_surface\n",
     );
     for m in ms {
         let q = &m.row.quality;
         let e = &m.image;
         writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.6},{:.3},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.6},{:.3},{},{},{},{},{}",
             m.row.groups.join(";"),
             m.row.marks.join(";"),
             q.light_map,
@@ -261,7 +284,10 @@ pub fn csv(ms: &[Measured]) -> String {
             m.kernel_l2,
             m.frame_ms,
             m.memory,
-            m.pareto
+            m.pareto,
+            q.diffusion.name(),
+            q.screen_taps,
+            q.screen_follow_surface
         )
         .expect("writing to a String");
     }
@@ -321,6 +347,7 @@ pub fn from_csv(text: &str) -> Result<Vec<Measured>> {
                 "culling",
                 "precision",
                 "decomposition",
+                "screen",
             ]
             .into_iter()
             .find(|k| *k == g)
@@ -346,6 +373,21 @@ pub fn from_csv(text: &str) -> Result<Vec<Measured>> {
             dilate,
             culling: get(12)? == "true",
             cull_margin: num(13)? as f32,
+            // Columns added with the screen-space peer; older CSVs lack them.
+            diffusion: match head.iter().position(|h| *h == "diffusion").and_then(|i| f.get(i)) {
+                Some(&"screen") => crate::scene::Diffusion::Screen,
+                _ => crate::scene::Diffusion::Texture,
+            },
+            screen_taps: head
+                .iter()
+                .position(|h| *h == "screen_taps")
+                .and_then(|i| f.get(i))
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(crate::scene::DEFAULT_SCREEN_TAPS),
+            screen_follow_surface: !matches!(
+                head.iter().position(|h| *h == "screen_follow_surface").and_then(|i| f.get(i)),
+                Some(&"false")
+            ),
             ..Quality::default()
         };
         let flip = num(19)?;
@@ -462,7 +504,8 @@ pub fn plot(ms: &[Measured], path: &Path, title: &str) -> Result<()> {
             .label_style(("sans-serif", 15))
             .draw()
             .map_err(err)?;
-        let groups: [(&str, RGBColor); 10] = [
+        let groups: [(&str, RGBColor); 11] = [
+            ("screen", RGBColor(200, 0, 120)),
             ("shadow offset", RGBColor(0, 100, 0)),
             ("kernel", BLUE),
             ("light map", RED),

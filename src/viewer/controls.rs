@@ -6,7 +6,7 @@ use glam::Vec3;
 
 use crate::passes::final_pass::FinalVariant;
 use crate::renderer::{FrameOptions, MapView};
-use crate::scene::{Camera, DilateMode, LightKind, Quality, Scene, Translucent};
+use crate::scene::{Camera, Diffusion, DilateMode, LightKind, Quality, Scene, Translucent};
 
 /// An effect the viewer can switch.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -64,6 +64,8 @@ pub enum Action {
     Toggle(Effect),
     /// Next quality preset: the scene's own, fast, default, high.
     CyclePreset,
+    /// Texture-space diffusion ↔ screen-space diffusion.
+    ToggleDiffusion,
     /// Next full-screen map (final image, then each [`MapView`]).
     CycleMap,
     /// Rotate the key light around the head (radians of azimuth and elevation).
@@ -99,6 +101,7 @@ impl Action {
                 Action::Toggle(Effect::ALL[k.parse::<usize>().expect("a digit") - 1])
             }
             "p" => Action::CyclePreset,
+            "d" => Action::ToggleDiffusion,
             "m" | "tab" => Action::CycleMap,
             "left" => Action::MoveLight(-LIGHT_STEP, 0.0),
             "right" => Action::MoveLight(LIGHT_STEP, 0.0),
@@ -139,6 +142,8 @@ pub struct Toggles {
     pub rim: bool,
     /// Transmittance.
     pub transmittance: bool,
+    /// Screen-space diffusion instead of texture space (key `D`).
+    pub screen: bool,
 }
 
 impl Toggles {
@@ -207,6 +212,7 @@ impl ViewState {
                 specular: true,
                 rim: true,
                 transmittance: scene.material.transmittance > 0.0,
+                screen: q.diffusion == Diffusion::Screen,
             },
             preset: 0,
             map: None,
@@ -234,6 +240,10 @@ impl ViewState {
             Action::Toggle(e) => self.toggle(e),
             Action::CyclePreset => {
                 self.preset = (self.preset + 1) % PRESETS.len();
+                self.update_quality();
+            }
+            Action::ToggleDiffusion => {
+                self.toggles.screen = !self.toggles.screen;
                 self.update_quality();
             }
             Action::CycleMap => {
@@ -330,6 +340,7 @@ impl ViewState {
         }
         q.dilate = self.toggles.dilate;
         q.culling = self.toggles.culling;
+        q.diffusion = if self.toggles.screen { Diffusion::Screen } else { Diffusion::Texture };
         self.scene.quality = q;
     }
 
@@ -417,6 +428,18 @@ mod tests {
         s.apply(Action::Reset);
         assert_eq!(s.scene.quality, s.original.quality);
         assert_eq!(s.scene.lights, s.original.lights);
+    }
+
+    #[test]
+    fn d_switches_the_diffusion_and_back() {
+        let mut s = ViewState::new(Scene::builtin_default().unwrap());
+        assert_eq!(s.scene.quality.diffusion, Diffusion::Texture);
+        assert!(s.apply(Action::from_key("D").unwrap()));
+        assert_eq!(s.scene.quality.diffusion, Diffusion::Screen);
+        s.apply(Action::CyclePreset);
+        assert_eq!(s.scene.quality.diffusion, Diffusion::Screen, "the mode survives a preset change");
+        s.apply(Action::ToggleDiffusion);
+        assert_eq!(s.scene.quality.diffusion, Diffusion::Texture);
     }
 
     #[test]

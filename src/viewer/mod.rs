@@ -394,11 +394,13 @@ impl Running {
             (false, _) => "early-Z: off".into(),
         });
         lines.push(format!(
-            "preset {}: {:?} kernel, {} taps x {} passes | view: {}",
+            "preset {}: {} | view: {}",
             self.view.preset_name(),
-            q.kernel,
-            q.blur_taps,
-            q.blur_passes,
+            if q.diffusion == crate::scene::Diffusion::Screen {
+                format!("screen-space diffusion, {} taps x 2 passes", q.screen_taps)
+            } else {
+                format!("{:?} kernel, {} taps x {} passes", q.kernel, q.blur_taps, q.blur_passes)
+            },
             self.caption.as_deref().unwrap_or("final image")
         ));
         lines.push(format!(
@@ -415,7 +417,7 @@ impl Running {
             on(t.rim),
             on(t.transmittance)
         ));
-        lines.push("drag orbit | wheel zoom | right-drag, arrows: light | P preset | M map".into());
+        lines.push("drag orbit | wheel zoom | right-drag, arrows: light | P preset | D diffusion | M map".into());
         lines.push("O spin camera | L spin light | H text | F12 screenshot | R reset | Esc quit".into());
         let cols = (extent.width / (8 * scale.max(1))).saturating_sub(2).clamp(16, 120) as usize;
         lines.iter().flat_map(|l| wrap(l, cols)).collect()
