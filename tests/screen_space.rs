@@ -247,8 +247,7 @@ fn unscattered_composite_equals_the_final_pass() {
 /// A quality problem is an error, not a read past the tap table.
 #[test]
 fn screen_taps_are_checked() {
-    let mut q = dermis::scene::Quality::default();
-    q.screen_taps = 24;
+    let mut q = dermis::scene::Quality { screen_taps: 24, ..Default::default() };
     assert!(!q.validate().is_empty());
     q.screen_taps = 65;
     assert!(!q.validate().is_empty());

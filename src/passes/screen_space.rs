@@ -210,6 +210,7 @@ impl ScreenSpacePass {
     /// Records the two 1-D passes over `t` (the final pass has written its G-buffer and
     /// `depth`, which is left a depth attachment as it was found). `push` is the
     /// horizontal pass's; the vertical one swaps `dir`. `on_pass(i)` after each (timestamps).
+    #[allow(clippy::too_many_arguments)]
     pub fn record_blur(
         &self,
         cmd: &Cmd<'_>,

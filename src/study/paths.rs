@@ -49,9 +49,9 @@ pub struct PathMeasured {
 }
 
 /// The paths: texture space at each preset, unculled and culled; screen space with the
-/// `default` and `fast` presets' light and shadow maps (its irradiance still comes from the
-/// texture-lighting pass), 25 and 17 taps, and 25 without the follow-surface weighting
-/// ("flat").
+/// `default` preset's light and shadow maps (its irradiance still comes from the
+/// texture-lighting pass) at 25 and 17 taps and at 25 without the follow-surface weighting
+/// ("flat"), and with the `fast` and `high` presets' maps at 25 taps.
 pub fn paths() -> Vec<DiffusionPath> {
     let base = Quality::default();
     let mut out = vec![];
