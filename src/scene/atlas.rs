@@ -21,6 +21,8 @@
 use std::path::Path;
 use std::time::Instant;
 
+use super::raster::UvSet;
+use super::uv_check::check_uvs;
 use super::{Mesh, Vertex};
 use crate::cache::{self, Fnv};
 use crate::error::{Error, Result};
@@ -133,6 +135,49 @@ pub fn with_atlas(mesh: &Mesh, texture_uvs_usable: bool, file: &Path) -> Result<
         vertices: (mesh.vertices.len(), out.vertices.len()),
     };
     Ok((out, info))
+}
+
+/// The mesh with the UVs its light map will use: the asset's, or a generated atlas when
+/// `mode` asks for one or (`auto`) when [`check_uvs`] finds the asset's cannot carry the
+/// diffusion. Returns what was decided and why, for the user. Scene files run it at load;
+/// an engine that builds its [`crate::Scene`] in code calls it on its mesh.
+pub fn diffusion_uvs(mesh: Mesh, mode: UvMode, file: &Path) -> Result<(Mesh, Option<String>)> {
+    let report = check_uvs(&mesh, UvSet::Texture);
+    let why = match mode {
+        UvMode::Mesh if report.missing => {
+            return Err(Error::asset(
+                file,
+                "uv = \"mesh\", but the mesh has no UVs (\"auto\" or \"atlas\" generate them)",
+            ))
+        }
+        UvMode::Mesh => {
+            return Ok((
+                mesh,
+                report.atlas_reason().map(|r| format!("uv = \"mesh\" keeps UVs that cannot carry the diffusion: {r}")),
+            ))
+        }
+        UvMode::Atlas => "the scene asks for one (uv = \"atlas\")".to_string(),
+        UvMode::Auto => match report.atlas_reason() {
+            Some(r) => r,
+            None => return Ok((mesh, None)),
+        },
+    };
+    // Textures keep the asset's UVs unless it has none worth sampling through.
+    let texture_uvs_usable = !report.missing && report.collapsed < 0.5;
+    let (out, info) = with_atlas(&mesh, texture_uvs_usable, file)?;
+    let note = format!(
+        "generated a diffusion atlas because {why}: {} charts ({}), {:.0} % of the page, {} -> {} vertices, {:.2} s{}; \
+         the light map uses it, {}",
+        info.charts,
+        if info.repacked { "the asset's islands repacked, mirrored ones flipped" } else { "unwrapped from scratch" },
+        100.0 * info.utilization,
+        info.vertices.0,
+        info.vertices.1,
+        info.seconds,
+        if info.cached { " (cached)" } else { "" },
+        if texture_uvs_usable { "the textures keep the asset's UVs" } else { "and so do the textures" },
+    );
+    Ok((out, Some(note)))
 }
 
 fn atlas_key(mesh: &Mesh, repack: bool) -> u64 {

@@ -126,7 +126,8 @@ impl fmt::Display for UvReport {
 pub fn collapsed_triangles(mesh: &Mesh, set: UvSet) -> Vec<bool> {
     let (area3, signed_uv) = areas(mesh, set);
     let per_area = signed_uv.iter().map(|a| a.abs()).sum::<f64>() / area3.iter().sum::<f64>().max(1e-300);
-    area3.iter().zip(&signed_uv).map(|(a, s)| !(s.abs() > COLLAPSED_RATIO * per_area * a)).collect()
+    // NaN UV areas count as collapsed.
+    area3.iter().zip(&signed_uv).map(|(a, s)| s.abs() <= COLLAPSED_RATIO * per_area * a || s.is_nan()).collect()
 }
 
 /// Per triangle: 3-D area and signed UV area in `set`.
