@@ -16,7 +16,7 @@ use dermis::scene::builtin_head;
 use dermis::scene::raster::UvSet;
 use dermis::scene::uv_check::{check_uvs, MAX_OVERLAP};
 use dermis::scene::{LoadOptions, Mesh, SceneFile};
-use dermis::{FrameOptions, Renderer, Scene};
+use dermis::Scene;
 
 /// Where the tests write their meshes and scenes.
 fn dir() -> PathBuf {
@@ -65,15 +65,7 @@ height = 256
 }
 
 fn render(scene: &Scene, name: &str) -> Vec<u8> {
-    let ctx = common::ctx();
-    let mut r = Renderer::new(&ctx, scene).unwrap();
-    r.poison_targets().unwrap();
-    r.render(scene, &FrameOptions::default()).unwrap();
-    let (w, h, px) = r.read_final_rgba8().unwrap();
-    common::assert_clean(&ctx);
-    image::save_buffer(common::out_dir("any_head").join(format!("{name}.png")), &px, w, h, image::ColorType::Rgba8)
-        .unwrap();
-    px
+    common::render_final(scene, "any_head", name)
 }
 
 /// Over the pixels either image covers (not the black background): mean and 99th

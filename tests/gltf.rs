@@ -10,7 +10,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use dermis::scene::{builtin_head, Mesh, SceneFile, TextureData};
-use dermis::{Error, FrameOptions, Renderer, Scene};
+use dermis::{Error, Scene};
 
 fn dir() -> PathBuf {
     let d = std::env::temp_dir().join(format!("dermis-gltf-{}", std::process::id()));
@@ -121,16 +121,8 @@ height = 256
     SceneFile::parse(&text, &p).unwrap().resolve(d, &p).unwrap()
 }
 
-fn render(s: &Scene, name: &str) -> Vec<u8> {
-    let ctx = common::ctx();
-    let mut r = Renderer::new(&ctx, s).unwrap();
-    r.poison_targets().unwrap();
-    r.render(s, &FrameOptions::default()).unwrap();
-    let (w, h, px) = r.read_final_rgba8().unwrap();
-    common::assert_clean(&ctx);
-    image::save_buffer(common::out_dir("gltf").join(format!("{name}.png")), &px, w, h, image::ColorType::Rgba8)
-        .unwrap();
-    px
+fn render(scene: &Scene, name: &str) -> Vec<u8> {
+    common::render_final(scene, "gltf", name)
 }
 
 #[test]

@@ -39,6 +39,20 @@ pub fn out_dir(test: &str) -> PathBuf {
     d
 }
 
+/// Renders `scene` once on a validated context with poisoned targets, writes the final image
+/// to `target/test-output/<test>/<name>.png`, checks the validation gate, and returns the
+/// RGBA8 pixels.
+pub fn render_final(scene: &dermis::Scene, test: &str, name: &str) -> Vec<u8> {
+    let ctx = ctx();
+    let mut r = dermis::Renderer::new(&ctx, scene).unwrap();
+    r.poison_targets().unwrap();
+    r.render(scene, &dermis::FrameOptions::default()).unwrap();
+    let (w, h, px) = r.read_final_rgba8().unwrap();
+    assert_clean(&ctx);
+    image::save_buffer(out_dir(test).join(format!("{name}.png")), &px, w, h, image::ColorType::Rgba8).unwrap();
+    px
+}
+
 /// Asserts every value is finite.
 pub fn assert_finite(what: &str, data: &[f32]) {
     let bad = data.iter().filter(|v| !v.is_finite()).count();
