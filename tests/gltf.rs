@@ -2,8 +2,8 @@
 //! its albedo and normal maps embedded as PNGs) renders as the same head written as an OBJ
 //! with an MTL, within 1/255; malformed files get errors that name the file and the problem.
 //!
-//! The files are written by the test: the JSON is checked by `gltf-json`'s types before it
-//! is packed, so a test file is itself valid glTF where it is meant to be.
+//! The GLB is written by `dermis::scene::export::write_glb` (whose JSON goes through
+//! `gltf-json`'s types before it is packed); the malformed files by the test.
 
 mod common;
 
@@ -19,81 +19,7 @@ fn dir() -> PathBuf {
 }
 
 fn png(t: &TextureData) -> Vec<u8> {
-    let mut out = std::io::Cursor::new(vec![]);
-    let color = if t.bytes.len() == (t.width * t.height) as usize {
-        image::ExtendedColorType::L8
-    } else {
-        image::ExtendedColorType::Rgba8
-    };
-    image::write_buffer_with_format(&mut out, &t.bytes, t.width, t.height, color, image::ImageFormat::Png).unwrap();
-    out.into_inner()
-}
-
-/// A GLB of `mesh` with `images` (PNG bytes) as the base colour and normal textures.
-fn glb(mesh: &Mesh, albedo: &[u8], normal: &[u8]) -> Vec<u8> {
-    let mut bin: Vec<u8> = vec![];
-    let mut views = vec![];
-    let mut push = |bytes: &[u8], target: Option<u32>| {
-        while bin.len() % 4 != 0 {
-            bin.push(0);
-        }
-        let t = target.map_or(String::new(), |t| format!(r#","target":{t}"#));
-        views.push(format!(r#"{{"buffer":0,"byteOffset":{},"byteLength":{}{t}}}"#, bin.len(), bytes.len()));
-        bin.extend_from_slice(bytes);
-    };
-    let n = mesh.vertices.len();
-    let pos: Vec<[f32; 3]> = mesh.vertices.iter().map(|v| v.pos).collect();
-    let nrm: Vec<[f32; 3]> = mesh.vertices.iter().map(|v| v.normal).collect();
-    // glTF's v grows down the image.
-    let uv: Vec<[f32; 2]> = mesh.vertices.iter().map(|v| [v.uv[0], 1.0 - v.uv[1]]).collect();
-    let tan: Vec<[f32; 4]> = mesh.vertices.iter().map(|v| v.tangent).collect();
-    push(bytemuck::cast_slice(&pos), Some(34962));
-    push(bytemuck::cast_slice(&nrm), Some(34962));
-    push(bytemuck::cast_slice(&uv), Some(34962));
-    push(bytemuck::cast_slice(&tan), Some(34962));
-    push(bytemuck::cast_slice(&mesh.indices), Some(34963));
-    push(albedo, None);
-    push(normal, None);
-    let (lo, hi) = mesh.bounds();
-    let json = format!(
-        r#"{{
-  "asset": {{"version": "2.0", "generator": "dermis tests"}},
-  "scene": 0,
-  "scenes": [{{"nodes": [0]}}],
-  "nodes": [{{"mesh": 0}}],
-  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2, "TANGENT": 3}},
-                               "indices": 4, "material": 0}}]}}],
-  "materials": [{{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0}}}}, "normalTexture": {{"index": 1}}}}],
-  "textures": [{{"source": 0}}, {{"source": 1}}],
-  "images": [{{"bufferView": 5, "mimeType": "image/png"}}, {{"bufferView": 6, "mimeType": "image/png"}}],
-  "accessors": [
-    {{"bufferView": 0, "componentType": 5126, "count": {n}, "type": "VEC3", "min": [{}, {}, {}], "max": [{}, {}, {}]}},
-    {{"bufferView": 1, "componentType": 5126, "count": {n}, "type": "VEC3"}},
-    {{"bufferView": 2, "componentType": 5126, "count": {n}, "type": "VEC2"}},
-    {{"bufferView": 3, "componentType": 5126, "count": {n}, "type": "VEC4"}},
-    {{"bufferView": 4, "componentType": 5125, "count": {}, "type": "SCALAR"}}
-  ],
-  "bufferViews": [{}],
-  "buffers": [{{"byteLength": {}}}]
-}}"#,
-        lo.x,
-        lo.y,
-        lo.z,
-        hi.x,
-        hi.y,
-        hi.z,
-        mesh.indices.len(),
-        views.join(","),
-        bin.len()
-    );
-    let root: gltf_json::Root = gltf_json::deserialize::from_str(&json).expect("the test's glTF JSON");
-    let json = gltf_json::serialize::to_vec(&root).unwrap();
-    let glb = gltf::binary::Glb {
-        header: gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
-        json: json.into(),
-        bin: Some(bin.into()),
-    };
-    glb.to_vec().unwrap()
+    t.encode_png().unwrap()
 }
 
 fn scene(mesh: &Path, d: &Path) -> Scene {
@@ -143,7 +69,8 @@ fn glb_renders_as_the_obj() {
     let mut f = std::io::BufWriter::new(std::fs::File::create(d.join("head.obj")).unwrap());
     head.mesh.write_obj(&mut f, Some("head.mtl")).unwrap();
     drop(f);
-    std::fs::write(d.join("head.glb"), glb(&head.mesh, &albedo, &normal)).unwrap();
+    std::fs::write(d.join("head.glb"), dermis::scene::export::write_glb(&head.mesh, &albedo, &normal).unwrap())
+        .unwrap();
 
     let (obj, glb) = (scene(&d.join("head.obj"), &d), scene(&d.join("head.glb"), &d));
     assert_eq!(obj.mesh.triangle_count(), glb.mesh.triangle_count());
@@ -218,5 +145,28 @@ fn malformed_gltf_gets_errors() {
         "bad_index.gltf",
         tri(r#", "indices": 1"#, &format!("{pos}, {idx}"), &ok_buffer).as_bytes(),
         "out of range",
+    );
+}
+
+#[test]
+fn exported_builtin_head_renders_as_the_builtin_one() {
+    // `dermis export builtin`: its scene over head.obj and the PNG maps renders as the
+    // default scene does; its GLB loads as the same mesh.
+    let d = dir().join("export");
+    let names = dermis::scene::export::export_builtin(&d, 512).unwrap();
+    assert!(names.iter().any(|n| n == "head.glb") && names.iter().any(|n| n == "scene.toml"), "{names:?}");
+    let mut exported = Scene::load(&d.join("scene.toml")).unwrap();
+    let mut builtin = Scene::builtin_default().unwrap();
+    for s in [&mut exported, &mut builtin] {
+        s.output = [256, 256];
+    }
+    let (a, b) = (render(&builtin, "builtin_default"), render(&exported, "exported"));
+    let max = a.iter().zip(&b).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+    println!("exported scene against the built-in default: max {max}/255");
+    assert!(max <= 1, "{max}/255");
+    let glb = Mesh::load(&d.join("head.glb")).unwrap();
+    assert_eq!(
+        (glb.triangle_count(), glb.vertices.len()),
+        (builtin.mesh.triangle_count(), builtin.mesh.vertices.len())
     );
 }

@@ -90,6 +90,19 @@ enum Command {
     },
     /// Print the Vulkan devices, the one dermis picks, its driver and the limits dermis uses.
     Info,
+    /// Write the built-in head for other tools: head.obj + head.mtl, head.glb, its baked maps
+    /// as PNGs, and scene.toml, which renders it as `dermis render` does.
+    Export {
+        /// What to export: `builtin`.
+        #[arg(value_parser = ["builtin"])]
+        what: String,
+        /// Output folder.
+        #[arg(short, long, default_value = "builtin-head")]
+        output: PathBuf,
+        /// Side of the baked maps.
+        #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=8192))]
+        bake_size: u32,
+    },
     /// Check a mesh file (OBJ, glTF, GLB) for what dermis needs: its size, its textures, and
     /// whether its UVs can carry the diffusion (collapsed, overlapping, flipped, outside
     /// [0, 1]); where they cannot, make the diffusion atlas dermis would use and check it.
@@ -391,6 +404,12 @@ fn run(cli: Cli) -> dermis::Result<()> {
                     std::io::Write::write_all(&mut f.open(&p).map_err(io)?, text.as_bytes()).map_err(io)?;
                     println!("wrote {}", p.display());
                 }
+            }
+            Ok(())
+        }
+        Command::Export { what: _, output, bake_size } => {
+            for f in dermis::scene::export::export_builtin(&output, bake_size)? {
+                println!("wrote {}", output.join(f).display());
             }
             Ok(())
         }

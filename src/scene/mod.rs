@@ -3,6 +3,7 @@
 pub mod atlas;
 pub mod bake;
 pub mod builtin_head;
+pub mod export;
 mod file;
 pub mod geometry;
 mod gltf_file;

@@ -86,6 +86,18 @@ impl TextureData {
         TextureData { width: map.width, height: map.height, format, bytes }
     }
 
+    /// The texture encoded as PNG bytes (grey for single-channel textures).
+    pub fn encode_png(&self) -> Result<Vec<u8>> {
+        let color = match self.format {
+            TexelFormat::R8 => image::ExtendedColorType::L8,
+            _ => image::ExtendedColorType::Rgba8,
+        };
+        let mut out = std::io::Cursor::new(vec![]);
+        image::write_buffer_with_format(&mut out, &self.bytes, self.width, self.height, color, image::ImageFormat::Png)
+            .map_err(|e| Error::asset("png", e))?;
+        Ok(out.into_inner())
+    }
+
     /// Writes the texture as a PNG (for `--dump`).
     pub fn save_png(&self, path: &Path) -> Result<()> {
         let r = match self.format {
