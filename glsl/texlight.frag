@@ -1,8 +1,9 @@
 #version 460
 // Texture-space irradiance: sum over lights of N.L (geometric normal) x shadow.
 // Output 0: rgb = irradiance, a = 0 (covered; the clear leaves 1.0 = outside the mesh).
-// Output 1 and 2: the light map again (the blur's other ping-pong target).
-// Output 3: r = world units per light-map texel (the UV stretch), for the blur's radius.
+// The UV stretch does not change with the light: stretch.frag writes it once per mesh and
+// light-map size. When the blur is culled the pass copies this output into the other
+// ping-pong target (src/passes/texture_lighting.rs).
 #include "common.glsl"
 #include "shadow_lookup.glsl"
 #include "profile.glsl"
@@ -16,17 +17,13 @@ layout(constant_id = 2) const int PCF_GRID = 3;
 // with a trip count read from memory costs lavapipe about a fifth of this pass.
 layout(constant_id = 3) const int LIGHT_COUNT = 1;
 
-layout(set = 0, binding = 1) uniform sampler2DShadow shadow_map;
+// The key light's shadow map, raw depths (border: 1.0, lit); the PCF compares them itself.
+layout(set = 0, binding = 1) uniform sampler2D shadow_depth_map;
 // RGB: summed absorbance of translucent casters; A: opaque depth (slides).
 layout(set = 0, binding = 2) uniform sampler2D translucent_shadow;
-// The same depth as shadow_map, read as a value (thickness for transmittance).
-layout(set = 0, binding = 3) uniform sampler2D shadow_depth_map;
 layout(location = 0) in vec3 v_pos;
 layout(location = 1) in vec3 v_normal;
-layout(location = 2) in float v_stretch;
 layout(location = 0) out vec4 out_light;
-layout(location = 1) out vec4 out_light_copy;
-layout(location = 2) out vec4 out_stretch;
 
 void main() {
     vec3 N = safe_normalize(v_normal, vec3(0.0, 0.0, 1.0));
@@ -42,26 +39,25 @@ void main() {
         float atten;
         light_at(key, v_pos, L, atten);
         float ndl = max(dot(N, L), 0.0);
-        key_vis = ndl > 0.0 ? shadow_pcf(shadow_map, v_pos, N, L, max(PCF_GRID, 1)) : 1.0;
+        KeyLookup k = key_lookup(shadow_depth_map, v_pos, N, L, max(PCF_GRID, 1));
+        key_vis = k.vis;
+        vec2 uv = k.s.xy * 0.5 + 0.5;
         if (TRANSLUCENT_SHADOW && ndl > 0.0) {
             // Non-shadowed light is multiplied by what the translucent casters let through.
             // Nearest texel at the offset lookup point: filtering would bleed the casters'
             // colour across the mesh's own silhouette (seen from the light), where the
             // depth test kept them out.
-            vec4 sc = shadow_coord(shadow_lookup_point(v_pos, N, L));
-            vec3 absorbed = sc.w > 0.0 ? texture(translucent_shadow, sc.xy).rgb : vec3(0.0);
+            vec3 absorbed = k.valid ? texture(translucent_shadow, uv).rgb : vec3(0.0);
             key_filter = clamp(vec3(1.0) - absorbed, 0.0, 1.0);
         }
         if (TRANSMITTANCE) {
             // Light through thin parts (d'Eon's translucent shadow maps, Jimenez 2010): the
             // thickness between the surface nearest the light and this point, from the
-            // shadow map, attenuated by the profile's transmittance. A slight inset along
-            // -N keeps the point inside the surface it lies on.
-            vec3 q = v_pos - N * frame.shadow_params.y;
-            vec4 sc = shadow_coord(q);
-            if (sc.w > 0.0 && all(greaterThanEqual(sc.xy, vec2(0.0))) && all(lessThanEqual(sc.xy, vec2(1.0)))) {
-                float d_near = shadow_linear_depth(textureLod(shadow_depth_map, sc.xy, 0.0).r);
-                float d_here = shadow_linear_depth(sc.z);
+            // shadow map, attenuated by the profile's transmittance. The lookup point is
+            // inset slightly along -N, inside the surface it lies on (key_lookup).
+            if (k.valid && all(greaterThanEqual(uv, vec2(0.0))) && all(lessThanEqual(uv, vec2(1.0)))) {
+                float d_near = shadow_linear_depth(k.d_near);
+                float d_here = shadow_linear_depth(k.s.z);
                 float thickness_mm = max(d_here - d_near, 0.0) * frame.camera_pos.w;
                 // Only surfaces facing away from the light receive it through the body; no
                 // wrap past the terminator, where shadow-map aliasing would show.
@@ -89,7 +85,4 @@ void main() {
     }
     // Guard: fp16 overflows at 65504; clamp so the light map stays finite.
     out_light = vec4(min(E, vec3(65504.0)), 0.0);
-    out_light_copy = out_light;
-    // Mesh units per light-map texel, from the per-vertex UV stretch.
-    out_stretch = vec4(v_stretch * frame.light_map.y, 0.0, 0.0, 1.0);
 }

@@ -6,16 +6,13 @@
 layout(location = 0) in vec3 in_pos;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
-layout(location = 4) in float in_stretch;
 layout(location = 5) in float in_cone;
 layout(location = 0) out vec3 v_pos;
 layout(location = 1) out vec3 v_normal;
-layout(location = 2) out float v_stretch;
 
 void main() {
     v_pos = in_pos;
     v_normal = in_normal;
-    v_stretch = in_stretch;
     // Visibility score, > 0 where visible; the minimum over the enabled tests.
     // Every test is computed and the disabled ones are selected away (mix with a bool is a
     // select, so a disabled test's inf or NaN never reaches the score). No branches on

@@ -397,6 +397,38 @@ impl<'a> Cmd<'a> {
         };
     }
 
+    /// Copies all of `src` (in `TRANSFER_SRC_OPTIMAL`) into `dst` (in `TRANSFER_DST_OPTIMAL`),
+    /// two images of the same size and format.
+    pub fn copy_image(&self, src: &Image, dst: &Image) {
+        assert!(
+            src.extent == dst.extent && src.format == dst.format && src.aspect == dst.aspect,
+            "{} and {} differ in size or format",
+            src.name(),
+            dst.name()
+        );
+        let layers =
+            vk::ImageSubresourceLayers { aspect_mask: src.aspect, mip_level: 0, base_array_layer: 0, layer_count: 1 };
+        let region = vk::ImageCopy {
+            src_subresource: layers,
+            src_offset: vk::Offset3D::default(),
+            dst_subresource: layers,
+            dst_offset: vk::Offset3D::default(),
+            extent: vk::Extent3D { width: src.extent.width, height: src.extent.height, depth: 1 },
+        };
+        // SAFETY: `self.raw` is recording; both images are borrowed and kept to the fence, and
+        // they have the same size, format and aspect (asserted above).
+        unsafe {
+            self.d().cmd_copy_image(
+                self.raw,
+                src.raw(),
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                dst.raw(),
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+            )
+        };
+    }
+
     /// Clears a colour image in `TRANSFER_DST_OPTIMAL` (used to poison outputs in tests).
     pub fn clear_color(&self, img: &Image, value: [f32; 4]) {
         let c = vk::ClearColorValue { float32: value };

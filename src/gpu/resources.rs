@@ -426,8 +426,10 @@ pub enum Filter {
     Linear,
     /// Nearest, clamp to edge.
     Nearest,
-    /// Bilinear depth comparison (LESS_OR_EQUAL), clamp to a white (unshadowed) border.
-    ShadowCompare,
+    /// Raw depths for PCF by `textureGather` (the shader compares them), nearest (a depth
+    /// format need not filter; a gather takes the bilinear footprint whatever the filter),
+    /// clamp to a white (unshadowed) border.
+    ShadowDepth,
     /// Bilinear, repeat (material textures).
     LinearRepeat,
 }
@@ -442,8 +444,8 @@ impl Sampler {
     /// Creates a sampler.
     pub fn new(ctx: &Context, name: &str, filter: Filter) -> Result<Self> {
         let (f, mode) = match filter {
-            Filter::Linear | Filter::ShadowCompare => (vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE),
-            Filter::Nearest => (vk::Filter::NEAREST, vk::SamplerAddressMode::CLAMP_TO_EDGE),
+            Filter::Linear => (vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE),
+            Filter::Nearest | Filter::ShadowDepth => (vk::Filter::NEAREST, vk::SamplerAddressMode::CLAMP_TO_EDGE),
             Filter::LinearRepeat => (vk::Filter::LINEAR, vk::SamplerAddressMode::REPEAT),
         };
         let mut info = vk::SamplerCreateInfo::default()
@@ -454,10 +456,8 @@ impl Sampler {
             .address_mode_v(mode)
             .address_mode_w(mode)
             .max_lod(0.0);
-        if filter == Filter::ShadowCompare {
+        if filter == Filter::ShadowDepth {
             info = info
-                .compare_enable(true)
-                .compare_op(vk::CompareOp::LESS_OR_EQUAL)
                 .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_BORDER)
                 .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_BORDER)
                 .border_color(vk::BorderColor::FLOAT_OPAQUE_WHITE);

@@ -48,7 +48,7 @@ pub struct Samplers {
     pub linear: Sampler,
     /// Nearest, clamp.
     pub nearest: Sampler,
-    /// Depth compare for PCF.
+    /// The shadow map's raw depths, white (unshadowed) border: PCF by `textureGather`.
     pub shadow: Sampler,
     /// Bilinear, repeat (material maps).
     pub material: Sampler,
@@ -60,7 +60,7 @@ impl Samplers {
         Ok(Samplers {
             linear: Sampler::new(ctx, "dermis.sampler.linear", Filter::Linear)?,
             nearest: Sampler::new(ctx, "dermis.sampler.nearest", Filter::Nearest)?,
-            shadow: Sampler::new(ctx, "dermis.sampler.shadow_compare", Filter::ShadowCompare)?,
+            shadow: Sampler::new(ctx, "dermis.sampler.shadow_depth", Filter::ShadowDepth)?,
             material: Sampler::new(ctx, "dermis.sampler.material", Filter::LinearRepeat)?,
         })
     }

@@ -4,8 +4,11 @@
 //!
 //! The same draw writes the early-Z culling depth: the vertex shader's z is below
 //! `CULL_TEST_Z` where the camera will use the texel, above it elsewhere.
-//! It writes the light map twice (to both ping-pong targets), so texels the blur culls
-//! keep their unblurred value in either, and the UV-stretch map for the blur's radius.
+//! Unless an unculled blur follows (which overwrites every texel of the other ping-pong
+//! target), it copies the light map into that target too, so that texels a culled blur
+//! skips keep their unblurred value in either. The UV-stretch map for the blur's radius
+//! depends only on the mesh and the light-map size: [`TextureLightingPass::record_stretch`]
+//! draws it once for them, not with every relit frame.
 
 use ash::vk;
 
@@ -47,28 +50,49 @@ impl Default for LightingVariant {
     }
 }
 
-/// The texture-space lighting pass and its variants, built on first use and cached.
+/// The texture-space lighting pass and its variants, built on first use and cached, and
+/// the UV-stretch pass.
 pub struct TextureLightingPass {
     ctx: Context,
     pipelines: PipelineCache<(LightingVariant, vk::Format)>,
+    stretch: Pipeline,
 }
 
 /// The images this pass writes.
 pub struct LightMapTargets<'a> {
     /// Ping-pong light map A (the blur's first source).
     pub light_a: &'a Image,
-    /// Ping-pong light map B.
+    /// Ping-pong light map B: a copy of A when `copy_to_b`, else untouched.
     pub light_b: &'a Image,
-    /// UV-stretch map.
-    pub stretch: &'a Image,
     /// Texture-space culling depth.
     pub depth: &'a Image,
+    /// Copy the light map into B: a culled blur needs the texels it skips to hold the
+    /// unblurred map in both targets; without a blur, or with the peer, B stays the same
+    /// map as A. Only an unculled blur, which writes every texel of B, goes without.
+    pub copy_to_b: bool,
 }
 
 impl TextureLightingPass {
     /// Creates the pass and its default variant.
     pub fn new(ctx: &Context) -> Result<Self> {
-        let p = TextureLightingPass { ctx: ctx.clone(), pipelines: Default::default() };
+        let stretch = Pipeline::new(
+            ctx,
+            &PipelineDesc {
+                name: "dermis.uv_stretch",
+                vertex: shaders::STRETCH_VERT,
+                fragment: Some(shaders::STRETCH_FRAG),
+                vertex_input: VertexInput::Mesh(&[2, 4]),
+                color_formats: &[STRETCH_FORMAT],
+                color_write_masks: &[],
+                blend: Blend::None,
+                depth: None,
+                cull: vk::CullModeFlags::NONE,
+                bindings: &[BindingKind::Uniform],
+                push_constant_size: 0,
+                specialization: &[],
+            },
+        )?;
+        let p = TextureLightingPass { ctx: ctx.clone(), pipelines: Default::default(), stretch };
         p.pipeline(LightingVariant::default(), LIGHT_MAP_FORMAT)?;
         Ok(p)
     }
@@ -85,8 +109,8 @@ impl TextureLightingPass {
                     name: &name,
                     vertex: shaders::TEXLIGHT_VERT,
                     fragment: Some(shaders::TEXLIGHT_FRAG),
-                    vertex_input: VertexInput::Mesh(&[0, 1, 2, 4, 5]),
-                    color_formats: &[format, format, STRETCH_FORMAT],
+                    vertex_input: VertexInput::Mesh(&[0, 1, 2, 5]),
+                    color_formats: &[format],
                     color_write_masks: &[],
                     blend: Blend::None,
                     depth: Some(DepthState {
@@ -97,12 +121,7 @@ impl TextureLightingPass {
                         dynamic_bias: false,
                     }),
                     cull: vk::CullModeFlags::NONE,
-                    bindings: &[
-                        BindingKind::Uniform,
-                        BindingKind::SampledImage,
-                        BindingKind::SampledImage,
-                        BindingKind::SampledImage,
-                    ],
+                    bindings: &[BindingKind::Uniform, BindingKind::SampledImage, BindingKind::SampledImage],
                     push_constant_size: 0,
                     specialization: &[
                         (0, v.translucent_shadow as u32),
@@ -117,9 +136,25 @@ impl TextureLightingPass {
         })
     }
 
-    /// Records the pass. Afterwards `light_a` and `stretch` are in
-    /// [`Access::FragmentSampled`], `light_b` in [`Access::ColorAttachment`] and `depth`
-    /// in [`Access::DepthTestReadOnly`].
+    /// Records the UV-stretch pass: mesh units per light-map texel into `stretch` (0 outside
+    /// the mesh), left in [`Access::FragmentSampled`]. Its result depends only on the mesh
+    /// and the light-map size (`frame.light_map`), so it runs once for them.
+    pub fn record_stretch(&self, cmd: &Cmd<'_>, stretch: &Image, mesh: &GpuMesh, frame: &Buffer) {
+        cmd.begin_label("uv_stretch");
+        cmd.discard(&[(stretch, Access::ColorAttachment)]);
+        cmd.begin_rendering(&[(stretch, Load::Clear([0.0; 4]))], None);
+        cmd.bind_pipeline(&self.stretch);
+        cmd.push_bindings(&self.stretch, &[Bind::Uniform(frame)]);
+        cmd.bind_mesh(&mesh.vertices, &mesh.indices);
+        cmd.draw_indexed(mesh.index_count);
+        cmd.end_rendering();
+        cmd.transition(&[(stretch, Access::FragmentSampled)]);
+        cmd.end_label();
+    }
+
+    /// Records the pass. Afterwards `light_a` is in [`Access::FragmentSampled`], `light_b`
+    /// (with `copy_to_b`) in [`Access::TransferDst`] and `depth` in
+    /// [`Access::DepthTestReadOnly`].
     ///
     /// `gutter_runs_blur`: clear the culling depth so that texels outside the mesh pass the
     /// blur's test (the slides' dilation needs them), or fail it (nothing else does).
@@ -139,14 +174,9 @@ impl TextureLightingPass {
         let pipeline = self.pipeline(variant, t.light_a.format)?;
         cmd.begin_label("texture_lighting");
         cmd.transition(&[(shadow_map, Access::FragmentSampled), (translucent_shadow, Access::FragmentSampled)]);
-        cmd.discard(&[
-            (t.light_a, Access::ColorAttachment),
-            (t.light_b, Access::ColorAttachment),
-            (t.stretch, Access::ColorAttachment),
-            (t.depth, Access::DepthAttachment),
-        ]);
+        cmd.discard(&[(t.light_a, Access::ColorAttachment), (t.depth, Access::DepthAttachment)]);
         cmd.begin_rendering(
-            &[(t.light_a, Load::Clear(OUTSIDE)), (t.light_b, Load::Clear(OUTSIDE)), (t.stretch, Load::Clear([0.0; 4]))],
+            &[(t.light_a, Load::Clear(OUTSIDE))],
             // Texels no triangle covers keep the clear: 0 passes the blur's test, 1 fails it.
             Some((t.depth, Load::ClearDepth(if gutter_runs_blur { 0.0 } else { 1.0 }), true)),
         );
@@ -157,17 +187,17 @@ impl TextureLightingPass {
                 Bind::Uniform(frame),
                 Bind::Sampled(shadow_map, &samplers.shadow),
                 Bind::Sampled(translucent_shadow, &samplers.nearest),
-                Bind::Sampled(shadow_map, &samplers.nearest),
             ],
         );
         cmd.bind_mesh(&mesh.vertices, &mesh.indices);
         cmd.draw_indexed(mesh.index_count);
         cmd.end_rendering();
-        cmd.transition(&[
-            (t.light_a, Access::FragmentSampled),
-            (t.stretch, Access::FragmentSampled),
-            (t.depth, Access::DepthTestReadOnly),
-        ]);
+        if t.copy_to_b {
+            cmd.transition(&[(t.light_a, Access::TransferSrc)]);
+            cmd.discard(&[(t.light_b, Access::TransferDst)]);
+            cmd.copy_image(t.light_a, t.light_b);
+        }
+        cmd.transition(&[(t.light_a, Access::FragmentSampled), (t.depth, Access::DepthTestReadOnly)]);
         cmd.end_label();
         Ok(())
     }

@@ -63,6 +63,9 @@ impl Renderer {
     }
 
     pub(super) fn finish(&mut self, scene: &Scene, plan: &FramePlan, in_b: Blurred) {
+        if plan.stretch {
+            self.plan_state.stretch = true;
+        }
         if plan.lighting {
             self.result = in_b;
             self.plan_state.last = Some((plan::LightMapKey::new(scene, plan.lighting_variant), scene.camera));
@@ -135,14 +138,20 @@ impl Renderer {
             mark("shadow", names);
         }
         let mut in_b = self.result;
+        if plan.stretch {
+            self.lighting.record_stretch(cmd, &t.stretch, &self.mesh, frame_ubo);
+            mark("uv_stretch", names);
+        }
         if plan.lighting {
             self.lighting.record(
                 cmd,
                 &LightMapTargets {
                     light_a: &t.light_a,
                     light_b: &t.light_b,
-                    stretch: &t.stretch,
                     depth: &t.cull_depth,
+                    // An unculled ping-pong blur overwrites all of B; every other path leaves B
+                    // as the unblurred map, as A is.
+                    copy_to_b: !matches!(plan.blur, BlurPath::Poisson { culled: false, .. }),
                 },
                 &t.shadow,
                 &t.translucent_shadow,

@@ -17,6 +17,9 @@ pub struct FramePlan {
     pub translucent_shadow: bool,
     /// Re-render the texture-space light map (and the culling depth).
     pub lighting: bool,
+    /// Draw the UV-stretch map (the blur's texel size), which depends only on the mesh and
+    /// the light-map size: the first relit frame after the targets were made.
+    pub stretch: bool,
     /// How the light map is blurred this frame.
     pub blur: BlurPath,
     /// Draw the mesh in the final pass (false: the mesh is out of view; only the clear).
@@ -86,6 +89,7 @@ impl std::fmt::Display for FramePlan {
         writeln!(f, "shadow pass:             {}", on(self.shadow))?;
         writeln!(f, "translucent shadow pass: {}", on(self.translucent_shadow))?;
         writeln!(f, "texture lighting pass:   {}", on(self.lighting))?;
+        writeln!(f, "UV stretch pass:         {}", on(self.stretch))?;
         match self.blur {
             BlurPath::None => writeln!(f, "blur passes:             0")?,
             BlurPath::Poisson { passes, culled } => {
@@ -144,6 +148,8 @@ pub struct PlanState {
     /// Whether that frame blurred the whole light map (no early-Z culling), so that the
     /// blurred map serves any camera.
     pub complete: bool,
+    /// Whether the UV-stretch map holds this mesh's stretch at the targets' light-map size.
+    pub stretch: bool,
 }
 
 /// The six planes (normal · p + d >= 0 inside) of a projection × view matrix, Vulkan depth.
@@ -210,6 +216,7 @@ pub fn plan(
             shadow: true,
             translucent_shadow: !scene.translucent.is_empty(),
             lighting: true,
+            stretch: true,
             blur: BlurPath::new(scene, scene.quality.blur_passes, scene.quality.culling),
             draw: true,
             lighting_variant: LightingVariant {
@@ -230,6 +237,7 @@ pub fn plan(
             shadow: false,
             translucent_shadow: false,
             lighting: false,
+            stretch: false,
             blur: BlurPath::None,
             draw: false,
             lighting_variant: LightingVariant::default(),
@@ -328,10 +336,14 @@ pub fn plan(
             }
         }
     }
+    if lighting && !state.stretch {
+        reasons.push("the UV-stretch map is not drawn yet for this mesh and light-map size: draw it once".into());
+    }
     FramePlan {
         shadow: shadow_run,
         translucent_shadow: shadow_run && translucent,
         lighting,
+        stretch: lighting && !state.stretch,
         blur: BlurPath::new(scene, blur, cull_blur),
         draw: true,
         lighting_variant,

@@ -1,0 +1,12 @@
+#version 460
+// The UV-stretch pass: the mesh rasterized with its UVs as position, as texlight.vert does
+// (the same positions, so the same texels), carrying only the per-vertex UV stretch.
+layout(location = 2) in vec2 in_uv;
+layout(location = 4) in float in_stretch;
+layout(location = 0) out float v_stretch;
+
+void main() {
+    v_stretch = in_stretch;
+    // OBJ v = 0 is the bottom image row; Vulkan NDC y = -1 is the top row.
+    gl_Position = vec4(in_uv.x * 2.0 - 1.0, 1.0 - 2.0 * in_uv.y, 0.5, 1.0);
+}
