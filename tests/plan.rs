@@ -6,7 +6,7 @@
 mod common;
 
 use dermis::scene::{Light, Scene, TexelFormat, TextureData, Translucent};
-use dermis::{Context, FrameOptions, FrameTimings, Renderer};
+use dermis::{Context, FrameOptions, FrameTimings, Renderer, Target};
 use glam::Vec3;
 
 fn base() -> Scene {
@@ -213,5 +213,43 @@ fn static_scene_reuses_the_light_map_and_camera_moves_blur_the_whole_map_once() 
         assert!(ran(&t4, "shadow") && ran(&t4, "texture_lighting") && ran(&t4, "blur"));
         assert_eq!(t4.plan.cull_blur(), culling, "{}", t4.plan);
     }
+    common::assert_clean(&ctx);
+}
+
+#[test]
+fn uv_stretch_is_drawn_once_per_mesh_and_light_map_size() {
+    let ctx = common::ctx();
+    let mut s = base();
+    let opts = FrameOptions::default();
+    let mut r = Renderer::new(&ctx, &s).unwrap();
+    let t = r.render(&s, &opts).unwrap();
+    assert!(t.plan.stretch && ran(&t, "uv_stretch"), "the first frame draws the stretch map:\n{}", t.plan);
+    let (_, _, _, first) = r.read(Target::Stretch).unwrap();
+    common::assert_finite("stretch map", &first);
+    assert!(first.iter().filter(|v| **v > 0.0).count() > 1000, "the stretch map is empty");
+    // A moving light relights and blurs every frame; the stretch map stays as it was drawn.
+    for i in 1..4 {
+        s.lights[0].radiance *= 1.05;
+        let t = r.render(&s, &opts).unwrap();
+        assert!(t.plan.lighting && !t.plan.stretch && !ran(&t, "uv_stretch"), "frame {i}:\n{}", t.plan);
+    }
+    let (_, _, _, later) = r.read(Target::Stretch).unwrap();
+    assert!(first.iter().zip(&later).all(|(a, b)| a.to_bits() == b.to_bits()), "the stretch map changed");
+    // ... and the relit image equals that of a renderer that draws the map in the same frame.
+    let (_, _, relit) = r.read_final_rgba8().unwrap();
+    let mut fresh = Renderer::new(&ctx, &s).unwrap();
+    let t = fresh.render(&s, &opts).unwrap();
+    assert!(t.plan.stretch);
+    let (_, _, drawn) = fresh.read_final_rgba8().unwrap();
+    not_black(&relit);
+    assert_eq!(max_diff(&relit, &drawn), 0, "reusing the stretch map changed the image");
+    // A new light-map size makes new targets: the map is drawn again, at the new size.
+    s.quality.light_map = 128;
+    let t = r.render(&s, &opts).unwrap();
+    assert!(t.plan.stretch && ran(&t, "uv_stretch"), "{}", t.plan);
+    let (w, h, _, resized) = r.read(Target::Stretch).unwrap();
+    assert_eq!((w, h), (128, 128));
+    common::assert_finite("stretch map at 128", &resized);
+    assert!(resized.iter().filter(|v| **v > 0.0).count() > 250, "the resized stretch map is empty");
     common::assert_clean(&ctx);
 }
