@@ -62,7 +62,8 @@ pub struct BlurSettings {
 pub struct BlurTargets<'a> {
     /// Ping-pong A: holds the unblurred light map on entry.
     pub light_a: &'a Image,
-    /// Ping-pong B: holds a copy of it.
+    /// Ping-pong B: a copy of it when the blur is culled (the lighting pass copies it; an
+    /// unculled pass overwrites every texel).
     pub light_b: &'a Image,
     /// UV stretch (sampled).
     pub stretch: &'a Image,
