@@ -12,6 +12,10 @@ pub const MAX_TAPS: usize = 64;
 /// is below it run the blur, the others are culled by early-Z.
 pub const CULL_TEST_Z: f32 = 0.5;
 
+/// The thickest body the geometry map stores, mm (`THICKNESS_MAX_MM` in the shaders):
+/// transmittance through it is below 1e-30, so thicker parts are stored as this.
+pub const THICKNESS_MAX_MM: f32 = 50.0;
+
 /// d'Eon & Luebke's skin profile, a sum of six Gaussians (GPU Gems 3, ch. 14, Table 14-1):
 /// (variance in mm², weights red, green, blue). `PROFILE_VARIANCE` and `PROFILE_WEIGHT` in
 /// the shaders.
@@ -35,6 +39,7 @@ pub fn glsl_macros() -> Vec<(&'static str, String)> {
         ("MAX_LIGHTS", MAX_LIGHTS.to_string()),
         ("MAX_TAPS", MAX_TAPS.to_string()),
         ("CULL_TEST_Z", lit(CULL_TEST_Z as f64)),
+        ("THICKNESS_MAX_MM", lit(THICKNESS_MAX_MM as f64)),
         ("PROFILE_GAUSSIANS", DEON_GAUSSIANS.len().to_string()),
         ("PROFILE_VARIANCES", format!("float[{}]({})", variances.len(), variances.join(", "))),
         ("PROFILE_WEIGHTS", format!("vec3[{}]({})", weights.len(), weights.join(", "))),

@@ -3,6 +3,7 @@
 pub mod bake;
 pub mod builtin_head;
 mod file;
+pub mod geometry;
 pub mod keys;
 mod mesh;
 mod quality;

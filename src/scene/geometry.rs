@@ -1,0 +1,284 @@
+//! Terms baked from the mesh's own geometry with the ray caster ([`super::raycast`]): how
+//! thick the body is under each point, and how open the surface around it is.
+//!
+//! - **Inward thickness** (mm): the distance from the surface, into the body along −N, to
+//!   the other side. It is the median over a small cone of rays (the axis and six rays at
+//!   [`INWARD_CONE_DEG`] around it), so that one ray through a crack or along a fold does
+//!   not decide it; a ray that leaves through a hole in the mesh counts as infinitely thick.
+//!   Light that crosses a slab of thickness t at any angle travels at least t inside it, so
+//!   this is a lower bound of the path that transmittance attenuates by. The shadow map's
+//!   chord toward the light is not: near the terminator it leaves through the same surface
+//!   a few millimetres away, however thick the body is (`examples/thickness.rs`).
+//! - **Openness** (0..1): the cosine-weighted share of the hemisphere above the surface that
+//!   no part of the mesh closes within [`OPENNESS_RADIUS_MM`] (ambient occlusion's
+//!   complement, with a local radius). 1 on open, convex skin (the silhouette of the skull
+//!   or the rim of the ear), low in creases and cavities (the concha, the eyelids' folds,
+//!   the nostrils, the line of the lips), where no light from behind can graze the surface.
+//!
+//! Both are computed per vertex ([`inward_thickness`], [`openness`]) and baked over the UV
+//! layout into one map ([`geometry_map`]): red = thickness, encoded by
+//! [`encode_thickness`], green = openness. The GPU's transmittance and rim light sample it;
+//! the ground truth evaluates the same quantities exactly at each point
+//! ([`inward_thickness_at`], [`openness_at`]).
+
+use glam::{DVec3, Vec3};
+
+use super::bake::bake;
+use super::raycast::Tracer;
+use super::texture::{TexelFormat, TextureData};
+use super::Mesh;
+pub use crate::shader_constants::THICKNESS_MAX_MM;
+
+/// Half-angle of the cone of inward rays, degrees.
+pub const INWARD_CONE_DEG: f64 = 20.0;
+
+/// How far a surface must be to leave the hemisphere open, mm: the size of the creases the
+/// rim light must not outline (the concha is about 15 mm deep, a nostril 10 mm).
+pub const OPENNESS_RADIUS_MM: f64 = 20.0;
+
+/// Rays per point for the openness (a Fibonacci spiral, cosine-weighted).
+pub const OPENNESS_RAYS: usize = 48;
+
+/// Rays start this far off the surface, mm (past the neighbouring facets' rounding, far
+/// below any thickness that matters: the thinnest ear is about 1 mm).
+const START_MM: f64 = 0.02;
+
+/// The mesh in millimetres, for the ray casts.
+pub fn tracer_mm(mesh: &Mesh, mm_per_unit: f32) -> Tracer {
+    let s = mm_per_unit as f64;
+    let p = |i: u32| DVec3::from(mesh.vertices[i as usize].pos.map(|c| c as f64)) * s;
+    Tracer::new(mesh.indices.chunks_exact(3).map(|t| [p(t[0]), p(t[1]), p(t[2])]).collect())
+}
+
+/// An orthonormal basis (t, b) around unit `n` (Duff et al. 2017).
+fn basis(n: DVec3) -> (DVec3, DVec3) {
+    let sign = 1f64.copysign(n.z);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    (DVec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), DVec3::new(b, sign + n.y * n.y * a, -n.y))
+}
+
+/// The body's thickness under `pos` (mm) along −`normal` (unit, outward): the median over
+/// the cone of inward rays of the depth each reaches along −N before it meets the mesh
+/// (exact for a slab, whatever the cone); `f64::INFINITY` when most rays leave the mesh.
+pub fn inward_thickness_at(tracer: &Tracer, pos: DVec3, normal: DVec3) -> f64 {
+    let Some(n) = normal.try_normalize() else { return f64::INFINITY };
+    let (t, b) = basis(n);
+    let (s, c) = INWARD_CONE_DEG.to_radians().sin_cos();
+    let o = pos - n * START_MM;
+    let mut d = [0.0f64; 7];
+    for (k, dk) in d.iter_mut().enumerate() {
+        let dir = if k == 0 {
+            -n
+        } else {
+            let a = (k - 1) as f64 * std::f64::consts::TAU / 6.0;
+            (-n * c + (t * a.cos() + b * a.sin()) * s).normalize()
+        };
+        // The depth reached along −N: a slab's thickness for every ray of the cone.
+        *dk = tracer.closest(o, dir, 0.0, 1e7).map_or(f64::INFINITY, |h| h.t * dir.dot(-n) + START_MM);
+    }
+    d.sort_by(|x, y| x.total_cmp(y));
+    d[3]
+}
+
+/// Cosine-weighted directions over the unit hemisphere around +Z, a Fibonacci spiral.
+fn hemisphere(n: usize) -> impl Iterator<Item = DVec3> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n).map(move |i| {
+        let u = (i as f64 + 0.5) / n as f64;
+        let r = u.sqrt();
+        let a = i as f64 * golden;
+        DVec3::new(r * a.cos(), r * a.sin(), (1.0 - u).sqrt())
+    })
+}
+
+/// The share of the cosine-weighted hemisphere above `pos` (mm) around `normal` that the
+/// mesh leaves open within [`OPENNESS_RADIUS_MM`]: 1 = nothing near, 0 = closed.
+pub fn openness_at(tracer: &Tracer, pos: DVec3, normal: DVec3) -> f64 {
+    let Some(n) = normal.try_normalize() else { return 1.0 };
+    let (t, b) = basis(n);
+    let o = pos + n * START_MM;
+    let open = hemisphere(OPENNESS_RAYS)
+        .filter(|h| !tracer.occluded(o, t * h.x + b * h.y + n * h.z, 0.0, OPENNESS_RADIUS_MM))
+        .count();
+    open as f64 / OPENNESS_RAYS as f64
+}
+
+fn per_vertex(mesh: &Mesh, mm_per_unit: f32, f: impl Fn(&Tracer, DVec3, DVec3) -> f64) -> Vec<f32> {
+    let tracer = tracer_mm(mesh, mm_per_unit);
+    let s = mm_per_unit as f64;
+    mesh.vertices
+        .iter()
+        .map(|v| {
+            let p = DVec3::from(v.pos.map(|c| c as f64)) * s;
+            f(&tracer, p, DVec3::from(v.normal.map(|c| c as f64))) as f32
+        })
+        .collect()
+}
+
+/// The inward thickness at every vertex, mm ([`inward_thickness_at`]; infinite where the
+/// rays leave the mesh).
+pub fn inward_thickness(mesh: &Mesh, mm_per_unit: f32) -> Vec<f32> {
+    per_vertex(mesh, mm_per_unit, inward_thickness_at)
+}
+
+/// The openness at every vertex, 0..1 ([`openness_at`]).
+pub fn openness(mesh: &Mesh, mm_per_unit: f32) -> Vec<f32> {
+    per_vertex(mesh, mm_per_unit, openness_at)
+}
+
+/// Thickness (mm) → the geometry map's red channel: sqrt(min(t, max) / max), so that thin
+/// parts, where transmittance changes fastest, get most of the 8 bits (0.08 mm a step at
+/// 2 mm, 0.4 mm at 30 mm).
+pub fn encode_thickness(mm: f32) -> f32 {
+    (mm.max(0.0) / THICKNESS_MAX_MM).min(1.0).sqrt()
+}
+
+/// The geometry map's red channel → thickness, mm (`geometry_thickness` in
+/// `glsl/geometry.glsl`).
+pub fn decode_thickness(v: f32) -> f32 {
+    v * v * THICKNESS_MAX_MM
+}
+
+/// Barycentric weights of `p` in triangle `t` (clamped to the triangle).
+fn barycentric(p: Vec3, t: [Vec3; 3]) -> [f32; 3] {
+    let (e0, e1, ep) = (t[1] - t[0], t[2] - t[0], p - t[0]);
+    let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
+    let (d20, d21) = (ep.dot(e0), ep.dot(e1));
+    let den = d00 * d11 - d01 * d01;
+    if den.abs() < 1e-30 {
+        return [1.0 / 3.0; 3];
+    }
+    let v = ((d11 * d20 - d01 * d21) / den).clamp(0.0, 1.0);
+    let w = ((d00 * d21 - d01 * d20) / den).clamp(0.0, 1.0 - v);
+    [1.0 - v - w, v, w]
+}
+
+/// The geometry map (`size`² texels, RGBA8 linear): red = [`encode_thickness`] of the
+/// inward thickness, green = openness, both interpolated from the vertices; blue 0, alpha 1.
+pub fn geometry_map(mesh: &Mesh, mm_per_unit: f32, size: u32) -> TextureData {
+    let thick = inward_thickness(mesh, mm_per_unit);
+    let open = openness(mesh, mm_per_unit);
+    geometry_map_from(mesh, &thick, &open, size)
+}
+
+/// The geometry map from per-vertex thickness (mm) and openness.
+pub fn geometry_map_from(mesh: &Mesh, thickness: &[f32], openness: &[f32], size: u32) -> TextureData {
+    let size = size.max(1);
+    let map = bake(mesh, size, size, 4, 8, |s, out| {
+        let t = &mesh.indices[s.tri * 3..s.tri * 3 + 3];
+        let corner = |k: usize| Vec3::from(mesh.vertices[t[k] as usize].pos);
+        let b = barycentric(s.pos, [corner(0), corner(1), corner(2)]);
+        let (mut th, mut op) = (0.0, 0.0);
+        for k in 0..3 {
+            let i = t[k] as usize;
+            th += encode_thickness(thickness[i].min(THICKNESS_MAX_MM)) * b[k];
+            op += openness[i].clamp(0.0, 1.0) * b[k];
+        }
+        out.copy_from_slice(&[th, op, 0.0, 1.0]);
+    });
+    TextureData::from_map(&map, TexelFormat::Rgba8)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Vertex;
+
+    /// A closed box from `lo` to `hi` (flat-shaded faces).
+    fn cube(lo: Vec3, hi: Vec3) -> Mesh {
+        let mut m = Mesh::default();
+        let c = |x: bool, y: bool, z: bool| {
+            Vec3::new(if x { hi.x } else { lo.x }, if y { hi.y } else { lo.y }, if z { hi.z } else { lo.z })
+        };
+        let faces = [
+            (Vec3::Z, [c(false, false, true), c(true, false, true), c(true, true, true), c(false, true, true)]),
+            (Vec3::NEG_Z, [c(true, false, false), c(false, false, false), c(false, true, false), c(true, true, false)]),
+            (Vec3::X, [c(true, false, true), c(true, false, false), c(true, true, false), c(true, true, true)]),
+            (Vec3::NEG_X, [c(false, false, false), c(false, false, true), c(false, true, true), c(false, true, false)]),
+            (Vec3::Y, [c(false, true, true), c(true, true, true), c(true, true, false), c(false, true, false)]),
+            (Vec3::NEG_Y, [c(false, false, false), c(true, false, false), c(true, false, true), c(false, false, true)]),
+        ];
+        for (f, (n, q)) in faces.iter().enumerate() {
+            let b = m.vertices.len() as u32;
+            let o = [(f % 3) as f32 / 3.0, (f / 3) as f32 / 2.0];
+            for (k, p) in q.iter().enumerate() {
+                let uv = [o[0] + [0.02, 0.3, 0.3, 0.02][k], o[1] + [0.02, 0.02, 0.45, 0.45][k]];
+                m.vertices.push(Vertex::new((*p).into(), (*n).into(), uv));
+            }
+            m.indices.extend_from_slice(&[b, b + 1, b + 2, b, b + 2, b + 3]);
+        }
+        m
+    }
+
+    #[test]
+    fn slab_thickness_and_openness() {
+        // A 3 mm slab, 100 mm wide: the inward thickness of its big faces is 3 mm; a cube
+        // 60 mm a side is 60 mm thick; both are open (convex).
+        let slab = cube(Vec3::new(-50.0, -50.0, 0.0), Vec3::new(50.0, 50.0, 3.0));
+        let tr = tracer_mm(&slab, 1.0);
+        let t = inward_thickness_at(&tr, DVec3::new(10.0, 5.0, 3.0), DVec3::Z);
+        assert!((t - 3.0).abs() < 1e-6, "slab: {t}");
+        let o = openness_at(&tr, DVec3::new(10.0, 5.0, 3.0), DVec3::Z);
+        assert_eq!(o, 1.0);
+        let cube60 = cube(Vec3::splat(-30.0), Vec3::splat(30.0));
+        let tr = tracer_mm(&cube60, 1.0);
+        let t = inward_thickness_at(&tr, DVec3::new(3.0, -4.0, 30.0), DVec3::Z);
+        assert!((t - 60.0).abs() < 1e-6, "cube: {t}");
+        // No mesh below: the rays leave.
+        let open = inward_thickness_at(&tr, DVec3::new(3.0, -4.0, 31.0), DVec3::NEG_Z);
+        assert!(open.is_infinite(), "{open}");
+    }
+
+    #[test]
+    fn a_crease_is_closed() {
+        // Inside a 10 mm-wide, 40 mm-deep slot between two blocks: the slot's floor sees the
+        // walls within the radius, the top of a block does not.
+        let mut m = cube(Vec3::new(-40.0, -40.0, -40.0), Vec3::new(-5.0, 40.0, 0.0));
+        let n = m.vertices.len() as u32;
+        let other = cube(Vec3::new(5.0, -40.0, -40.0), Vec3::new(40.0, 40.0, 0.0));
+        m.vertices.extend(other.vertices);
+        m.indices.extend(other.indices.iter().map(|i| i + n));
+        m.indices.extend_from_slice(&[]);
+        let tr = tracer_mm(&m, 1.0);
+        // A wall of the slot, halfway down, faces the other wall 10 mm away: a ray at angle θ
+        // from the normal meets it within 20 mm when cos θ > 0.5, so the open share of the
+        // cosine-weighted hemisphere is P(cos θ <= 0.5) = 0.5² = 0.25 (the floor is 20 mm
+        // down, the slot's ends 40 mm away).
+        let wall = openness_at(&tr, DVec3::new(-5.0, 0.0, -20.0), DVec3::X);
+        let top = openness_at(&tr, DVec3::new(-20.0, 0.0, 0.0), DVec3::Z);
+        assert_eq!(top, 1.0);
+        assert!((wall - 0.25).abs() < 0.04, "slot wall openness {wall}");
+    }
+
+    #[test]
+    fn thickness_encoding_round_trips() {
+        for mm in [0.0f32, 0.5, 2.0, 10.0, 30.0, THICKNESS_MAX_MM] {
+            let q = (encode_thickness(mm) * 255.0).round() / 255.0;
+            let back = decode_thickness(q);
+            // Half an 8-bit step of the square-root code: 0.04 mm at 2 mm, 0.2 mm at 30 mm.
+            let half_step = (encode_thickness(mm) + 0.5 / 255.0) * THICKNESS_MAX_MM / 255.0;
+            assert!((back - mm).abs() <= half_step + 1e-4, "{mm} -> {back}");
+        }
+        assert_eq!(decode_thickness(encode_thickness(1e9)), THICKNESS_MAX_MM);
+    }
+
+    #[test]
+    fn map_interpolates_the_vertices() {
+        let slab = cube(Vec3::new(-50.0, -50.0, 0.0), Vec3::new(50.0, 50.0, 3.0));
+        // Per face: thickness 2 mm at the first two corners, 8 mm at the others; openness 0.25
+        // and 0.75 likewise. Every texel lies between, and the face centres in the middle.
+        let n = slab.vertices.len();
+        let th: Vec<f32> = (0..n).map(|i| if i % 4 < 2 { 2.0 } else { 8.0 }).collect();
+        let op: Vec<f32> = (0..n).map(|i| if i % 4 < 2 { 0.25 } else { 0.75 }).collect();
+        let map = geometry_map_from(&slab, &th, &op, 64);
+        assert_eq!((map.width, map.height, map.format), (64, 64, TexelFormat::Rgba8));
+        let (lo, hi) = ((encode_thickness(2.0) * 255.0).floor() as u8, (encode_thickness(8.0) * 255.0).ceil() as u8);
+        for t in map.bytes.chunks_exact(4) {
+            assert!((lo..=hi).contains(&t[0]) && (63..=192).contains(&t[1]), "{t:?}");
+            assert_eq!(t[3], 255);
+        }
+        assert!(map.bytes.chunks_exact(4).any(|t| t[0] == lo || t[0] == lo + 1));
+        assert!(map.bytes.chunks_exact(4).any(|t| t[0] == hi || t[0] == hi - 1));
+    }
+}
