@@ -84,8 +84,13 @@ fn main() -> dermis::Result<()> {
         let inward = surface.tracer.closest(o, -p.normal, 1e-3, 1e4).map_or(f64::INFINITY, |h| h.t);
         inward_energy[edges.iter().position(|e| inward < *e).unwrap_or(5)] += g;
         total += g;
-        // The same model with the ray-cast thickness.
-        let m = if wrap > 0.0 { rad_r * transmittance(d)[0] * wrap * atten * scale } else { 0.0 };
+        // The same model with the ray-cast thicknesses (the chord, bounded below by the
+        // inward thickness).
+        let m = if wrap > 0.0 {
+            rad_r * transmittance(lighting.body_thickness(key, &p, l))[0] * wrap * atten * scale
+        } else {
+            0.0
+        };
         model[bin] += m * area;
         total_model += m * area;
         // The GPU's thickness: invert T_r on the red gain.

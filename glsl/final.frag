@@ -3,6 +3,7 @@
 // (dimmed by the blurred light's luminance for the shadowing light), rim light when
 // backlit; exposure, filmic tone map, sRGB encode.
 #include "common.glsl"
+#include "geometry.glsl"
 
 layout(constant_id = 0) const bool SPECULAR = true;
 layout(constant_id = 1) const bool RIM = true;
@@ -14,6 +15,7 @@ layout(set = 0, binding = 2) uniform sampler2D albedo_map;
 layout(set = 0, binding = 3) uniform sampler2D normal_map;
 layout(set = 0, binding = 4) uniform sampler2D specular_map;
 layout(set = 0, binding = 5) uniform sampler2D exponent_map;
+layout(set = 0, binding = 6) uniform sampler2D geometry_map;
 
 layout(location = 0) in vec3 v_pos;
 layout(location = 1) in vec3 v_normal;
@@ -57,6 +59,7 @@ void main() {
         float ks = texture(specular_map, uv).r;
         float expo = mix(frame.exponent_range.x, frame.exponent_range.y, texture(exponent_map, uv).r);
         float ndv = max(dot(N, V), 0.0);
+        float rim_open = RIM ? rim_openness(texture(geometry_map, uv)) : 0.0;
 
         // Shadow dimming (slides): the shadowing light's specular is scaled by the blurred
         // light's luminance, relative to the unshadowed irradiance here, so that it is ~1
@@ -87,9 +90,10 @@ void main() {
                 spec_only += s;
             }
             if (RIM) {
-                // Rim light: dot(-L, V) x Fresnel; only when the light is behind the object.
+                // Rim light: dot(-L, V) x Fresnel; only when the light is behind the object,
+                // and not in creases (the geometry map's openness).
                 float back = max(dot(-L, V), 0.0);
-                color += rad * albedo * (frame.final_params.z * back * fresnel_schlick(0.0, ndv));
+                color += rad * albedo * (frame.final_params.z * back * fresnel_schlick(0.0, ndv) * rim_open);
             }
         }
     }

@@ -6,6 +6,7 @@
 #include "common.glsl"
 #include "shadow_lookup.glsl"
 #include "profile.glsl"
+#include "geometry.glsl"
 
 // Variants: the frame plan turns off what the scene does not call for.
 layout(constant_id = 0) const bool TRANSLUCENT_SHADOW = false;
@@ -21,6 +22,8 @@ layout(set = 0, binding = 1) uniform sampler2DShadow shadow_map;
 layout(set = 0, binding = 2) uniform sampler2D translucent_shadow;
 // The same depth as shadow_map, read as a value (thickness for transmittance).
 layout(set = 0, binding = 3) uniform sampler2D shadow_depth_map;
+// The material's geometry map (geometry.glsl), at this texel: the inward thickness.
+layout(set = 0, binding = 4) uniform sampler2D geometry_map;
 layout(location = 0) in vec3 v_pos;
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in float v_stretch;
@@ -62,10 +65,12 @@ void main() {
             if (sc.w > 0.0 && all(greaterThanEqual(sc.xy, vec2(0.0))) && all(lessThanEqual(sc.xy, vec2(1.0)))) {
                 float d_near = shadow_linear_depth(textureLod(shadow_depth_map, sc.xy, 0.0).r);
                 float d_here = shadow_linear_depth(sc.z);
-                float thickness_mm = max(d_here - d_near, 0.0) * frame.camera_pos.w;
+                float chord_mm = max(d_here - d_near, 0.0) * frame.camera_pos.w;
                 // Only surfaces facing away from the light receive it through the body; no
                 // wrap past the terminator, where shadow-map aliasing would show.
                 float wrap = clamp(-dot(N, L), 0.0, 1.0);
+                float thickness_mm =
+                    body_thickness_mm(chord_mm, wrap, texture(geometry_map, gl_FragCoord.xy * frame.light_map.y));
                 key_transmitted = frame.lights[key].radiance.rgb * transmittance(thickness_mm)
                     * (wrap * atten * frame.shadow_depth.w);
             }

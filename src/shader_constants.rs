@@ -16,6 +16,19 @@ pub const CULL_TEST_Z: f32 = 0.5;
 /// transmittance through it is below 1e-30, so thicker parts are stored as this.
 pub const THICKNESS_MAX_MM: f32 = 50.0;
 
+/// The body thickness's switch from a part's own thickness t to the chord toward the
+/// light (`BODY_OWN_CHORD` in the shaders, a vec2): the chord through the part alone is
+/// t / wrap; from `.0` to `.1` times that, smoothstep, the chord takes over (something else
+/// lies between). `BODY_MIN_WRAP` bounds the wrap below in t / wrap.
+pub const BODY_OWN_CHORD: (f32, f32) = (1.25, 2.0);
+
+/// See [`BODY_OWN_CHORD`].
+pub const BODY_MIN_WRAP: f32 = 0.05;
+
+/// The rim light's weight over the geometry map's openness: 0 below `RIM_OPENNESS.0`, 1
+/// above `RIM_OPENNESS.1`, smoothstep between (`RIM_OPENNESS_LO`, `RIM_OPENNESS_HI`).
+pub const RIM_OPENNESS: (f32, f32) = (0.6, 0.9);
+
 /// d'Eon & Luebke's skin profile, a sum of six Gaussians (GPU Gems 3, ch. 14, Table 14-1):
 /// (variance in mm², weights red, green, blue). `PROFILE_VARIANCE` and `PROFILE_WEIGHT` in
 /// the shaders.
@@ -40,6 +53,10 @@ pub fn glsl_macros() -> Vec<(&'static str, String)> {
         ("MAX_TAPS", MAX_TAPS.to_string()),
         ("CULL_TEST_Z", lit(CULL_TEST_Z as f64)),
         ("THICKNESS_MAX_MM", lit(THICKNESS_MAX_MM as f64)),
+        ("RIM_OPENNESS_LO", lit(RIM_OPENNESS.0 as f64)),
+        ("BODY_OWN_CHORD", format!("vec2({}, {})", lit(BODY_OWN_CHORD.0 as f64), lit(BODY_OWN_CHORD.1 as f64))),
+        ("BODY_MIN_WRAP", lit(BODY_MIN_WRAP as f64)),
+        ("RIM_OPENNESS_HI", lit(RIM_OPENNESS.1 as f64)),
         ("PROFILE_GAUSSIANS", DEON_GAUSSIANS.len().to_string()),
         ("PROFILE_VARIANCES", format!("float[{}]({})", variances.len(), variances.join(", "))),
         ("PROFILE_WEIGHTS", format!("vec3[{}]({})", weights.len(), weights.join(", "))),

@@ -355,3 +355,94 @@ fn transmittance_through_a_thin_slab_not_a_thick_block() {
     assert!(t_thin > 0.05, "no light through 2 mm ({t_thin})");
     assert!((t_thin - want).abs() < 0.1 * want, "thin slab {t_thin} vs reference {want}");
 }
+
+#[test]
+fn no_transmittance_at_the_terminator_of_a_thick_sphere() {
+    // 1 unit = 1 mm: a sphere 60 mm across, lit from behind (−Z). Near its terminator the
+    // shadow map's chord toward the light is a few millimetres, but the body is 60 mm
+    // thick: the geometry map's inward thickness bounds the chord below, so nothing comes
+    // through (the thin slab test above shows that thin parts still transmit).
+    let mut m = common::sphere(30.0, 96, 48, Vec3::new(-35.0, 0.0, 0.0));
+    m.compute_tangents();
+    let radiance = Vec3::new(1.0, 0.9, 0.8);
+    let mut s = small(Scene::with_mesh(m, 1.0, vec![Light::directional(Vec3::NEG_Z, radiance, true)]), 256);
+    s.quality.shadow_map = 1024;
+    s.material.transmittance = 1.0;
+    let ctx = common::ctx();
+    let read = |s: &Scene| {
+        let mut r = Renderer::new(&ctx, s).unwrap();
+        r.poison_targets().unwrap();
+        r.render(s, &FrameOptions::default()).unwrap();
+        let lm = r.read(Target::LightMapA).unwrap().3;
+        common::assert_finite("light map", &lm);
+        lm
+    };
+    let with = read(&s);
+    let mut off = s.clone();
+    off.material.transmittance = 0.0;
+    let without = read(&off);
+    common::assert_clean(&ctx);
+    let refmap = dermis::reference::irradiance::light_map(&s.mesh, &s.lights, 256, &|_, _, _| 1.0);
+    let (mut ring, mut gained, mut worst) = (0, 0.0f64, 0.0f32);
+    for (i, t) in refmap.iter().enumerate() {
+        if !t.covered || t.edge_distance < 0.5 {
+            continue;
+        }
+        // The dark side's band next to the terminator: N·L in (−0.1, 0).
+        let ndl = -(t.pos[2] as f32) / 30.0;
+        if (-0.1..0.0).contains(&ndl) {
+            ring += 1;
+            let g = with[i * 4] - without[i * 4];
+            gained += g as f64;
+            worst = worst.max(g);
+        }
+    }
+    // The chord toward the light at N·L = −c is 2 r c: 3 mm at c = 0.05, where the chord
+    // alone gives T(3 mm) × c of the light.
+    println!(
+        "thick sphere: {ring} texels in the band behind the terminator, transmitted red {gained:.2e} in all, worst {worst:.2e} \
+         (the chord alone: {:.1e} at N·L = -0.05)",
+        radiance.x as f64 * transmittance(3.0)[0] * 0.05
+    );
+    assert!(ring > 500, "too few texels in the band ({ring})");
+    assert!(worst < 1e-4, "light through 60 mm near the terminator ({worst})");
+}
+
+#[test]
+fn rim_light_weighed_by_openness() {
+    // The built-in head backlit: with the geometry map's openness at 0 the rim light is
+    // gone; with the baked map it is nowhere brighter than with openness 1, and darker
+    // somewhere (its creases: the ears' hollows, the nose's sides).
+    let head = dermis::scene::builtin_head::build(1);
+    let mut s = small(Scene::with_mesh(head.mesh, 45.0, vec![]), 256);
+    s.output = [192, 192];
+    let view_dir = (s.camera.position - s.camera.target).normalize();
+    s.lights = vec![Light::directional(-view_dir + Vec3::new(0.5, 0.3, 0.0), Vec3::splat(2.0), false)];
+    let rim_on = FinalVariant { specular: false, rim: true, specular_only: false };
+    let rim_off = FinalVariant { specular: false, rim: false, specular_only: false };
+    let base = render_final(&s, rim_off);
+    let with_map = |open: Option<u8>| {
+        let mut t = s.clone();
+        if let Some(o) = open {
+            for px in t.material.geometry_map.bytes.chunks_exact_mut(4) {
+                px[1] = o;
+            }
+        }
+        let img = render_final(&t, rim_on);
+        img.iter().zip(&base).map(|(a, b)| *a as i64 - *b as i64).collect::<Vec<i64>>()
+    };
+    let (closed, baked, open) = (with_map(Some(0)), with_map(None), with_map(Some(255)));
+    let sum = |v: &[i64]| v.iter().sum::<i64>();
+    let brighter = baked.iter().zip(&open).filter(|(b, o)| **b > **o + 1).count();
+    let darker = baked.iter().zip(&open).filter(|(b, o)| **b + 2 < **o).count();
+    println!(
+        "rim: summed gain {} with openness 0, {} baked, {} with openness 1; {darker} channel values darker than open, {brighter} brighter",
+        sum(&closed),
+        sum(&baked),
+        sum(&open)
+    );
+    assert_eq!(sum(&closed), 0, "rim light where the openness is 0");
+    assert!(sum(&open) > 10_000, "no rim light with openness 1");
+    assert_eq!(brighter, 0, "the baked openness brightens the rim");
+    assert!(darker > 20 && sum(&baked) < sum(&open), "the baked openness attenuates no crease");
+}

@@ -35,6 +35,8 @@ pub struct MaterialImages<'a> {
     pub specular: &'a Image,
     /// Exponent map.
     pub exponent: &'a Image,
+    /// Geometry map (green: the openness that attenuates the rim light in creases).
+    pub geometry: &'a Image,
 }
 
 /// The final pass.
@@ -79,6 +81,7 @@ impl FinalPass {
                         BindingKind::SampledImage,
                         BindingKind::SampledImage,
                         BindingKind::SampledImage,
+                        BindingKind::SampledImage,
                     ],
                     push_constant_size: 0,
                     specialization: &[(0, v.specular as u32), (1, v.rim as u32), (2, v.specular_only as u32)],
@@ -114,6 +117,7 @@ impl FinalPass {
             (material.normal, Access::FragmentSampled),
             (material.specular, Access::FragmentSampled),
             (material.exponent, Access::FragmentSampled),
+            (material.geometry, Access::FragmentSampled),
         ]);
         cmd.begin_label("final");
         let (cl, dl) = match clear {
@@ -136,6 +140,7 @@ impl FinalPass {
                 Bind::Sampled(material.normal, &samplers.material),
                 Bind::Sampled(material.specular, &samplers.material),
                 Bind::Sampled(material.exponent, &samplers.material),
+                Bind::Sampled(material.geometry, &samplers.material),
             ],
         );
         cmd.bind_mesh(&mesh.vertices, &mesh.indices);

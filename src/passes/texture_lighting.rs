@@ -102,6 +102,7 @@ impl TextureLightingPass {
                         BindingKind::SampledImage,
                         BindingKind::SampledImage,
                         BindingKind::SampledImage,
+                        BindingKind::SampledImage,
                     ],
                     push_constant_size: 0,
                     specialization: &[
@@ -117,7 +118,8 @@ impl TextureLightingPass {
         })
     }
 
-    /// Records the pass. Afterwards `light_a` and `stretch` are in
+    /// Records the pass; `geometry_map` is the material's ([`crate::scene::geometry`]: the
+    /// inward thickness, a lower bound of the transmittance's). Afterwards `light_a` and `stretch` are in
     /// [`Access::FragmentSampled`], `light_b` in [`Access::ColorAttachment`] and `depth`
     /// in [`Access::DepthTestReadOnly`].
     ///
@@ -130,6 +132,7 @@ impl TextureLightingPass {
         t: &LightMapTargets<'_>,
         shadow_map: &Image,
         translucent_shadow: &Image,
+        geometry_map: &Image,
         samplers: &Samplers,
         mesh: &GpuMesh,
         frame: &Buffer,
@@ -138,7 +141,11 @@ impl TextureLightingPass {
     ) -> Result<()> {
         let pipeline = self.pipeline(variant, t.light_a.format)?;
         cmd.begin_label("texture_lighting");
-        cmd.transition(&[(shadow_map, Access::FragmentSampled), (translucent_shadow, Access::FragmentSampled)]);
+        cmd.transition(&[
+            (shadow_map, Access::FragmentSampled),
+            (translucent_shadow, Access::FragmentSampled),
+            (geometry_map, Access::FragmentSampled),
+        ]);
         cmd.discard(&[
             (t.light_a, Access::ColorAttachment),
             (t.light_b, Access::ColorAttachment),
@@ -158,6 +165,7 @@ impl TextureLightingPass {
                 Bind::Sampled(shadow_map, &samplers.shadow),
                 Bind::Sampled(translucent_shadow, &samplers.nearest),
                 Bind::Sampled(shadow_map, &samplers.nearest),
+                Bind::Sampled(geometry_map, &samplers.linear),
             ],
         );
         cmd.bind_mesh(&mesh.vertices, &mesh.indices);

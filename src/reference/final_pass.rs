@@ -42,6 +42,17 @@ pub struct ShadeInput<'a> {
     pub specular: bool,
     /// Rim on.
     pub rim: bool,
+    /// The surface's openness (the geometry map's green, or the exact
+    /// [`crate::scene::geometry::openness_at`]): weighs the rim light by [`rim_weight`].
+    pub openness: f64,
+}
+
+/// The rim light's weight over the openness: smoothstep between the two ends of
+/// [`crate::shader_constants::RIM_OPENNESS`] (`rim_openness` in `glsl/geometry.glsl`).
+pub fn rim_weight(openness: f64) -> f64 {
+    let (lo, hi) = crate::shader_constants::RIM_OPENNESS;
+    let t = ((openness - lo as f64) / (hi as f64 - lo as f64)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
 }
 
 fn fresnel(f0: f64, c: f64) -> f64 {
@@ -70,6 +81,7 @@ pub fn shade(s: &ShadeInput<'_>) -> DVec3 {
         let n = (s.tangent * s.tangent_normal.x + b * s.tangent_normal.y + ng * s.tangent_normal.z).normalize_or(ng);
         let expo = s.exponent_range[0] + (s.exponent_range[1] - s.exponent_range[0]) * s.exponent_t;
         let ndv = n.dot(v).max(0.0);
+        let rim_open = rim_weight(s.openness);
         let mut e_open = DVec3::ZERO;
         for l in s.lights {
             let (ll, att) = light_at(l, s.pos);
@@ -93,7 +105,7 @@ pub fn shade(s: &ShadeInput<'_>) -> DVec3 {
             }
             if s.rim {
                 let back = (-ll).dot(v).max(0.0);
-                color += rad * s.albedo * (s.params[2] * back * fresnel(0.0, ndv));
+                color += rad * s.albedo * (s.params[2] * back * fresnel(0.0, ndv) * rim_open);
             }
         }
     }

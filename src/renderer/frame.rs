@@ -146,6 +146,7 @@ impl Renderer {
                 },
                 &t.shadow,
                 &t.translucent_shadow,
+                &self.material.geometry_map,
                 &self.samplers,
                 &self.mesh,
                 frame_ubo,
@@ -196,6 +197,7 @@ impl Renderer {
             normal: &self.material.normal,
             specular: &self.material.specular,
             exponent: &self.material.exponent,
+            geometry: &self.material.geometry_map,
         };
         // The renderer's own target is just another target: its images are dermis's, so the
         // tracker moves them (cleared, then left sampled for readback); a host's get the

@@ -54,6 +54,7 @@ pub(super) struct GpuMaterial {
     pub(super) specular: Image,
     pub(super) exponent: Image,
     pub(super) kernel_size_map: Image,
+    pub(super) geometry_map: Image,
 }
 
 impl GpuMaterial {
@@ -64,6 +65,7 @@ impl GpuMaterial {
             specular: upload(ctx, "dermis.material.specular", &m.specular)?,
             exponent: upload(ctx, "dermis.material.exponent", &m.exponent)?,
             kernel_size_map: upload(ctx, "dermis.material.kernel_size_map", &m.kernel_size_map)?,
+            geometry_map: upload(ctx, "dermis.material.geometry_map", &m.geometry_map)?,
         })
     }
 }

@@ -15,8 +15,8 @@
 //!   or the rim of the ear), low in creases and cavities (the concha, the eyelids' folds,
 //!   the nostrils, the line of the lips), where no light from behind can graze the surface.
 //!
-//! Both are computed per vertex ([`inward_thickness`], [`openness`]) and baked over the UV
-//! layout into one map ([`geometry_map`]): red = thickness, encoded by
+//! Both are computed per vertex ([`inward_thickness`], [`openness`]) or per texel, and baked
+//! over the UV layout into one map ([`geometry_map`]): red = thickness, encoded by
 //! [`encode_thickness`], green = openness. The GPU's transmittance and rim light sample it;
 //! the ground truth evaluates the same quantities exactly at each point
 //! ([`inward_thickness_at`], [`openness_at`]).
@@ -127,6 +127,26 @@ pub fn openness(mesh: &Mesh, mm_per_unit: f32) -> Vec<f32> {
     per_vertex(mesh, mm_per_unit, openness_at)
 }
 
+/// The thickness transmittance attenuates by, mm (`body_thickness_mm` in
+/// `glsl/geometry.glsl`), from the chord toward the light (`chord`, the shadow map's depth
+/// difference or its ray cast), `wrap` = clamp(−N·L, 0, 1) and the inward thickness `t`.
+///
+/// d'Eon's transmittance T(d) = Σ wᵢ exp(−d²/2vᵢ) is exactly the profile integrated over a
+/// uniformly lit plane at distance d. So a part lit on its far side (where the irradiance
+/// is `wrap` times the light's) passes T(t), its own thickness, whatever the light's angle;
+/// the chord through the part alone is t / wrap, longer. A chord well past that crosses
+/// something else first (the head behind an ear): then the chord, which the shadow map
+/// measures. And never below t: near the terminator the chord leaves through the same
+/// surface a few millimetres away, however thick the body is.
+pub fn body_thickness_mm(chord: f64, wrap: f64, t: f64) -> f64 {
+    use crate::shader_constants::{BODY_MIN_WRAP, BODY_OWN_CHORD};
+    let own = t / wrap.max(BODY_MIN_WRAP as f64);
+    let (e0, e1) = (own * BODY_OWN_CHORD.0 as f64, own * BODY_OWN_CHORD.1 as f64);
+    let s = ((chord - e0) / (e1 - e0).max(1e-12)).clamp(0.0, 1.0);
+    let s = s * s * (3.0 - 2.0 * s);
+    t + (chord.max(t) - t) * s
+}
+
 /// Thickness (mm) → the geometry map's red channel: sqrt(min(t, max) / max), so that thin
 /// parts, where transmittance changes fastest, get most of the 8 bits (0.08 mm a step at
 /// 2 mm, 0.4 mm at 30 mm).
@@ -155,11 +175,23 @@ fn barycentric(p: Vec3, t: [Vec3; 3]) -> [f32; 3] {
 }
 
 /// The geometry map (`size`² texels, RGBA8 linear): red = [`encode_thickness`] of the
-/// inward thickness, green = openness, both interpolated from the vertices; blue 0, alpha 1.
+/// inward thickness, ray-cast at every texel (a vertex can sit on the edge of a large flat
+/// face, where half of its cone of rays leaves the part); green = the openness,
+/// interpolated from the vertices (48 rays a point is too many for every texel); blue 0,
+/// alpha 1.
 pub fn geometry_map(mesh: &Mesh, mm_per_unit: f32, size: u32) -> TextureData {
-    let thick = inward_thickness(mesh, mm_per_unit);
-    let open = openness(mesh, mm_per_unit);
-    geometry_map_from(mesh, &thick, &open, size)
+    let tracer = tracer_mm(mesh, mm_per_unit);
+    let open = per_vertex(mesh, mm_per_unit, openness_at);
+    let s = mm_per_unit as f64;
+    let map = bake(mesh, size.max(1), size.max(1), 4, 8, |p, out| {
+        let t = &mesh.indices[p.tri * 3..p.tri * 3 + 3];
+        let corner = |k: usize| Vec3::from(mesh.vertices[t[k] as usize].pos);
+        let b = barycentric(p.pos, [corner(0), corner(1), corner(2)]);
+        let op: f32 = (0..3).map(|k| open[t[k] as usize] * b[k]).sum();
+        let th = inward_thickness_at(&tracer, p.pos.as_dvec3() * s, p.normal.as_dvec3()) as f32;
+        out.copy_from_slice(&[encode_thickness(th), op, 0.0, 1.0]);
+    });
+    TextureData::from_map(&map, TexelFormat::Rgba8)
 }
 
 /// The geometry map from per-vertex thickness (mm) and openness.
@@ -249,6 +281,19 @@ mod tests {
         let top = openness_at(&tr, DVec3::new(-20.0, 0.0, 0.0), DVec3::Z);
         assert_eq!(top, 1.0);
         assert!((wall - 0.25).abs() < 0.04, "slot wall openness {wall}");
+    }
+
+    #[test]
+    fn body_thickness_is_the_part_s_own_unless_something_else_is_between() {
+        // A 3 mm ear lit at wrap 0.25 on its far side: the chord through it alone is 12 mm.
+        assert_eq!(body_thickness_mm(12.0, 0.25, 3.0), 3.0);
+        // Near the terminator of a 60 mm body: a 2 mm chord counts as 60 mm.
+        assert_eq!(body_thickness_mm(2.0, 0.02, 60.0), 60.0);
+        // The head behind the ear: a 90 mm chord is the chord.
+        assert_eq!(body_thickness_mm(90.0, 0.25, 3.0), 90.0);
+        // Between, it grows with the chord.
+        let (a, b) = (body_thickness_mm(16.0, 0.25, 3.0), body_thickness_mm(20.0, 0.25, 3.0));
+        assert!(3.0 < a && a < b && b < 20.0, "{a} {b}");
     }
 
     #[test]

@@ -136,6 +136,11 @@ pub struct Material {
     pub exponent: TextureData,
     /// The kernel-size map: blur radius as a fraction of `max_radius_mm`.
     pub kernel_size_map: TextureData,
+    /// Terms baked from the mesh's geometry ([`geometry::geometry_map`], RGBA8 linear):
+    /// red = the inward thickness ([`geometry::encode_thickness`]), the lower bound of the
+    /// transmittance's thickness; green = the openness, which attenuates the rim light in
+    /// creases. It belongs to the mesh: [`Scene::with_mesh`] and the scene loader bake it.
+    pub geometry_map: TextureData,
     /// Blur radius (mm) where the kernel-size map is 1.
     pub max_radius_mm: f32,
     /// Exponent at map 0 and at map 1.
@@ -210,6 +215,14 @@ pub struct Scene {
 /// Most lights a scene may have.
 pub use crate::shader_constants::MAX_LIGHTS;
 
+/// Side of the geometry map [`Scene::with_mesh`] bakes; a scene file's is its `bake_size`,
+/// at most [`GEOMETRY_MAP_MAX`].
+pub const GEOMETRY_MAP_SIZE: u32 = 256;
+
+/// The largest geometry map a scene file bakes (a ray cast per texel: about 1 s for the
+/// scan at 512² on one core).
+pub const GEOMETRY_MAP_MAX: u32 = 512;
+
 impl Scene {
     /// The key light: the first one that casts shadows.
     pub fn key_light(&self) -> Option<usize> {
@@ -223,6 +236,7 @@ impl Scene {
     /// and embedding.
     pub fn with_mesh(mesh: Mesh, mm_per_unit: f32, lights: Vec<Light>) -> Scene {
         let (c, r) = mesh.bounding_sphere();
+        let geometry_map = geometry::geometry_map(&mesh, mm_per_unit, GEOMETRY_MAP_SIZE);
         Scene {
             material: Material {
                 albedo: TextureData::constant(TexelFormat::Srgba8, [0.62, 0.4, 0.32, 1.0]),
@@ -230,6 +244,7 @@ impl Scene {
                 specular: TextureData::constant(TexelFormat::R8, [0.5; 4]),
                 exponent: TextureData::constant(TexelFormat::R8, [0.5; 4]),
                 kernel_size_map: TextureData::constant(TexelFormat::R8, [0.5; 4]),
+                geometry_map,
                 max_radius_mm: 6.0,
                 exponent_range: [10.0, 60.0],
                 specular_scale: 1.0,

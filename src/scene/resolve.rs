@@ -89,6 +89,11 @@ impl SceneFile {
             specular: load(&m.specular, TexelFormat::R8, [0.5; 4], bm.map(|b| &b.specular), &paths.specular)?,
             exponent: load(&m.exponent, TexelFormat::R8, [0.5; 4], bm.map(|b| &b.exponent), &None)?,
             kernel_size_map: load(&m.kernel_size, TexelFormat::R8, [0.5; 4], bm.map(|b| &b.kernel_size), &None)?,
+            geometry_map: super::geometry::geometry_map(
+                &mesh,
+                self.mm_per_unit / self.scale,
+                m.bake_size.min(super::GEOMETRY_MAP_MAX),
+            ),
             max_radius_mm: m.max_radius_mm,
             exponent_range: m.exponent_range,
             specular_scale: m.specular_scale,

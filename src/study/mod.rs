@@ -92,6 +92,7 @@ pub fn default_grid(scene: &Scene, quick: bool) -> Vec<Setting> {
     v
 }
 
+pub mod backlit;
 pub mod truth;
 
 /// The reference for one light-map size: sample texels and their reference values.

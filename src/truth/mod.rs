@@ -10,7 +10,8 @@
 //! - **The image**: a camera ray per pixel centre finds the surface point; diffuse radiance
 //!   = albedo × M; the specular with each light's exact visibility instead of the GPU path's
 //!   dimming by the blurred luminance; the rim light as the final pass computes it (it is
-//!   an artistic term with no visibility); the same exposure and tone map.
+//!   an artistic term with no visibility), with the openness that weighs it ray-cast at the
+//!   point instead of interpolated from the vertices; the same exposure and tone map.
 //!
 //! Where visibility and the integrals are computed: the BVH's boxes are f32 (obvhs), the
 //! triangle tests and every sum are f64.
@@ -251,6 +252,7 @@ pub fn render(scene: &Scene, settings: &TruthSettings, progress: &(dyn Fn(u64, u
                             exponent_range,
                             specular: true,
                             rim: true,
+                            openness: crate::scene::geometry::openness_at(&surface.tracer, p.pos, p.normal),
                         });
                         let f = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
                         row.push(Some((f(diffuse), f(full), f(albedo), [uv.x as f32, uv.y as f32])));

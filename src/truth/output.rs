@@ -11,7 +11,7 @@ use crate::reference::final_pass::encode;
 use crate::scene::{Mesh, Scene, TextureData};
 
 /// Bumped whenever the truth's maths changes, so that old cache entries are not reused.
-const TRUTH_VERSION: u64 = 2;
+const TRUTH_VERSION: u64 = 3;
 
 /// FNV-1a, 64-bit: stable across Rust releases, unlike `DefaultHasher`.
 struct Fnv(u64);

@@ -14,9 +14,12 @@
 //! - Transmittance, where the material has it: the key light, through the body, as the GPU
 //!   path models it (d'Eon's translucent shadow maps): thickness = the distance from the
 //!   point toward the light to the farthest surface on that ray (what the shadow map's depth
-//!   difference measures, air gaps included), T(d) from the profile, times
-//!   clamp(−N·L, 0, 1). The same model, with the thickness ray-cast instead of read from
-//!   a shadow map.
+//!   difference measures, air gaps included) and the body's inward thickness under the
+//!   point ([`crate::scene::geometry::inward_thickness_at`], which the GPU reads from the
+//!   geometry map) combine into d ([`crate::scene::geometry::body_thickness_mm`]: the
+//!   part's own thickness where only it lies between, never less); T(d) from the profile,
+//!   times clamp(−N·L, 0, 1). The same model, with both thicknesses ray-cast at the point
+//!   instead of read from a shadow map and a baked map.
 
 use glam::{DVec2, DVec3, DVec4};
 
@@ -221,6 +224,17 @@ impl<'a> Lighting<'a> {
         }
     }
 
+    /// The thickness transmittance attenuates by, mm: [`crate::scene::geometry::body_thickness_mm`]
+    /// of [`Lighting::thickness`] toward the light and the inward thickness under `p`.
+    pub fn body_thickness(&self, i: usize, p: &Point, l_dir: DVec3) -> f64 {
+        use crate::scene::geometry::{body_thickness_mm, inward_thickness_at, THICKNESS_MAX_MM};
+        // The GPU's map stores the inward thickness up to THICKNESS_MAX_MM; past it the
+        // transmittance is below 1e-30 either way.
+        let inward = inward_thickness_at(&self.surface.tracer, p.pos, p.normal).min(THICKNESS_MAX_MM as f64);
+        let wrap = (-p.normal.dot(l_dir)).clamp(0.0, 1.0);
+        body_thickness_mm(self.thickness(i, p, l_dir), wrap, inward)
+    }
+
     /// Direction to light `i` from `p` and its attenuation.
     pub fn light_dir(&self, i: usize, p: DVec3) -> (DVec3, f64) {
         light_at(&self.lights[i], p)
@@ -247,7 +261,7 @@ impl<'a> Lighting<'a> {
                 e += rad * ndl * self.visibility(i, p, l);
             }
             if self.transmittance > 0.0 && Some(i) == self.key && ndl < 0.0 && atten > 0.0 {
-                let t = profile::transmittance(self.thickness(i, p, l));
+                let t = profile::transmittance(self.body_thickness(i, p, l));
                 e += rad * DVec3::from(t) * ((-ndl).min(1.0) * self.transmittance);
             }
         }
