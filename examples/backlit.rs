@@ -49,10 +49,15 @@ fn main() -> dermis::Result<()> {
             }
         };
         scene.output = [size, size];
+        if std::env::var_os("BACKLIT_NO_BLUR").is_some() {
+            scene.quality.blur_passes = 0;
+        }
         let t0 = std::time::Instant::now();
+        // The blur's reach, mesh units: the largest kernel radius.
+        let reach = scene.material.max_radius_mm / scene.mm_per_unit;
         let img = backlit::render(&ctx, &scene)?;
         let geo = backlit::pixel_geometry(&scene, size, size);
-        let f = backlit::measure(&img, &geo, ear);
+        let f = backlit::measure(&img, &geo, ear, reach);
         println!("{} ({size}², {:.1} s):\n{f}", path.display(), t0.elapsed().as_secs_f64());
         backlit::write_pngs(&out, prefix, &img, Some(&geo))?;
         // The ear close-up: the scene's view direction, 4.5 units from the ear.
@@ -65,7 +70,7 @@ fn main() -> dermis::Result<()> {
         close.camera.far = 10.0;
         let img = backlit::render(&ctx, &close)?;
         let geo = backlit::pixel_geometry(&close, size, size);
-        let f = backlit::measure(&img, &geo, ear);
+        let f = backlit::measure(&img, &geo, ear, reach);
         println!("  ear close-up: {}", f.to_string().replace('\n', "\n    "));
         backlit::write_pngs(&out, &format!("{prefix}ear_"), &img, Some(&geo))?;
     }

@@ -27,7 +27,7 @@ pub const BODY_MIN_WRAP: f32 = 0.05;
 
 /// The rim light's weight over the geometry map's openness: 0 below `RIM_OPENNESS.0`, 1
 /// above `RIM_OPENNESS.1`, smoothstep between (`RIM_OPENNESS_LO`, `RIM_OPENNESS_HI`).
-pub const RIM_OPENNESS: (f32, f32) = (0.6, 0.9);
+pub const RIM_OPENNESS: (f32, f32) = (0.8, 1.0);
 
 /// d'Eon & Luebke's skin profile, a sum of six Gaussians (GPU Gems 3, ch. 14, Table 14-1):
 /// (variance in mm², weights red, green, blue). `PROFILE_VARIANCE` and `PROFILE_WEIGHT` in

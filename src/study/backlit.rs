@@ -23,8 +23,9 @@ use crate::truth::surface::Surface;
 pub const THIN_MM: f64 = 15.0;
 /// Thick parts: above this, mm (the skull, the face), where no light should come through.
 pub const THICK_MM: f64 = 30.0;
-/// Creases: openness below this (more than half the hemisphere closed within 20 mm).
-pub const CREASE_OPENNESS: f64 = 0.5;
+/// Creases: openness below this (a fifth of the cosine-weighted hemisphere closed within
+/// 20 mm: the eyelids' and lips' lines, the nostrils, the concha; the silhouettes are above 0.95).
+pub const CREASE_OPENNESS: f64 = 0.8;
 
 /// The figures of one scene.
 #[derive(Clone, Debug, Default)]
@@ -36,6 +37,13 @@ pub struct BacklitFigures {
     pub transmitted_share: [f64; 3],
     /// The transmitted light summed over the image (display-linear RGB).
     pub transmitted_total: f64,
+    /// Share of the transmitted light on pixels thicker than [`THICK_MM`] that lie farther
+    /// than the blur's reach from every pixel thinner than [`THIN_MM`]: light through thick
+    /// parts, not light from a thin part that the subsurface blur carried next to it.
+    pub transmitted_thick_beyond_reach: f64,
+    /// Pixels counted in [`BacklitFigures::transmitted_thick_beyond_reach`] that gained
+    /// anything (any channel, 8-bit).
+    pub thick_pixels_gaining: usize,
     /// Pixels of the ear (within the ear sphere, thinner than [`THICK_MM`]).
     pub ear_pixels: usize,
     /// Mean red gain from transmittance over the ear's pixels, in 8-bit output steps.
@@ -71,6 +79,12 @@ impl std::fmt::Display for BacklitFigures {
             f,
             "ear: {} pixels, mean red gain {:.1}/255 (90th percentile {:.1}/255)",
             self.ear_pixels, self.ear_red_gain, self.ear_red_gain_p90
+        )?;
+        writeln!(
+            f,
+            "transmitted light above {THICK_MM} mm beyond the blur's reach of thin parts: {:.3} % ({} pixels gain)",
+            100.0 * self.transmitted_thick_beyond_reach,
+            self.thick_pixels_gaining
         )?;
         writeln!(f, "transmitted light on the ear: {:.1} %", 100.0 * self.transmitted_on_ear)?;
         let h: Vec<String> = self.rim_by_openness.iter().map(|v| format!("{:.1}", 100.0 * v)).collect();
@@ -155,8 +169,8 @@ fn lin(b: u8) -> f64 {
 }
 
 /// The figures from the renders and the per-pixel geometry; `ear`: centre and radius of the
-/// ear to measure (mesh units).
-pub fn measure(img: &BacklitImages, geo: &[Option<(f64, f64, DVec3)>], ear: (Vec3, f32)) -> BacklitFigures {
+/// ear to measure, `reach`: the blur's reach (both in mesh units).
+pub fn measure(img: &BacklitImages, geo: &[Option<(f64, f64, DVec3)>], ear: (Vec3, f32), reach: f32) -> BacklitFigures {
     let mut f = BacklitFigures::default();
     let mut by = [0.0f64; 3];
     let (mut rim_crease, mut creases) = (0.0, 0usize);
@@ -188,7 +202,24 @@ pub fn measure(img: &BacklitImages, geo: &[Option<(f64, f64, DVec3)>], ear: (Vec
             ear_gain.push(img.full[px] as f64 - img.no_transmittance[px] as f64);
         }
     }
+    // Thick pixels with transmitted light, farther than `reach` from every thin pixel.
+    let thin: Vec<DVec3> = geo.iter().flatten().filter(|g| g.0 < THIN_MM).map(|g| g.2).collect();
+    let mut beyond = 0.0;
+    for (i, g) in geo.iter().enumerate() {
+        let Some((thick, _, pos)) = g else { continue };
+        let px = i * 4;
+        let gain = (0..3).any(|k| img.full[px + k] > img.no_transmittance[px + k]);
+        if *thick <= THICK_MM || !gain {
+            continue;
+        }
+        let r2 = (reach as f64).powi(2);
+        if thin.iter().all(|q| (*q - *pos).length_squared() > r2) {
+            f.thick_pixels_gaining += 1;
+            beyond += (0..3).map(|k| (lin(img.full[px + k]) - lin(img.no_transmittance[px + k])).max(0.0)).sum::<f64>();
+        }
+    }
     f.transmitted_total = by.iter().sum();
+    f.transmitted_thick_beyond_reach = beyond / f.transmitted_total.max(1e-30);
     f.transmitted_share = by.map(|v| v / f.transmitted_total.max(1e-30));
     f.transmitted_on_ear /= f.transmitted_total.max(1e-30);
     let rt = f.rim_total.max(1e-30);
@@ -206,7 +237,8 @@ pub fn measure(img: &BacklitImages, geo: &[Option<(f64, f64, DVec3)>], ear: (Vec
 
 /// Writes the images one looks at: `final.png`, `no_transmittance.png`,
 /// `transmitted_x8.png` (the difference, ×8), `rim_x4.png` (the rim light alone, ×4) and
-/// `classes.png` (red: thinner than 15 mm, yellow: 15–30 mm, grey: thicker; blue: creases).
+/// `classes.png` (red: thinner than 15 mm, yellow: 15–30 mm, grey: thicker; blue: creases)
+/// and `openness.png` (grey over 0.5..1).
 pub fn write_pngs(
     dir: &Path,
     prefix: &str,
@@ -252,6 +284,18 @@ pub fn write_pngs(
             })
             .collect();
         files.push(("classes".into(), classes));
+        // Openness as grey, stretched over 0.5..1 (black: 0.5 or below).
+        let open = geo
+            .iter()
+            .flat_map(|g| match g {
+                None => [0, 0, 80, 255],
+                Some((_, o, _)) => {
+                    let v = (((o - 0.5) / 0.5).clamp(0.0, 1.0) * 255.0) as u8;
+                    [v, v, v, 255]
+                }
+            })
+            .collect();
+        files.push(("openness".into(), open));
     }
     for (name, px) in files {
         let path = dir.join(format!("{prefix}{name}.png"));
