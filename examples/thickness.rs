@@ -105,7 +105,9 @@ fn main() -> dermis::Result<()> {
                     hi = mid
                 }
             }
-            disagree.push((d, 0.5 * (lo + hi), g));
+            // Against the ray-cast thickness the model uses: the chord and the inward
+            // thickness combined (scene::geometry::body_thickness_mm).
+            disagree.push((lighting.body_thickness(key, &p, l), 0.5 * (lo + hi), g));
         }
     });
     println!("scene: {}", path.display());
@@ -123,7 +125,8 @@ fn main() -> dermis::Result<()> {
         lo = *e;
     }
     println!("  total (area-weighted): GPU {total:.4e}, ray-cast model {total_model:.4e}");
-    // Disagreement, energy-weighted: where the GPU sees the body as much thinner.
+    // Disagreement with the ray-cast body thickness, energy-weighted: where the GPU sees the
+    // body as much thinner.
     let w: f64 = disagree.iter().map(|x| x.2).sum();
     let thin: f64 = disagree.iter().filter(|x| x.1 < 0.5 * x.0).map(|x| x.2).sum();
     let close: f64 = disagree.iter().filter(|x| (x.1 - x.0).abs() <= 0.25 * x.0.max(2.0)).map(|x| x.2).sum();

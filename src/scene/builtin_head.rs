@@ -170,9 +170,11 @@ pub fn build(detail: u32) -> BuiltinHead {
         let centre = Vec3::new(side.x + sx * 0.05, 0.12, -0.25);
         grid(&mut mesh, island, 40 * k, 24 * k, 0.0, &move |t, p| {
             let d = dir(t, p);
-            // Axis of the thin direction is X: thickness 0.07 units (about 3 mm) at the rim.
+            // Axis of the thin direction is X: 5.4 mm through the middle (half-axis 0.06
+            // units), 2–3 mm over the outer half (real ears are 2–5 mm; light through them
+            // is what backlit scenes show).
             let rim = 1.0 - d.x.abs();
-            let q = Vec3::new(d.x * (0.07 + 0.05 * (1.0 - rim)), d.y * 0.7, d.z * 0.42);
+            let q = Vec3::new(d.x * (0.03 + 0.03 * (1.0 - rim)), d.y * 0.7, d.z * 0.42);
             // Lean back a little and flare away from the head.
             centre + Vec3::new(q.x + sx * 0.22 * (q.z + 0.42), q.y, q.z - 0.1 * q.y)
         });
