@@ -189,11 +189,15 @@ fn each_toggle_changes_the_image_where_expected() {
     assert!(sum(&shadows_off) > sum(&base) * 1.005, "shadows off did not brighten the head");
     assert!(shadows_off.stdout.contains("frames"), "{}", shadows_off.stdout);
 
-    // 8: transmittance off. Transmitted light only adds light (through the ears).
-    let trans_off = run(&x, "transmittance_off", "8");
-    let d = differing(&base, &trans_off, 1);
+    // 8: transmittance off, with the key light turned behind the head (21 steps of 0.15 rad
+    // to the left), where light comes through the ears. Transmitted light only adds light.
+    // (Front-lit, only the far ear's rim transmits: about 70 pixels.)
+    let behind = vec!["left"; 21].join(",");
+    let backlit = run(&x, "backlit", &behind);
+    let trans_off = run(&x, "transmittance_off", &format!("{behind},8"));
+    let d = differing(&backlit, &trans_off, 1);
     assert!(d.len() > 100, "transmittance off changed only {} pixels", d.len());
-    assert!(d.iter().all(|&(x, y)| trans_off.luma(x, y) <= base.luma(x, y)), "transmittance off brightened a pixel");
+    assert!(d.iter().all(|&(x, y)| trans_off.luma(x, y) <= backlit.luma(x, y)), "transmittance off brightened a pixel");
 
     // 4: dilation by the slides' rule instead of coverage weighting: it differs at the UV
     // islands' edges (the ears, the seams), nowhere else.
