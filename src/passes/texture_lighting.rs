@@ -121,7 +121,12 @@ impl TextureLightingPass {
                         dynamic_bias: false,
                     }),
                     cull: vk::CullModeFlags::NONE,
-                    bindings: &[BindingKind::Uniform, BindingKind::SampledImage, BindingKind::SampledImage],
+                    bindings: &[
+                        BindingKind::Uniform,
+                        BindingKind::SampledImage,
+                        BindingKind::SampledImage,
+                        BindingKind::SampledImage,
+                    ],
                     push_constant_size: 0,
                     specialization: &[
                         (0, v.translucent_shadow as u32),
@@ -152,7 +157,9 @@ impl TextureLightingPass {
         cmd.end_label();
     }
 
-    /// Records the pass. Afterwards `light_a` is in [`Access::FragmentSampled`], `light_b`
+    /// Records the pass; `geometry_map` is the material's ([`crate::scene::geometry`]: the
+    /// inward thickness, a lower bound of the transmittance's). Afterwards `light_a` is in
+    /// [`Access::FragmentSampled`], `light_b`
     /// (with `copy_to_b`) in [`Access::TransferDst`] and `depth` in
     /// [`Access::DepthTestReadOnly`].
     ///
@@ -165,6 +172,7 @@ impl TextureLightingPass {
         t: &LightMapTargets<'_>,
         shadow_map: &Image,
         translucent_shadow: &Image,
+        geometry_map: &Image,
         samplers: &Samplers,
         mesh: &GpuMesh,
         frame: &Buffer,
@@ -173,7 +181,11 @@ impl TextureLightingPass {
     ) -> Result<()> {
         let pipeline = self.pipeline(variant, t.light_a.format)?;
         cmd.begin_label("texture_lighting");
-        cmd.transition(&[(shadow_map, Access::FragmentSampled), (translucent_shadow, Access::FragmentSampled)]);
+        cmd.transition(&[
+            (shadow_map, Access::FragmentSampled),
+            (translucent_shadow, Access::FragmentSampled),
+            (geometry_map, Access::FragmentSampled),
+        ]);
         cmd.discard(&[(t.light_a, Access::ColorAttachment), (t.depth, Access::DepthAttachment)]);
         cmd.begin_rendering(
             &[(t.light_a, Load::Clear(OUTSIDE))],
@@ -187,6 +199,7 @@ impl TextureLightingPass {
                 Bind::Uniform(frame),
                 Bind::Sampled(shadow_map, &samplers.shadow),
                 Bind::Sampled(translucent_shadow, &samplers.nearest),
+                Bind::Sampled(geometry_map, &samplers.linear),
             ],
         );
         cmd.bind_mesh(&mesh.vertices, &mesh.indices);

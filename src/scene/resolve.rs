@@ -185,6 +185,7 @@ impl SceneFile {
                     load(&m.kernel_size, UvSet::Light, TexelFormat::R8, [0.5; 4], bm.map(|b| &b.kernel_size), &None)?
                 }
             },
+            geometry_map: geometry::geometry_map(&mesh, mm_per_unit, m.bake_size.min(super::GEOMETRY_MAP_MAX)),
             max_radius_mm: m.max_radius_mm,
             exponent_range: m.exponent_range,
             specular_scale: m.specular_scale,

@@ -11,7 +11,7 @@ use crate::reference::final_pass::encode;
 use crate::scene::{Mesh, Scene, TextureData};
 
 /// Bumped whenever the truth's maths changes, so that old cache entries are not reused.
-const TRUTH_VERSION: u64 = 2;
+const TRUTH_VERSION: u64 = 3;
 
 /// The truth's key: the shared hash with the scene's parts fed in.
 struct Fnv(crate::cache::Fnv);
