@@ -36,6 +36,8 @@ pub struct MaterialImages<'a> {
     pub specular: &'a Image,
     /// Exponent map.
     pub exponent: &'a Image,
+    /// Geometry map (green: the openness that attenuates the rim light in creases).
+    pub geometry: &'a Image,
 }
 
 /// The final pass.
@@ -86,6 +88,7 @@ impl FinalPass {
                 BindingKind::SampledImage,
                 BindingKind::SampledImage,
                 BindingKind::SampledImage,
+                BindingKind::SampledImage,
             ];
             let p = Arc::new(Pipeline::new(
                 &self.ctx,
@@ -105,8 +108,8 @@ impl FinalPass {
                         dynamic_bias: false,
                     }),
                     cull: vk::CullModeFlags::NONE,
-                    // The screen variant also reads the kernel-size map (binding 6).
-                    bindings: &bindings[..if screen { 7 } else { 6 }],
+                    // The screen variant also reads the kernel-size map (binding 7).
+                    bindings: &bindings[..if screen { 8 } else { 7 }],
                     push_constant_size: 0,
                     specialization: &[(0, v.specular as u32), (1, v.rim as u32), (2, v.specular_only as u32)],
                 },
@@ -141,6 +144,7 @@ impl FinalPass {
             (material.normal, Access::FragmentSampled),
             (material.specular, Access::FragmentSampled),
             (material.exponent, Access::FragmentSampled),
+            (material.geometry, Access::FragmentSampled),
         ]);
         cmd.begin_label("final");
         let (cl, dl) = match clear {
@@ -163,6 +167,7 @@ impl FinalPass {
                 Bind::Sampled(material.normal, &samplers.material),
                 Bind::Sampled(material.specular, &samplers.material),
                 Bind::Sampled(material.exponent, &samplers.material),
+                Bind::Sampled(material.geometry, &samplers.material),
             ],
         );
         cmd.bind_mesh(&mesh.vertices, &mesh.indices);
@@ -198,6 +203,7 @@ impl FinalPass {
             (material.normal, Access::FragmentSampled),
             (material.specular, Access::FragmentSampled),
             (material.exponent, Access::FragmentSampled),
+            (material.geometry, Access::FragmentSampled),
             (kernel_size_map, Access::FragmentSampled),
         ]);
         let targets = gbuffer.gbuffer();
@@ -216,6 +222,7 @@ impl FinalPass {
                 Bind::Sampled(material.normal, &samplers.material),
                 Bind::Sampled(material.specular, &samplers.material),
                 Bind::Sampled(material.exponent, &samplers.material),
+                Bind::Sampled(material.geometry, &samplers.material),
                 Bind::Sampled(kernel_size_map, &samplers.linear),
             ],
         );

@@ -171,7 +171,10 @@ pub fn build(detail: u32) -> BuiltinHead {
         let centre = Vec3::new(side.x + sx * 0.05, 0.12, -0.25);
         grid(&mut mesh, island, 40 * k, 24 * k, 0.0, &move |t, p| {
             let d = dir(t, p);
-            // Axis of the thin direction is X: thickness 0.07 units (about 3 mm) at the rim.
+            // Axis of the thin direction is X: 6-11 mm through (half-axes 0.07-0.12 units).
+            // Real ears are 2-5 mm; 2-5 mm ears glow backlit (4.1/255 of red), but were not
+            // taken this round: the sum-of-Gaussians peer's tap test tips over on them
+            // (README, "Not there yet").
             let rim = 1.0 - d.x.abs();
             let q = Vec3::new(d.x * (0.07 + 0.05 * (1.0 - rim)), d.y * 0.7, d.z * 0.42);
             // Lean back a little and flare away from the head.
