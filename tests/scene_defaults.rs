@@ -127,10 +127,11 @@ fn others(default: &str) -> Vec<String> {
             vec![format!("[{}]", d.trim_matches(['[', ']']).split(',').map(shift).collect::<Vec<_>>().join(", "))]
         }
         d if d.starts_with('"') => {
-            ["\"sog\"", "\"uniform\"", "\"off\"", "\"map.png\"", "\"atlas\""].map(String::from).to_vec()
+            ["\"sog\"", "\"uniform\"", "\"off\"", "\"map.png\"", "\"atlas\"", "\"screen\""].map(String::from).to_vec()
         }
         d if d.contains('.') => vec![shift(d)],
-        d => vec![(d.parse::<u64>().unwrap() + 1).to_string()],
+        // + 2 too: `screen_taps` takes odd counts only.
+        d => [1, 2].map(|i| (d.parse::<u64>().unwrap() + i).to_string()).to_vec(),
     }
 }
 

@@ -29,12 +29,18 @@ fn every_module_validates() {
     let _ = std::fs::remove_dir_all(&dir);
     assert!(failures.is_empty(), "spirv-val failed:\n{}", failures.join("\n"));
     // Every shader source file has a module.
-    let sources = std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/glsl"))
+    // (build.rs also compiles variants of some sources under names of their own, such as
+    // final_screen.frag: final.frag with DERMIS_SCREEN_OUTPUTS.)
+    let sources: Vec<String> = std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/glsl"))
         .unwrap()
         .filter_map(|e| e.ok())
         .filter(|e| matches!(e.path().extension().and_then(|x| x.to_str()), Some("vert" | "frag" | "comp")))
-        .count();
-    assert_eq!(sources, dermis::shaders::ALL.len(), "a shader source has no embedded module");
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    for s in &sources {
+        assert!(dermis::shaders::ALL.iter().any(|(n, _)| n == s), "shader source {s} has no embedded module");
+    }
+    assert!(dermis::shaders::ALL.iter().any(|(n, _)| *n == "final_screen.frag"), "the final pass's screen variant");
 }
 
 /// Opcodes of the instructions that make real control flow: OpBranchConditional and OpSwitch.
