@@ -131,8 +131,12 @@ pub fn render(ctx: &Context, scene: &Scene) -> Result<BacklitImages> {
     Ok(BacklitImages { width, height, full, no_transmittance, no_rim })
 }
 
+/// Per pixel: the inward thickness (mm), the openness and the surface point, or `None` off
+/// the mesh.
+pub type PixelGeometry = Option<(f64, f64, DVec3)>;
+
 /// Per pixel: the surface's inward thickness (mm) and openness, None off the mesh.
-pub fn pixel_geometry(scene: &Scene, width: u32, height: u32) -> Vec<Option<(f64, f64, DVec3)>> {
+pub fn pixel_geometry(scene: &Scene, width: u32, height: u32) -> Vec<PixelGeometry> {
     let surface = Surface::new(scene);
     let s = scene.mm_per_unit as f64;
     let inv: DMat4 = scene.camera.view_proj(width as f32 / height.max(1) as f32).as_dmat4().inverse();
@@ -170,7 +174,7 @@ fn lin(b: u8) -> f64 {
 
 /// The figures from the renders and the per-pixel geometry; `ear`: centre and radius of the
 /// ear to measure, `reach`: the blur's reach (both in mesh units).
-pub fn measure(img: &BacklitImages, geo: &[Option<(f64, f64, DVec3)>], ear: (Vec3, f32), reach: f32) -> BacklitFigures {
+pub fn measure(img: &BacklitImages, geo: &[PixelGeometry], ear: (Vec3, f32), reach: f32) -> BacklitFigures {
     let mut f = BacklitFigures::default();
     let mut by = [0.0f64; 3];
     let (mut rim_crease, mut creases) = (0.0, 0usize);
@@ -239,12 +243,7 @@ pub fn measure(img: &BacklitImages, geo: &[Option<(f64, f64, DVec3)>], ear: (Vec
 /// `transmitted_x8.png` (the difference, ×8), `rim_x4.png` (the rim light alone, ×4) and
 /// `classes.png` (red: thinner than 15 mm, yellow: 15–30 mm, grey: thicker; blue: creases)
 /// and `openness.png` (grey over 0.5..1).
-pub fn write_pngs(
-    dir: &Path,
-    prefix: &str,
-    img: &BacklitImages,
-    geo: Option<&[Option<(f64, f64, DVec3)>]>,
-) -> Result<()> {
+pub fn write_pngs(dir: &Path, prefix: &str, img: &BacklitImages, geo: Option<&[PixelGeometry]>) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::asset(dir, e))?;
     let (w, h) = (img.width, img.height);
     let diff = |a: &[u8], b: &[u8], gain: f64| -> Vec<u8> {
