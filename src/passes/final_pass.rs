@@ -158,18 +158,7 @@ impl FinalPass {
             return Ok(());
         }
         cmd.bind_pipeline(&pipeline);
-        cmd.push_bindings(
-            &pipeline,
-            &[
-                Bind::Uniform(frame),
-                Bind::Sampled(light_map, &samplers.linear),
-                Bind::Sampled(material.albedo, &samplers.material),
-                Bind::Sampled(material.normal, &samplers.material),
-                Bind::Sampled(material.specular, &samplers.material),
-                Bind::Sampled(material.exponent, &samplers.material),
-                Bind::Sampled(material.geometry, &samplers.material),
-            ],
-        );
+        cmd.push_bindings(&pipeline, &shading_bindings(frame, light_map, material, samplers));
         cmd.bind_mesh(&mesh.vertices, &mesh.indices);
         cmd.draw_indexed(mesh.index_count);
         cmd.end_rendering();
@@ -213,23 +202,32 @@ impl FinalPass {
         let colors: Vec<_> = targets.iter().map(|t| (Attachment::Image(t), Load::Clear([0.0; 4]))).collect();
         cmd.begin_rendering_views(depth.extent(), &colors, Some((depth, dl, true)));
         cmd.bind_pipeline(&pipeline);
-        cmd.push_bindings(
-            &pipeline,
-            &[
-                Bind::Uniform(frame),
-                Bind::Sampled(light_map, &samplers.linear),
-                Bind::Sampled(material.albedo, &samplers.material),
-                Bind::Sampled(material.normal, &samplers.material),
-                Bind::Sampled(material.specular, &samplers.material),
-                Bind::Sampled(material.exponent, &samplers.material),
-                Bind::Sampled(material.geometry, &samplers.material),
-                Bind::Sampled(kernel_size_map, &samplers.linear),
-            ],
-        );
+        let mut binds = Vec::from(shading_bindings(frame, light_map, material, samplers));
+        binds.push(Bind::Sampled(kernel_size_map, &samplers.linear));
+        cmd.push_bindings(&pipeline, &binds);
         cmd.bind_mesh(&mesh.vertices, &mesh.indices);
         cmd.draw_indexed(mesh.index_count);
         cmd.end_rendering();
         cmd.end_label();
         Ok(())
     }
+}
+
+/// Bindings 0-6, which both variants of the final pass read: the frame, the light map and the
+/// material's images.
+fn shading_bindings<'a>(
+    frame: &'a Buffer,
+    light_map: &'a Image,
+    material: &MaterialImages<'a>,
+    samplers: &'a Samplers,
+) -> [Bind<'a>; 7] {
+    [
+        Bind::Uniform(frame),
+        Bind::Sampled(light_map, &samplers.linear),
+        Bind::Sampled(material.albedo, &samplers.material),
+        Bind::Sampled(material.normal, &samplers.material),
+        Bind::Sampled(material.specular, &samplers.material),
+        Bind::Sampled(material.exponent, &samplers.material),
+        Bind::Sampled(material.geometry, &samplers.material),
+    ]
 }
