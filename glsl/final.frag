@@ -54,9 +54,17 @@ void main() {
     vec3 V = safe_normalize(frame.camera_pos.xyz - v_pos, Ng);
 
     // Blurred irradiance, un-premultiplied by coverage (alpha 1 = outside the mesh), so
-    // bilinear taps that straddle a UV seam do not darken it.
+    // bilinear taps that straddle a UV seam do not darken it. Where the footprint is almost
+    // all outside (under 5 %: a tooth of a chart thinner than a texel, whose texel centres no
+    // triangle covers), four more taps a texel off diagonally widen it to 4×4 texels rather
+    // than returning black (`reference::final_pass::light_footprint`).
     vec4 lm = texture(light_map, light_uv);
-    vec3 E = lm.rgb / max(1.0 - lm.a, 1e-3);
+    vec2 texel = 1.0 / vec2(textureSize(light_map, 0));
+    vec4 wide = texture(light_map, light_uv + vec2(-texel.x, -texel.y)) + texture(light_map, light_uv + vec2(texel.x, -texel.y))
+        + texture(light_map, light_uv + vec2(-texel.x, texel.y)) + texture(light_map, light_uv + texel);
+    bool thin = 1.0 - lm.a < LIGHT_FOOTPRINT_MIN_COVERAGE;
+    vec4 fp = thin ? lm + wide : lm;
+    vec3 E = fp.rgb / max((thin ? 5.0 : 1.0) - fp.a, 1e-3);
     vec3 albedo = texture(albedo_map, uv).rgb;
     vec3 color = albedo * E;
     vec3 spec_only = vec3(0.0);

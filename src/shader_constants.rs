@@ -32,6 +32,11 @@ pub const BODY_MIN_WRAP: f32 = 0.05;
 /// above `RIM_OPENNESS.1`, smoothstep between (`RIM_OPENNESS_LO`, `RIM_OPENNESS_HI`).
 pub const RIM_OPENNESS: (f32, f32) = (0.8, 1.0);
 
+/// The final pass's light-map footprint: below this share of coverage in its bilinear
+/// sample (a part of a chart thinner than a texel), four diagonal taps widen it
+/// (`LIGHT_FOOTPRINT_MIN_COVERAGE`; `reference::final_pass::light_footprint`).
+pub const LIGHT_FOOTPRINT_MIN_COVERAGE: f32 = 0.05;
+
 /// d'Eon & Luebke's skin profile, a sum of six Gaussians (GPU Gems 3, ch. 14, Table 14-1):
 /// (variance in mm², weights red, green, blue). `PROFILE_VARIANCE` and `PROFILE_WEIGHT` in
 /// the shaders.
@@ -60,6 +65,7 @@ pub fn glsl_macros() -> Vec<(&'static str, String)> {
         ("RIM_OPENNESS_LO", lit(RIM_OPENNESS.0 as f64)),
         ("BODY_OWN_CHORD", format!("vec2({}, {})", lit(BODY_OWN_CHORD.0 as f64), lit(BODY_OWN_CHORD.1 as f64))),
         ("BODY_MIN_WRAP", lit(BODY_MIN_WRAP as f64)),
+        ("LIGHT_FOOTPRINT_MIN_COVERAGE", lit(LIGHT_FOOTPRINT_MIN_COVERAGE as f64)),
         ("RIM_OPENNESS_HI", lit(RIM_OPENNESS.1 as f64)),
         ("PROFILE_GAUSSIANS", DEON_GAUSSIANS.len().to_string()),
         ("PROFILE_VARIANCES", format!("float[{}]({})", variances.len(), variances.join(", "))),

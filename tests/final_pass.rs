@@ -9,7 +9,7 @@
 mod common;
 
 use dermis::reference::blur::bilinear;
-use dermis::reference::final_pass::{encode, shade, ShadeInput};
+use dermis::reference::final_pass::{encode, light_footprint, shade, ShadeInput};
 use dermis::scene::{Camera, Light, LightKind, Mesh, Scene, TexelFormat, TextureData, Vertex};
 use dermis::{FrameOptions, Renderer, Target};
 use glam::{DVec3, DVec4, Vec3};
@@ -128,8 +128,7 @@ fn check_plane(name: &str, eye: Vec3, back: Vec3, margin_scale: f64, spot_scale:
                 continue;
             }
             let (u, v) = ((p.x + 1.0) / 2.0, (p.y + 1.0) / 2.0);
-            let mut light = [0.0; 4];
-            bilinear(&lm64, lw, lh, 4, u, 1.0 - v, &mut light);
+            let light = light_footprint(&lm64, lw, lh, u, 1.0 - v);
             let mut gm = [0.0; 4];
             bilinear(&geo, g.width, g.height, 4, u, 1.0 - v, &mut gm);
             let input = |rim: bool| ShadeInput {

@@ -69,6 +69,30 @@ pub fn aces(x: f64) -> f64 {
     ((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0)
 }
 
+/// The blurred light map as the final pass reads it at `(u, v)` (v from the top row), RGBA
+/// premultiplied by coverage, for [`ShadeInput::light`]: the bilinear sample; where its
+/// coverage is under [`crate::shader_constants::LIGHT_FOOTPRINT_MIN_COVERAGE`] (a tooth of
+/// a chart thinner than a texel, whose texel centres no triangle covers), that sample plus
+/// four taps one texel off diagonally, so the footprint spans 4×4 texels; returned as the
+/// un-premultiplied irradiance with full coverage.
+pub fn light_footprint(lm: &[f64], w: u32, h: u32, u: f64, v: f64) -> [f64; 4] {
+    let mut s = [0.0; 4];
+    super::blur::bilinear(lm, w, h, 4, u, v, &mut s);
+    if 1.0 - s[3] >= crate::shader_constants::LIGHT_FOOTPRINT_MIN_COVERAGE as f64 {
+        return s;
+    }
+    let (dx, dy) = (1.0 / w as f64, 1.0 / h as f64);
+    let mut t = [0.0; 4];
+    for (ox, oy) in [(-dx, -dy), (dx, -dy), (-dx, dy), (dx, dy)] {
+        super::blur::bilinear(lm, w, h, 4, u + ox, v + oy, &mut t);
+        for c in 0..4 {
+            s[c] += t[c];
+        }
+    }
+    let cov = (5.0 - s[3]).max(1e-3);
+    [s[0] / cov, s[1] / cov, s[2] / cov, 0.0]
+}
+
 /// The final colour before tone mapping.
 pub fn shade(s: &ShadeInput<'_>) -> DVec3 {
     let ng = s.normal;

@@ -31,10 +31,10 @@ pub const P99_FLOOR: f64 = 0.05;
 
 /// The GPU path's diffuse radiance at the truth's pixels: the truth's albedo × the blurred
 /// light map (RGBA, premultiplied by coverage, `size`², top row first) at the pixel's UV, as
-/// the final pass reads it (bilinear, divided by coverage).
+/// the final pass reads it ([`crate::reference::final_pass::light_footprint`], divided by
+/// coverage).
 pub fn diffuse_from_light_map(t: &Truth, blurred: &[f32], size: u32) -> Vec<[f32; 3]> {
     let lm: Vec<f64> = blurred.iter().map(|v| *v as f64).collect();
-    let mut s = [0.0; 4];
     t.skin
         .iter()
         .enumerate()
@@ -43,7 +43,7 @@ pub fn diffuse_from_light_map(t: &Truth, blurred: &[f32], size: u32) -> Vec<[f32
                 return [0.0; 3];
             }
             let [u, v] = t.uv[i];
-            crate::reference::blur::bilinear(&lm, size, size, 4, u as f64, 1.0 - v as f64, &mut s);
+            let s = crate::reference::final_pass::light_footprint(&lm, size, size, u as f64, 1.0 - v as f64);
             let cov = (1.0 - s[3]).max(1e-3);
             let a = t.albedo[i];
             [0, 1, 2].map(|c| (a[c] as f64 * s[c] / cov) as f32)
