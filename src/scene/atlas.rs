@@ -33,7 +33,7 @@ pub const PAGE: u32 = 1024;
 /// Empty texels around each chart on the [`PAGE`]-texel page (twice this between charts).
 pub const PADDING: u32 = 4;
 /// Bumped when the atlas's options change, so old cache entries are not reused.
-const ATLAS_VERSION: u64 = 2;
+const ATLAS_VERSION: u64 = 3;
 
 /// The scene's `uv` key: which UVs the light map uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -90,15 +90,33 @@ struct Layout {
 /// the mesh is unwrapped from scratch, and `uv` takes the atlas too).
 /// `file` names the mesh in errors.
 pub fn with_atlas(mesh: &Mesh, texture_uvs_usable: bool, file: &Path) -> Result<(Mesh, AtlasInfo)> {
+    with_atlas_in(mesh, texture_uvs_usable, None, file)
+}
+
+/// [`with_atlas`], with the mesh cut into `regions` first (one id per triangle): no chart
+/// spans two regions, so a caller that knows the surface (the built-in head) puts the seams
+/// where the diffusion can afford them. Within a region, charts may bend a little further
+/// (85° off their mean normal, uvunwrap's default being 70°) and stretch a little more
+/// (area distortion 6, against 4), which halves the charts a surface-nets mesh is cut into.
+pub fn with_atlas_in(
+    mesh: &Mesh,
+    texture_uvs_usable: bool,
+    regions: Option<&[u32]>,
+    file: &Path,
+) -> Result<(Mesh, AtlasInfo)> {
     let start = Instant::now();
     let repack = texture_uvs_usable;
-    let key = atlas_key(mesh, repack);
+    let mut key = Fnv(atlas_key(mesh, repack));
+    if let Some(r) = regions {
+        key.bytes(bytemuck::cast_slice(r));
+    }
+    let key = key.0;
     let path = cache::dir("atlas").join(format!("{key:016x}.atlas"));
     let cached = std::fs::read(&path).ok().and_then(|b| decode(&b, mesh.vertices.len() as u32));
     let (layout, from_cache) = match cached {
         Some(l) => (l, true),
         None => {
-            let l = generate(mesh, repack, file)?;
+            let l = generate(mesh, repack, regions, file)?;
             // The cache is an optimisation: failing to write it is not an error.
             let _ = cache::write_atomic(&path, &encode(&l));
             (l, false)
@@ -195,7 +213,7 @@ fn atlas_key(mesh: &Mesh, repack: bool) -> u64 {
     h.0
 }
 
-fn generate(mesh: &Mesh, repack: bool, file: &Path) -> Result<Layout> {
+fn generate(mesh: &Mesh, repack: bool, regions: Option<&[u32]>, file: &Path) -> Result<Layout> {
     let positions: Vec<[f32; 3]> = mesh.vertices.iter().map(|v| v.pos).collect();
     // uvunwrap's v grows with the image row (row 0 on top); dermis's UVs are OBJ's, v up.
     let existing: Vec<[f32; 2]> = mesh.vertices.iter().map(|v| [v.uv[0], 1.0 - v.uv[1]]).collect();
@@ -209,9 +227,12 @@ fn generate(mesh: &Mesh, repack: bool, file: &Path) -> Result<Layout> {
         input.existing_uvs = Some(&existing);
         input.ignored_faces = Some(&ignored);
     }
+    input.face_materials = regions;
     let options = uvunwrap::Options {
         density: uvunwrap::Density::Auto { page_size: PAGE },
         padding: PADDING,
+        max_area_distortion: if regions.is_some() { 6.0 } else { uvunwrap::Options::default().max_area_distortion },
+        max_chart_angle: if regions.is_some() { 85.0 } else { uvunwrap::Options::default().max_chart_angle },
         ..uvunwrap::Options::default()
     };
     let atlas = uvunwrap::generate(&[input], &options)
