@@ -45,30 +45,55 @@ pub fn bilinear(data: &[f64], w: u32, h: u32, channels: usize, u: f64, v: f64, o
     }
 }
 
+/// The samples one blur pass takes for texel (`x`, `y`): each tap's bilinear RGBA, in the
+/// tap table's order. The slides' rule copies the one with the lowest alpha; a test can
+/// tell from them which copy a GPU that chose another (a tap on a coverage edge) made.
+pub fn tap_samples(b: &BlurInput<'_>, x: usize, y: usize) -> Vec<[f64; 4]> {
+    let src: Vec<f64> = b.src.iter().map(|v| *v as f64).collect();
+    let kern: Vec<f64> = b.kernel.0.iter().map(|v| *v as f64 / 255.0).collect();
+    let (_, samples) = taps_at(b, &src, &kern, x, y);
+    samples
+}
+
+/// The radius and the tap samples at texel (`x`, `y`) (`src`, `kern` as f64).
+fn taps_at(b: &BlurInput<'_>, src: &[f64], kern: &[f64], x: usize, y: usize) -> (f64, Vec<[f64; 4]>) {
+    let n = b.size as usize;
+    let inv = 1.0 / n as f64;
+    let i = y * n + x;
+    let (u, v) = ((x as f64 + 0.5) * inv, (y as f64 + 0.5) * inv);
+    let mut k = [0.0; 1];
+    bilinear(kern, b.kernel.1, b.kernel.2, 1, u, v, &mut k);
+    let st = b.stretch[i] as f64;
+    let r = if st > 1e-30 { k[0] * b.radius_mm / (st * b.mm_per_unit) } else { b.gutter_radius_texels };
+    let r = r.clamp(0.0, b.max_radius_texels);
+    let samples = b
+        .taps
+        .iter()
+        .map(|t| {
+            let (tu, tv) = (u + t.offset[0] as f64 * r * inv, v + t.offset[1] as f64 * r * inv);
+            let mut s = [0.0; 4];
+            bilinear(src, b.size, b.size, 4, tu, tv, &mut s);
+            s
+        })
+        .collect();
+    (r, samples)
+}
+
 /// One blur pass; returns RGBA per texel.
 pub fn blur_pass(b: &BlurInput<'_>) -> Vec<f64> {
     let n = b.size as usize;
     let src: Vec<f64> = b.src.iter().map(|v| *v as f64).collect();
     let kern: Vec<f64> = b.kernel.0.iter().map(|v| *v as f64 / 255.0).collect();
-    let inv = 1.0 / n as f64;
     let mut out = vec![0.0; n * n * 4];
-    let mut s = [0.0; 4];
-    let mut k = [0.0; 1];
     for y in 0..n {
         for x in 0..n {
             let i = y * n + x;
             let c = &src[i * 4..i * 4 + 4];
-            let (u, v) = ((x as f64 + 0.5) * inv, (y as f64 + 0.5) * inv);
-            bilinear(&kern, b.kernel.1, b.kernel.2, 1, u, v, &mut k);
-            let st = b.stretch[i] as f64;
-            let r = if st > 1e-30 { k[0] * b.radius_mm / (st * b.mm_per_unit) } else { b.gutter_radius_texels };
-            let r = r.clamp(0.0, b.max_radius_texels);
+            let (_, samples) = taps_at(b, &src, &kern, x, y);
             let (mut sum, mut wsum, mut cov) = ([0.0; 3], [0.0; 3], [0.0; 3]);
             let mut outside = false;
             let mut lowest = [0.0, 0.0, 0.0, 2.0];
-            for t in b.taps {
-                let (tu, tv) = (u + t.offset[0] as f64 * r * inv, v + t.offset[1] as f64 * r * inv);
-                bilinear(&src, b.size, b.size, 4, tu, tv, &mut s);
+            for (t, s) in b.taps.iter().zip(samples) {
                 for ch in 0..3 {
                     let w = t.weight[ch] as f64;
                     sum[ch] += s[ch] * w;
