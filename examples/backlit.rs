@@ -9,7 +9,7 @@
 
 use std::path::PathBuf;
 
-use dermis::scene::builtin_head::{self, Part};
+use dermis::scene::{builtin_head, head_shape};
 use dermis::study::backlit;
 use dermis::{Context, ContextDesc, Scene};
 use glam::Vec3;
@@ -23,15 +23,11 @@ fn main() -> dermis::Result<()> {
     let builtin_ear = {
         let h = builtin_head::build(1);
         let (mut c, mut n) = (Vec3::ZERO, 0.0);
-        for (t, tri) in h.mesh.indices.chunks_exact(3).enumerate() {
-            if h.part_of(t) == Part::Ear {
-                for &i in tri {
-                    let p = Vec3::from(h.mesh.vertices[i as usize].pos);
-                    if p.x > 0.0 {
-                        c += p;
-                        n += 1.0;
-                    }
-                }
+        for v in &h.mesh.vertices {
+            let p = Vec3::from(v.pos);
+            if p.x > 0.0 && head_shape::parts(p * builtin_head::MM_PER_UNIT).ear < 1.0 {
+                c += p;
+                n += 1.0;
             }
         }
         (c / n, 0.8)

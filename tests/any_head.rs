@@ -85,10 +85,14 @@ fn difference(a: &[u8], b: &[u8]) -> (f64, f64) {
 /// How closely an atlas render must match the clean-UV render. The atlas moves the light
 /// map's seams and changes its texel density, so pixels at silhouettes (the ears' rims, the
 /// nose's edge) and along new seams differ by a few levels; elsewhere they agree. Measured
-/// (lavapipe): mean 0.71-0.99/255, p99 10-11/255. The same meshes through their own broken
-/// UVs (`uv = "mesh"`): mean 54-211/255, p99 232-236/255.
-const MEAN_BOUND: f64 = 1.5;
-const P99_BOUND: f64 = 16.0;
+/// (lavapipe) on the built-in head of surface nets, whose clean atlas has ~110 charts and
+/// whose lips, lids, nostrils and ears vary within a texel of the 512² light map: mean
+/// 1.14-1.50/255, p99 18-25/255 (on the earlier head of four grid islands, smooth
+/// features: mean 0.71-0.99, p99 10-11). The same meshes through their own broken UVs
+/// (`uv = "mesh"`): mean 54-211/255, p99 232-236/255, so the bounds still part the two by
+/// an order of magnitude.
+const MEAN_BOUND: f64 = 2.5;
+const P99_BOUND: f64 = 40.0;
 
 fn head() -> Mesh {
     builtin_head::build(1).mesh

@@ -162,7 +162,7 @@ pub fn decode_thickness(v: f32) -> f32 {
 }
 
 /// Barycentric weights of `p` in triangle `t` (clamped to the triangle).
-fn barycentric(p: Vec3, t: [Vec3; 3]) -> [f32; 3] {
+pub(crate) fn barycentric(p: Vec3, t: [Vec3; 3]) -> [f32; 3] {
     let (e0, e1, ep) = (t[1] - t[0], t[2] - t[0], p - t[0]);
     let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
     let (d20, d21) = (ep.dot(e0), ep.dot(e1));

@@ -7,6 +7,7 @@ pub mod export;
 mod file;
 pub mod geometry;
 mod gltf_file;
+pub mod head_shape;
 pub mod keys;
 mod mesh;
 mod quality;
