@@ -114,8 +114,16 @@ fn transmittance_only_when_the_scene_asks() {
     assert!(!tp.plan.lighting_variant.transmittance, "{}", tp.plan);
     assert_eq!(max_diff(&a, &b), 0, "dropping transmittance at scale 0 changed the image");
     s.material.transmittance = 1.0;
-    let (c, _, tc, _) = planned_vs_full(&ctx, &s);
+    let (_, _, tc, _) = planned_vs_full(&ctx, &s);
     assert!(tc.plan.lighting_variant.transmittance);
+    // Lit from the front the thin parts pass little light on to the camera; from behind
+    // (the key light toward the camera, over the head), the ear and the alae glow.
+    let to_cam = (s.camera.position - s.camera.target).normalize();
+    s.lights = vec![Light::directional(-to_cam + Vec3::Y * 0.3, Vec3::splat(1.5), true)];
+    s.material.transmittance = 0.0;
+    let (a, _, _, _) = planned_vs_full(&ctx, &s);
+    s.material.transmittance = 1.0;
+    let (c, _, _, _) = planned_vs_full(&ctx, &s);
     assert!(max_diff(&a, &c) > 3, "transmittance should light the thin parts");
     common::assert_clean(&ctx);
 }

@@ -19,8 +19,16 @@ fn parse_err(text: &str) -> String {
 #[test]
 fn default_scene_resolves() {
     let s = Scene::builtin_default().unwrap();
-    assert_eq!(s.lights.len(), 2);
+    // Key, fill and rim (the rim from behind: it faces away from the camera).
+    assert_eq!(s.lights.len(), 3);
     assert_eq!(s.key_light(), Some(0));
+    let to_cam = (s.camera.position - s.camera.target).normalize();
+    match s.lights[2].kind {
+        dermis::scene::LightKind::Directional { to_light } => {
+            assert!(to_light.dot(to_cam) < -0.3, "the third light should light the head from behind")
+        }
+        k => panic!("the rim light should be directional: {k:?}"),
+    }
     assert!(s.mesh.triangle_count() > 10_000);
     assert_eq!(s.material.kernel_size_map.width, 512);
 }

@@ -13,7 +13,7 @@ use dermis::scene::{LightFile, MaterialFile, Quality, SceneFile, DEFAULT_MM_PER_
 use dermis::{Error, FrameOptions, Renderer, Scene};
 
 /// The default key light, as a user writes it.
-const KEY_LIGHT: &str = "[[light]]\nkind = \"directional\"\ndirection = [-0.45, 0.5, 0.75]\ncolor = [1.0, 0.95, 0.88]\nintensity = 1.7\nshadows = true\n";
+const KEY_LIGHT: &str = "[[light]]\nkind = \"directional\"\ndirection = [-0.5, 0.45, 0.74]\ncolor = [1.0, 0.94, 0.86]\nintensity = 1.7\nshadows = true\n";
 
 fn parse(text: &str) -> SceneFile {
     SceneFile::parse(text, Path::new("t.toml")).unwrap_or_else(|e| panic!("{e}\n{text}"))

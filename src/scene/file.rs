@@ -202,8 +202,8 @@ impl LightFile {
     /// A scene with no `[[light]]` gets it.
     pub fn default_key() -> LightFile {
         LightFile {
-            direction: Some([-0.45, 0.5, 0.75]),
-            color: [1.0, 0.95, 0.88],
+            direction: Some([-0.5, 0.45, 0.74]),
+            color: [1.0, 0.94, 0.86],
             intensity: 1.7,
             shadows: true,
             ..LightFile::default()
