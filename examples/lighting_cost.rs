@@ -10,7 +10,8 @@
 //! `lighting_cost --save DIR` writes, for a few scenes, the final image (RGBA8) and the
 //! unblurred light map (f32) of a planned frame; `lighting_cost --compare DIR_A DIR_B`
 //! prints how two builds' images differ (max |diff| in /255 and the count of differing
-//! pixels; the light map's max relative difference).
+//! pixels; the light map's max relative difference; the culling depth's differing texels,
+//! bit for bit).
 
 use std::path::{Path, PathBuf};
 
@@ -79,6 +80,10 @@ fn save(ctx: &Context, dir: &Path) -> dermis::Result<()> {
         d.iter().for_each(|v| bytes.extend_from_slice(&v.to_le_bytes()));
         std::fs::write(dir.join(format!("{name}.light_map.f32")), bytes)
             .map_err(|e| dermis::Error::invalid("save", e.to_string()))?;
+        let (_, _, _, depth) = r.read(Target::CullDepth)?;
+        let bytes: Vec<u8> = depth.iter().flat_map(|v| v.to_le_bytes()).collect();
+        std::fs::write(dir.join(format!("{name}.cull_depth.f32")), bytes)
+            .map_err(|e| dermis::Error::invalid("save", e.to_string()))?;
         println!("wrote {name}");
     }
     Ok(())
@@ -90,8 +95,11 @@ fn load_f32(p: &Path) -> Option<Vec<f32>> {
 }
 
 fn compare(a: &Path, b: &Path) {
-    println!("| scene | final: max diff /255 | final: pixels differing | light map: texels differing | light map: max rel. diff |");
-    println!("|---|---:|---:|---:|---:|");
+    println!(
+        "| scene | final: max diff /255 | final: pixels differing | light map: texels differing | light map: max rel. diff \
+         | culling depth: texels differing |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|");
     let mut names: Vec<PathBuf> = std::fs::read_dir(a)
         .expect("dir A")
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -124,7 +132,14 @@ fn compare(a: &Path, b: &Path) {
                 lcount += differs as usize;
             }
         }
-        println!("| {stem} | {max} | {count} of {} | {lcount} | {lmax:.2e} |", ia.width() * ia.height());
+        let depth = |d: &Path| std::fs::read(d.join(format!("{stem}.cull_depth.f32"))).ok();
+        let dcount = match (depth(a), depth(b)) {
+            (Some(da), Some(db)) if da.len() == db.len() => {
+                da.chunks_exact(4).zip(db.chunks_exact(4)).filter(|(p, q)| p != q).count().to_string()
+            }
+            _ => "-".into(),
+        };
+        println!("| {stem} | {max} | {count} of {} | {lcount} | {lmax:.2e} | {dcount} |", ia.width() * ia.height());
     }
 }
 

@@ -1,9 +1,13 @@
 #version 460
 // Texture-space irradiance: sum over lights of N.L (geometric normal) x shadow.
-// Output 0: rgb = irradiance, a = 0 (covered; the clear leaves 1.0 = outside the mesh).
-// The UV stretch does not change with the light: stretch.frag writes it once per mesh and
-// light-map size. When the blur is culled the pass copies this output into the other
-// ping-pong target (src/passes/texture_lighting.rs).
+// Output 0: rgb = irradiance, a = 0 where covered, 1.0 outside the mesh.
+// A full-screen pass over the light map: the position and normal the mesh's raster
+// interpolated at each texel do not change with the light, so stretch.frag writes them once
+// per mesh and light-map size (with the UV stretch), and every relit frame reads them here.
+// Rasterizing the mesh's small UV triangles every frame ran this shader on partly covered
+// 4 x 4 blocks, about 3.5 lanes per texel at 512^2 on lavapipe; a full-screen pass runs
+// one. When the blur is culled the pass copies this output into the other ping-pong target
+// (src/passes/texture_lighting.rs).
 #include "common.glsl"
 #include "shadow_lookup.glsl"
 #include "profile.glsl"
@@ -24,11 +28,17 @@ layout(set = 0, binding = 1) uniform sampler2D shadow_depth_map;
 layout(set = 0, binding = 2) uniform sampler2D translucent_shadow;
 // The material's geometry map (geometry.glsl), at this texel: the inward thickness.
 layout(set = 0, binding = 3) uniform sampler2D geometry_map;
-layout(location = 0) in vec3 v_pos;
-layout(location = 1) in vec3 v_normal;
+// What stretch.frag left: the interpolated position (w = 1 on the mesh, 0 outside) and
+// the interpolated, unnormalized normal, in fp32 (the values the raster gave, bit for bit).
+layout(set = 0, binding = 4) uniform sampler2D surface_position;
+layout(set = 0, binding = 5) uniform sampler2D surface_normal;
 layout(location = 0) out vec4 out_light;
 
 void main() {
+    ivec2 texel = ivec2(gl_FragCoord.xy);
+    vec4 pos_cover = texelFetch(surface_position, texel, 0);
+    vec3 v_pos = pos_cover.xyz;
+    vec3 v_normal = texelFetch(surface_normal, texel, 0).xyz;
     vec3 N = safe_normalize(v_normal, vec3(0.0, 0.0, 1.0));
     // The key light's shadow, translucent filter and transmittance are computed once, before
     // the light loop. lavapipe runs the body of a data-dependent `if` for every fragment
@@ -88,6 +98,7 @@ void main() {
             E += key_transmitted;
         }
     }
-    // Guard: fp16 overflows at 65504; clamp so the light map stays finite.
-    out_light = vec4(min(E, vec3(65504.0)), 0.0);
+    // Guard: fp16 overflows at 65504; clamp so the light map stays finite. Outside the mesh
+    // (where the lighting above ran on zeros, guarded): black, alpha 1.0.
+    out_light = pos_cover.w > 0.5 ? vec4(min(E, vec3(65504.0)), 0.0) : vec4(0.0, 0.0, 0.0, 1.0);
 }

@@ -38,6 +38,9 @@ pub struct GpuMesh {
 pub const LIGHT_MAP_FORMAT: ash::vk::Format = ash::vk::Format::R16G16B16A16_SFLOAT;
 /// UV-stretch map format (world units per light-map texel).
 pub const STRETCH_FORMAT: ash::vk::Format = ash::vk::Format::R32_SFLOAT;
+/// Format of the surface maps the UV-stretch pass writes for the lighting pass (position,
+/// normal): fp32, so that the lighting pass reads the raster's interpolated values exactly.
+pub const SURFACE_FORMAT: ash::vk::Format = ash::vk::Format::R32G32B32A32_SFLOAT;
 /// Depth format of the shadow map, the texture-space culling depth and the final pass.
 pub const DEPTH_FORMAT: ash::vk::Format = ash::vk::Format::D32_SFLOAT;
 /// Final colour format (sRGB-encoded by the shader).

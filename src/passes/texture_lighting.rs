@@ -1,9 +1,17 @@
-//! Step 2 of the paper: texture-space lighting. The mesh is rasterized with its UVs as
-//! position; every light's diffuse N·L (geometric normal) times the key light's shadow is
-//! summed into one light map. Alpha: 0 on covered texels, 1.0 (the clear) outside the mesh.
+//! Step 2 of the paper: texture-space lighting. Every light's diffuse N·L (geometric
+//! normal) times the key light's shadow is summed into one light map at every texel the
+//! mesh covers in UV space. Alpha: 0 on covered texels, 1.0 outside the mesh.
 //!
-//! The same draw writes the early-Z culling depth: the vertex shader's z is below
-//! `CULL_TEST_Z` where the camera will use the texel, above it elsewhere.
+//! The mesh's position and normal at each texel do not change with the light: the UV-stretch
+//! pass rasterizes the mesh with its UVs as position once per mesh and light-map size and
+//! leaves them in two fp32 surface maps. Each relit frame lights the map in a full-screen
+//! pass over them. On lavapipe a raster of the mesh's small UV triangles runs the fragment
+//! shader on partly covered 4 × 4 blocks, about 3.8 lanes per covered texel for the
+//! built-in head at 512² (0.26 of the lanes used), a full-screen pass one; the values are
+//! the same bit for bit (the surface maps hold what the raster interpolated).
+//!
+//! A depth-only draw of the mesh in UV space writes the early-Z culling depth: the vertex
+//! shader's z is below `CULL_TEST_Z` where the camera will use the texel, above it elsewhere.
 //! Unless an unculled blur follows (which overwrites every texel of the other ping-pong
 //! target), it copies the light map into that target too, so that texels a culled blur
 //! skips keep their unblurred value in either. The UV-stretch map for the blur's radius
@@ -13,7 +21,7 @@
 use ash::vk;
 
 use super::GpuMesh;
-use super::{Samplers, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT};
+use super::{Samplers, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT, SURFACE_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
     Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineCache,
@@ -50,12 +58,23 @@ impl Default for LightingVariant {
     }
 }
 
-/// The texture-space lighting pass and its variants, built on first use and cached, and
-/// the UV-stretch pass.
+/// The texture-space lighting pass and its variants, built on first use and cached, the
+/// culling depth's draw, and the UV-stretch pass.
 pub struct TextureLightingPass {
     ctx: Context,
     pipelines: PipelineCache<(LightingVariant, vk::Format)>,
+    cull_depth: Pipeline,
     stretch: Pipeline,
+}
+
+/// What the UV-stretch pass writes, once per mesh and light-map size.
+pub struct SurfaceTargets<'a> {
+    /// Mesh units per light-map texel (0 outside the mesh).
+    pub stretch: &'a Image,
+    /// The interpolated position; w: 1 on the mesh, 0 outside ([`SURFACE_FORMAT`]).
+    pub position: &'a Image,
+    /// The interpolated normal, unnormalized ([`SURFACE_FORMAT`]).
+    pub normal: &'a Image,
 }
 
 /// The images this pass writes.
@@ -81,8 +100,8 @@ impl TextureLightingPass {
                 name: "dermis.uv_stretch",
                 vertex: shaders::STRETCH_VERT,
                 fragment: Some(shaders::STRETCH_FRAG),
-                vertex_input: VertexInput::Mesh(&[4, 6]),
-                color_formats: &[STRETCH_FORMAT],
+                vertex_input: VertexInput::Mesh(&[0, 1, 4, 6]),
+                color_formats: &[STRETCH_FORMAT, SURFACE_FORMAT, SURFACE_FORMAT],
                 color_write_masks: &[],
                 blend: Blend::None,
                 depth: None,
@@ -92,7 +111,30 @@ impl TextureLightingPass {
                 specialization: &[],
             },
         )?;
-        let p = TextureLightingPass { ctx: ctx.clone(), pipelines: Default::default(), stretch };
+        let cull_depth = Pipeline::new(
+            ctx,
+            &PipelineDesc {
+                name: "dermis.texture_lighting.cull_depth",
+                vertex: shaders::TEXLIGHT_VERT,
+                fragment: None,
+                vertex_input: VertexInput::Mesh(&[0, 1, 5, 6]),
+                color_formats: &[],
+                color_write_masks: &[],
+                blend: Blend::None,
+                depth: Some(DepthState {
+                    format: DEPTH_FORMAT,
+                    test: true,
+                    write: true,
+                    compare: vk::CompareOp::ALWAYS,
+                    dynamic_bias: false,
+                }),
+                cull: vk::CullModeFlags::NONE,
+                bindings: &[BindingKind::Uniform],
+                push_constant_size: 0,
+                specialization: &[],
+            },
+        )?;
+        let p = TextureLightingPass { ctx: ctx.clone(), pipelines: Default::default(), cull_depth, stretch };
         p.pipeline(LightingVariant::default(), LIGHT_MAP_FORMAT)?;
         Ok(p)
     }
@@ -107,22 +149,18 @@ impl TextureLightingPass {
                 &self.ctx,
                 &PipelineDesc {
                     name: &name,
-                    vertex: shaders::TEXLIGHT_VERT,
+                    vertex: shaders::FULLSCREEN_VERT,
                     fragment: Some(shaders::TEXLIGHT_FRAG),
-                    vertex_input: VertexInput::Mesh(&[0, 1, 5, 6]),
+                    vertex_input: VertexInput::None,
                     color_formats: &[format],
                     color_write_masks: &[],
                     blend: Blend::None,
-                    depth: Some(DepthState {
-                        format: DEPTH_FORMAT,
-                        test: true,
-                        write: true,
-                        compare: vk::CompareOp::ALWAYS,
-                        dynamic_bias: false,
-                    }),
+                    depth: None,
                     cull: vk::CullModeFlags::NONE,
                     bindings: &[
                         BindingKind::Uniform,
+                        BindingKind::SampledImage,
+                        BindingKind::SampledImage,
                         BindingKind::SampledImage,
                         BindingKind::SampledImage,
                         BindingKind::SampledImage,
@@ -142,22 +180,25 @@ impl TextureLightingPass {
     }
 
     /// Records the UV-stretch pass: mesh units per light-map texel into `stretch` (0 outside
-    /// the mesh), left in [`Access::FragmentSampled`]. Its result depends only on the mesh
-    /// and the light-map size (`frame.light_map`), so it runs once for them.
-    pub fn record_stretch(&self, cmd: &Cmd<'_>, stretch: &Image, mesh: &GpuMesh, frame: &Buffer) {
+    /// the mesh), and the surface maps the lighting pass reads; all left in
+    /// [`Access::FragmentSampled`]. They depend only on the mesh and the light-map size
+    /// (`frame.light_map`), so it runs once for them.
+    pub fn record_stretch(&self, cmd: &Cmd<'_>, t: &SurfaceTargets<'_>, mesh: &GpuMesh, frame: &Buffer) {
         cmd.begin_label("uv_stretch");
-        cmd.discard(&[(stretch, Access::ColorAttachment)]);
-        cmd.begin_rendering(&[(stretch, Load::Clear([0.0; 4]))], None);
+        let all = [t.stretch, t.position, t.normal];
+        cmd.discard(&all.map(|i| (i, Access::ColorAttachment)));
+        cmd.begin_rendering(&all.map(|i| (i, Load::Clear([0.0; 4]))), None);
         cmd.bind_pipeline(&self.stretch);
         cmd.push_bindings(&self.stretch, &[Bind::Uniform(frame)]);
         cmd.bind_mesh(&mesh.vertices, &mesh.indices);
         cmd.draw_indexed(mesh.index_count);
         cmd.end_rendering();
-        cmd.transition(&[(stretch, Access::FragmentSampled)]);
+        cmd.transition(&all.map(|i| (i, Access::FragmentSampled)));
         cmd.end_label();
     }
 
-    /// Records the pass; `geometry_map` is the material's ([`crate::scene::geometry`]: the
+    /// Records the pass; `surface` holds what [`Self::record_stretch`] wrote for this mesh
+    /// and light-map size; `geometry_map` is the material's ([`crate::scene::geometry`]: the
     /// inward thickness, a lower bound of the transmittance's). Afterwards `light_a` is in
     /// [`Access::FragmentSampled`], `light_b`
     /// (with `copy_to_b`) in [`Access::TransferDst`] and `depth` in
@@ -173,6 +214,7 @@ impl TextureLightingPass {
         shadow_map: &Image,
         translucent_shadow: &Image,
         geometry_map: &Image,
+        surface: &SurfaceTargets<'_>,
         samplers: &Samplers,
         mesh: &GpuMesh,
         frame: &Buffer,
@@ -185,13 +227,24 @@ impl TextureLightingPass {
             (shadow_map, Access::FragmentSampled),
             (translucent_shadow, Access::FragmentSampled),
             (geometry_map, Access::FragmentSampled),
+            (surface.position, Access::FragmentSampled),
+            (surface.normal, Access::FragmentSampled),
         ]);
-        cmd.discard(&[(t.light_a, Access::ColorAttachment), (t.depth, Access::DepthAttachment)]);
+        // The culling depth, depth only.
+        cmd.discard(&[(t.depth, Access::DepthAttachment)]);
         cmd.begin_rendering(
-            &[(t.light_a, Load::Clear(OUTSIDE))],
+            &[],
             // Texels no triangle covers keep the clear: 0 passes the blur's test, 1 fails it.
             Some((t.depth, Load::ClearDepth(if gutter_runs_blur { 0.0 } else { 1.0 }), true)),
         );
+        cmd.bind_pipeline(&self.cull_depth);
+        cmd.push_bindings(&self.cull_depth, &[Bind::Uniform(frame)]);
+        cmd.bind_mesh(&mesh.vertices, &mesh.indices);
+        cmd.draw_indexed(mesh.index_count);
+        cmd.end_rendering();
+        // The lighting, every texel (those outside the mesh get `OUTSIDE`).
+        cmd.discard(&[(t.light_a, Access::ColorAttachment)]);
+        cmd.begin_rendering(&[(t.light_a, Load::Load)], None);
         cmd.bind_pipeline(&pipeline);
         cmd.push_bindings(
             &pipeline,
@@ -200,10 +253,11 @@ impl TextureLightingPass {
                 Bind::Sampled(shadow_map, &samplers.shadow),
                 Bind::Sampled(translucent_shadow, &samplers.nearest),
                 Bind::Sampled(geometry_map, &samplers.linear),
+                Bind::Sampled(surface.position, &samplers.nearest),
+                Bind::Sampled(surface.normal, &samplers.nearest),
             ],
         );
-        cmd.bind_mesh(&mesh.vertices, &mesh.indices);
-        cmd.draw_indexed(mesh.index_count);
+        cmd.draw(3);
         cmd.end_rendering();
         if t.copy_to_b {
             cmd.transition(&[(t.light_a, Access::TransferSrc)]);

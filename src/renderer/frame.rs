@@ -157,7 +157,7 @@ impl Renderer {
         }
         let mut in_b = self.result;
         if plan.stretch {
-            self.lighting.record_stretch(cmd, &t.stretch, &self.mesh, frame_ubo);
+            self.lighting.record_stretch(cmd, &self.surface_targets(), &self.mesh, frame_ubo);
             mark("uv_stretch", names);
         }
         if plan.lighting {
@@ -174,6 +174,7 @@ impl Renderer {
                 &t.shadow,
                 &t.translucent_shadow,
                 &self.material.geometry_map,
+                &self.surface_targets(),
                 &self.samplers,
                 &self.mesh,
                 frame_ubo,

@@ -17,8 +17,9 @@ pub struct FramePlan {
     pub translucent_shadow: bool,
     /// Re-render the texture-space light map (and the culling depth).
     pub lighting: bool,
-    /// Draw the UV-stretch map (the blur's texel size), which depends only on the mesh and
-    /// the light-map size: the first relit frame after the targets were made.
+    /// Draw the UV-stretch map (the blur's texel size) and the surface maps the lighting
+    /// pass lights (position and normal per texel), which depend only on the mesh and the
+    /// light-map size: the first relit frame after the targets were made.
     pub stretch: bool,
     /// How the light map is blurred this frame.
     pub blur: BlurPath,
@@ -156,7 +157,7 @@ pub struct PlanState {
     /// Whether that frame blurred the whole light map (no early-Z culling), so that the
     /// blurred map serves any camera.
     pub complete: bool,
-    /// Whether the UV-stretch map holds this mesh's stretch at the targets' light-map size.
+    /// Whether the UV-stretch and surface maps hold this mesh's at the targets' light-map size.
     pub stretch: bool,
 }
 

@@ -8,7 +8,8 @@ use crate::error::{Error, Result};
 use crate::gpu::{self, Access, Buffer, Context, Image, ImageKind};
 use crate::passes::blur::BlurTargets;
 use crate::passes::shadow::{TRANSLUCENT_CLEAR, TRANSLUCENT_SHADOW_FORMAT};
-use crate::passes::{GpuMesh, COLOR_FORMAT, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT};
+use crate::passes::texture_lighting::SurfaceTargets;
+use crate::passes::{GpuMesh, COLOR_FORMAT, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT, SURFACE_FORMAT};
 use crate::scene::{Scene, TexelFormat, TextureData};
 
 /// Which image holds the blurred light map.
@@ -29,6 +30,11 @@ pub(super) struct Targets {
     pub(super) light_a: Image,
     pub(super) light_b: Image,
     pub(super) stretch: Image,
+    /// The mesh's interpolated position at each light-map texel (w: coverage), drawn with
+    /// the stretch for the lighting pass.
+    pub(super) surface_position: Image,
+    /// The mesh's interpolated normal at each light-map texel, drawn with the stretch.
+    pub(super) surface_normal: Image,
     pub(super) cull_depth: Image,
 }
 
@@ -117,6 +123,12 @@ pub(super) fn sizes_of(scene: &Scene) -> (u32, u32, bool, bool) {
 }
 
 impl Renderer {
+    /// What the UV-stretch pass writes and the lighting pass reads.
+    pub(super) fn surface_targets(&self) -> SurfaceTargets<'_> {
+        let t = &self.targets;
+        SurfaceTargets { stretch: &t.stretch, position: &t.surface_position, normal: &t.surface_normal }
+    }
+
     pub(super) fn blurred_image(&self, b: Blurred) -> &Image {
         let t = &self.targets;
         match b {
@@ -160,6 +172,8 @@ pub(super) fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
         light_a: Image::new(ctx, "dermis.light_map.a", ImageKind::ColorTarget, light_format, l, l)?,
         light_b: Image::new(ctx, "dermis.light_map.b", ImageKind::ColorTarget, light_format, l, l)?,
         stretch: Image::new(ctx, "dermis.stretch_map", ImageKind::ColorTarget, STRETCH_FORMAT, l, l)?,
+        surface_position: Image::new(ctx, "dermis.surface_position", ImageKind::ColorTarget, SURFACE_FORMAT, l, l)?,
+        surface_normal: Image::new(ctx, "dermis.surface_normal", ImageKind::ColorTarget, SURFACE_FORMAT, l, l)?,
         cull_depth: Image::new(ctx, "dermis.cull_depth", ImageKind::Depth, DEPTH_FORMAT, l, l)?,
     })
 }
