@@ -253,3 +253,58 @@ fn uv_stretch_is_drawn_once_per_mesh_and_light_map_size() {
     assert!(resized.iter().filter(|v| **v > 0.0).count() > 250, "the resized stretch map is empty");
     common::assert_clean(&ctx);
 }
+
+#[test]
+fn culling_depth_is_drawn_when_the_camera_moves_not_when_a_light_does() {
+    let ctx = common::ctx();
+    let mut s = base();
+    s.quality.culling = true;
+    let opts = FrameOptions::default();
+    let test = dermis::passes::texture_lighting::CULL_TEST_Z;
+    let depth = |r: &Renderer| r.read(Target::CullDepth).unwrap().3;
+    let mut r = Renderer::new(&ctx, &s).unwrap();
+    let t = r.render(&s, &opts).unwrap();
+    assert!(t.plan.lighting && t.plan.cull_depth, "the first frame draws the culling depth:\n{}", t.plan);
+    let first = depth(&r);
+    common::assert_finite("culling depth", &first);
+    let kept = first.iter().filter(|z| **z > 0.0 && **z < test).count();
+    let culled = first.iter().filter(|z| **z >= test && **z < 1.0).count();
+    assert!(kept > 1000 && culled > 1000, "the culling depth is degenerate: {kept} kept, {culled} culled");
+    // A moving light relights and blurs (culled) every frame; the depth stays as drawn.
+    for i in 1..4 {
+        s.lights[0].radiance *= 1.05;
+        let t = r.render(&s, &opts).unwrap();
+        assert!(t.plan.lighting && t.plan.cull_blur() && !t.plan.cull_depth, "frame {i}:\n{}", t.plan);
+    }
+    let later = depth(&r);
+    assert!(first.iter().zip(&later).all(|(a, b)| a.to_bits() == b.to_bits()), "the culling depth changed");
+    // ... and the relit image equals that of a renderer that draws the depth in the same frame.
+    let (_, _, relit) = r.read_final_rgba8().unwrap();
+    let mut fresh = Renderer::new(&ctx, &s).unwrap();
+    assert!(fresh.render(&s, &opts).unwrap().plan.cull_depth);
+    not_black(&relit);
+    assert_eq!(
+        max_diff(&relit, &fresh.read_final_rgba8().unwrap().2),
+        0,
+        "keeping the culling depth changed the image"
+    );
+    // The camera moves with the light: the depth is drawn again, as a fresh renderer draws it.
+    s.camera.position += Vec3::new(-2.0, 0.5, 0.0);
+    s.lights[0].radiance *= 1.05;
+    let t = r.render(&s, &opts).unwrap();
+    assert!(t.plan.lighting && t.plan.cull_depth, "{}", t.plan);
+    let moved = depth(&r);
+    let changed = first.iter().zip(&moved).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+    assert!(changed > 1000, "the moved camera's culling depth: only {changed} texels changed");
+    let mut fresh = Renderer::new(&ctx, &s).unwrap();
+    fresh.render(&s, &opts).unwrap();
+    let expected = depth(&fresh);
+    assert!(moved.iter().zip(&expected).all(|(a, b)| a.to_bits() == b.to_bits()), "the redrawn depth differs");
+    // Other culling tests under the same camera: drawn again.
+    s.lights[0].radiance *= 1.05;
+    let off =
+        FrameOptions { cull: dermis::renderer::uniforms::CullTests { backface: false, ..Default::default() }, ..opts };
+    let t = r.render(&s, &off).unwrap();
+    assert!(t.plan.cull_depth, "{}", t.plan);
+    common::assert_clean(&ctx);
+}

@@ -12,6 +12,8 @@
 //!
 //! A depth-only draw of the mesh in UV space writes the early-Z culling depth: the vertex
 //! shader's z is below `CULL_TEST_Z` where the camera will use the texel, above it elsewhere.
+//! It depends on the camera, not the light, so the frame plan draws it only when the camera
+//! or the culling tests changed since it was drawn.
 //! Unless an unculled blur follows (which overwrites every texel of the other ping-pong
 //! target), it copies the light map into that target too, so that texels a culled blur
 //! skips keep their unblurred value in either. The UV-stretch map for the blur's radius
@@ -204,8 +206,10 @@ impl TextureLightingPass {
     /// (with `copy_to_b`) in [`Access::TransferDst`] and `depth` in
     /// [`Access::DepthTestReadOnly`].
     ///
-    /// `gutter_runs_blur`: clear the culling depth so that texels outside the mesh pass the
-    /// blur's test (the slides' dilation needs them), or fail it (nothing else does).
+    /// `draw_cull_depth`: draw the culling depth (the plan keeps it while the camera and the
+    /// culling tests are unchanged). `gutter_runs_blur`: clear it so that texels outside the
+    /// mesh pass the blur's test (the slides' dilation needs them), or fail it (nothing else
+    /// does).
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
@@ -219,6 +223,7 @@ impl TextureLightingPass {
         mesh: &GpuMesh,
         frame: &Buffer,
         gutter_runs_blur: bool,
+        draw_cull_depth: bool,
         variant: LightingVariant,
     ) -> Result<()> {
         let pipeline = self.pipeline(variant, t.light_a.format)?;
@@ -230,18 +235,20 @@ impl TextureLightingPass {
             (surface.position, Access::FragmentSampled),
             (surface.normal, Access::FragmentSampled),
         ]);
-        // The culling depth, depth only.
-        cmd.discard(&[(t.depth, Access::DepthAttachment)]);
-        cmd.begin_rendering(
-            &[],
-            // Texels no triangle covers keep the clear: 0 passes the blur's test, 1 fails it.
-            Some((t.depth, Load::ClearDepth(if gutter_runs_blur { 0.0 } else { 1.0 }), true)),
-        );
-        cmd.bind_pipeline(&self.cull_depth);
-        cmd.push_bindings(&self.cull_depth, &[Bind::Uniform(frame)]);
-        cmd.bind_mesh(&mesh.vertices, &mesh.indices);
-        cmd.draw_indexed(mesh.index_count);
-        cmd.end_rendering();
+        if draw_cull_depth {
+            // The culling depth, depth only.
+            cmd.discard(&[(t.depth, Access::DepthAttachment)]);
+            cmd.begin_rendering(
+                &[],
+                // Texels no triangle covers keep the clear: 0 passes the blur's test, 1 fails it.
+                Some((t.depth, Load::ClearDepth(if gutter_runs_blur { 0.0 } else { 1.0 }), true)),
+            );
+            cmd.bind_pipeline(&self.cull_depth);
+            cmd.push_bindings(&self.cull_depth, &[Bind::Uniform(frame)]);
+            cmd.bind_mesh(&mesh.vertices, &mesh.indices);
+            cmd.draw_indexed(mesh.index_count);
+            cmd.end_rendering();
+        }
         // The lighting, every texel (those outside the mesh get `OUTSIDE`).
         cmd.discard(&[(t.light_a, Access::ColorAttachment)]);
         cmd.begin_rendering(&[(t.light_a, Load::Load)], None);

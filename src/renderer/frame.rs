@@ -3,7 +3,7 @@
 use ash::vk;
 
 use super::host::Output;
-use super::plan::{self, BlurPath, FramePlan, PlanState};
+use super::plan::{self, BlurPath, CullDepthKey, FramePlan, PlanState};
 use super::targets::{make_targets, sizes_of, upload_mesh, Blurred};
 use super::uniforms::{cull_reach, FrameUniforms};
 use super::{FrameOptions, Renderer, Retired, CLEAR_COLOR, GUTTER_RADIUS_TEXELS, TIMESTAMPS};
@@ -46,9 +46,19 @@ impl Renderer {
             self.sizes = sizes_of(scene);
             self.plan_state = PlanState::default();
         }
-        let plan =
-            plan::plan(scene, &self.plan_state, opts.variant, self.bound, self.kernel_nonzero, opts.force_full, aspect);
         let uniforms = FrameUniforms::new(scene, &opts.cull, q.shadow_map, aspect, self.bound);
+        let cull_key = CullDepthKey::new(&uniforms, q.dilate.blurs_gutter());
+        let plan = plan::plan(
+            scene,
+            &self.plan_state,
+            opts.variant,
+            self.bound,
+            self.kernel_nonzero,
+            opts.force_full,
+            aspect,
+            &cull_key,
+        );
+        self.cull_key = plan.cull_depth.then_some(cull_key);
         self.slots[slot].frame.write(0, bytemuck::bytes_of(&uniforms))?;
         // The tap table depends only on (kernel, taps, seed): rebuilt when those change.
         let key = (q.kernel, q.blur_taps, q.seed);
@@ -84,6 +94,9 @@ impl Renderer {
         if plan.stretch {
             self.plan_state.stretch = true;
         }
+        if let Some(key) = self.cull_key.take() {
+            self.plan_state.cull_depth = Some(key);
+        }
         if plan.lighting {
             self.result = in_b;
             self.plan_state.last = Some((plan::LightMapKey::new(scene, plan.lighting_variant), scene.camera));
@@ -102,7 +115,18 @@ impl Renderer {
     /// The plan the next [`Renderer::render`] of `scene` would follow.
     pub fn plan(&self, scene: &Scene, opts: &FrameOptions) -> FramePlan {
         let aspect = scene.output[0] as f32 / scene.output[1].max(1) as f32;
-        plan::plan(scene, &self.plan_state, opts.variant, self.bound, self.kernel_nonzero, opts.force_full, aspect)
+        let uniforms = FrameUniforms::new(scene, &opts.cull, scene.quality.shadow_map, aspect, self.bound);
+        let cull_key = CullDepthKey::new(&uniforms, scene.quality.dilate.blurs_gutter());
+        plan::plan(
+            scene,
+            &self.plan_state,
+            opts.variant,
+            self.bound,
+            self.kernel_nonzero,
+            opts.force_full,
+            aspect,
+            &cull_key,
+        )
     }
 
     /// Records the passes `plan` asks for; each writes a timestamp after it, so a skipped
@@ -179,6 +203,7 @@ impl Renderer {
                 &self.mesh,
                 frame_ubo,
                 scene.quality.dilate.blurs_gutter(),
+                plan.cull_depth,
                 plan.lighting_variant,
             )?;
             mark("texture_lighting", names);

@@ -156,6 +156,8 @@ pub struct Renderer {
     /// The packed screen-space kernel and the tap count it was built for.
     screen_tap_cache: Option<(u32, Vec<[f32; 4]>)>,
     plan_state: PlanState,
+    /// The culling depth's key of the frame being recorded, when it draws that depth.
+    cull_key: Option<plan::CullDepthKey>,
     /// The mesh's bounding sphere.
     bound: (glam::Vec3, f32),
     /// Whether the kernel-size map has any non-zero texel.
@@ -275,6 +277,7 @@ impl Renderer {
             screen_targets: None,
             screen_tap_cache: None,
             plan_state: PlanState::default(),
+            cull_key: None,
             bound: scene.mesh.bounding_sphere(),
             kernel_nonzero: m.kernel_size_map.bytes.iter().any(|b| *b > 0),
             tap_cache: None,

@@ -4,6 +4,7 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
+use super::uniforms::FrameUniforms;
 use crate::passes::final_pass::FinalVariant;
 use crate::passes::texture_lighting::LightingVariant;
 use crate::scene::{Camera, Light, LightKind, Scene};
@@ -15,8 +16,11 @@ pub struct FramePlan {
     pub shadow: bool,
     /// Add translucent casters into the translucent shadow buffer.
     pub translucent_shadow: bool,
-    /// Re-render the texture-space light map (and the culling depth).
+    /// Re-render the texture-space light map.
     pub lighting: bool,
+    /// Draw the early-Z culling depth with the light map: the camera or the culling tests
+    /// changed since it was drawn (a moving light under a still camera keeps it).
+    pub cull_depth: bool,
     /// Draw the UV-stretch map (the blur's texel size) and the surface maps the lighting
     /// pass lights (position and normal per texel), which depend only on the mesh and the
     /// light-map size: the first relit frame after the targets were made.
@@ -95,6 +99,7 @@ impl std::fmt::Display for FramePlan {
         writeln!(f, "shadow pass:             {}", on(self.shadow))?;
         writeln!(f, "translucent shadow pass: {}", on(self.translucent_shadow))?;
         writeln!(f, "texture lighting pass:   {}", on(self.lighting))?;
+        writeln!(f, "culling depth:           {}", on(self.cull_depth))?;
         writeln!(f, "UV stretch pass:         {}", on(self.stretch))?;
         match self.blur {
             BlurPath::None => writeln!(f, "blur passes:             0")?,
@@ -159,6 +164,25 @@ pub struct PlanState {
     pub complete: bool,
     /// Whether the UV-stretch and surface maps hold this mesh's at the targets' light-map size.
     pub stretch: bool,
+    /// What the culling depth in the targets was drawn with, if it holds this mesh's.
+    pub cull_depth: Option<CullDepthKey>,
+}
+
+/// What the early-Z culling depth depends on besides the mesh and the light-map size (a
+/// change of either resets the [`PlanState`]): the bits of every frame uniform
+/// `texlight.vert` reads (camera, view-projection, culling tests and margins) and the clear
+/// of the texels no triangle covers.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CullDepthKey(Vec<u32>);
+
+impl CullDepthKey {
+    /// The key of a frame with uniforms `u`; `gutter_runs_blur` as the lighting pass's.
+    pub fn new(u: &FrameUniforms, gutter_runs_blur: bool) -> Self {
+        let mut v: Vec<u32> = u.view_proj.iter().flatten().map(|x| x.to_bits()).collect();
+        v.extend(u.camera_pos.iter().chain(&u.cull).chain(&u.cull_margin).map(|x| x.to_bits()));
+        v.push(gutter_runs_blur as u32);
+        CullDepthKey(v)
+    }
 }
 
 /// The six planes (normal · p + d >= 0 inside) of a projection × view matrix, Vulkan depth.
@@ -216,6 +240,7 @@ pub fn plan(
     kernel_nonzero: bool,
     force_full: bool,
     aspect: f32,
+    cull_key: &CullDepthKey,
 ) -> FramePlan {
     let (c, r) = bound;
     let key = scene.key_light();
@@ -226,6 +251,7 @@ pub fn plan(
             shadow: true,
             translucent_shadow: !scene.translucent.is_empty(),
             lighting: true,
+            cull_depth: true,
             stretch: true,
             blur: if screen_mode {
                 BlurPath::None
@@ -252,6 +278,7 @@ pub fn plan(
             shadow: false,
             translucent_shadow: false,
             lighting: false,
+            cull_depth: false,
             stretch: false,
             blur: BlurPath::None,
             screen: false,
@@ -365,12 +392,19 @@ pub fn plan(
         }
     }
     if lighting && !state.stretch {
-        reasons.push("the UV-stretch map is not drawn yet for this mesh and light-map size: draw it once".into());
+        reasons.push(
+            "the UV-stretch and surface maps are not drawn yet for this mesh and light-map size: draw them once".into(),
+        );
+    }
+    let cull_depth = lighting && state.cull_depth.as_ref() != Some(cull_key);
+    if lighting && !cull_depth {
+        reasons.push("the camera and the culling tests are as when the culling depth was drawn: keep it".into());
     }
     FramePlan {
         shadow: shadow_run,
         translucent_shadow: shadow_run && translucent,
         lighting,
+        cull_depth,
         stretch: lighting && !state.stretch,
         blur: BlurPath::new(scene, blur, cull_blur),
         screen,

@@ -100,7 +100,12 @@ impl Renderer {
         let own = self.own.as_ref().map(|o| &o.color);
         let sog = t.sog.iter().flat_map(|s| s.iter());
         let screen = self.screen_targets.iter().flat_map(|s| s.all());
-        for img in [&t.light_a, &t.light_b, &t.stretch].into_iter().chain(sog).chain(own).chain(screen) {
+        for img in [&t.light_a, &t.light_b, &t.stretch, &t.surface_position, &t.surface_normal]
+            .into_iter()
+            .chain(sog)
+            .chain(own)
+            .chain(screen)
+        {
             gpu::poison(&self.ctx, img, f32::NAN, Access::FragmentSampled)?;
         }
         self.plan_state = PlanState::default();
