@@ -1,5 +1,6 @@
 #version 460
-// Texture-space lighting: the mesh rasterized with its UVs as position.
+// The texture-lighting pass's culling depth: the mesh rasterized with its UVs as position,
+// depth only (the lighting itself is a full-screen pass, texlight.frag).
 // z carries the early-Z culling decision: z < CULL_TEST_Z where the camera will use the
 // texel (front-facing, near enough, inside the frustum), z > CULL_TEST_Z elsewhere.
 #include "common.glsl"
@@ -7,12 +8,8 @@ layout(location = 0) in vec3 in_pos;
 layout(location = 1) in vec3 in_normal;
 layout(location = 6) in vec2 in_light_uv;  // the light map's UVs (Vertex::light_uv)
 layout(location = 5) in float in_cone;
-layout(location = 0) out vec3 v_pos;
-layout(location = 1) out vec3 v_normal;
 
 void main() {
-    v_pos = in_pos;
-    v_normal = in_normal;
     // Visibility score, > 0 where visible; the minimum over the enabled tests.
     // Every test is computed and the disabled ones are selected away (mix with a bool is a
     // select, so a disabled test's inf or NaN never reaches the score). No branches on
