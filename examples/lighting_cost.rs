@@ -3,7 +3,8 @@
 //!
 //! Each row is a relit frame: the key light's intensity is nudged by one part in 10⁶ every
 //! frame, so the plan relights (shadow, lighting, blur, final) as under a moving light, with
-//! the shader variant the scene calls for. The "forced full" row runs every pass and
+//! the shader variant the scene calls for; the camera stays, so the culling depth is kept,
+//! except in the "camera moving too" row (the eye nudged every frame as well). The "forced full" row runs every pass and
 //! variant instead (`FrameOptions::force_full`: transmittance and the spot cone compiled in
 //! whatever the scene), as the earlier table did. Medians of 9 frames after one warm-up.
 //!
@@ -22,14 +23,19 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Renders `s` relit (nudging the key light) `n` times; returns the medians of the lighting
-/// pass and of one blur pass, in ms.
-fn time(r: &mut Renderer, s: &Scene, opts: &FrameOptions, n: usize) -> dermis::Result<(f64, f64)> {
+/// Renders `s` relit (nudging the key light, and the camera with `move_camera`) `n` times;
+/// returns the medians of the lighting pass and of one blur pass, in ms.
+fn time(r: &mut Renderer, s: &Scene, opts: &FrameOptions, n: usize, move_camera: bool) -> dermis::Result<(f64, f64)> {
     let mut s = s.clone();
     let base = s.lights[0].radiance;
+    let eye = s.camera.position;
     let (mut light, mut blur) = (vec![], vec![]);
     for i in 0..=n {
         s.lights[0].radiance = base * if i % 2 == 0 { 1.0 } else { 1.0 + 1e-6 };
+        if move_camera {
+            // A new culling depth every frame (the plan keeps it while the camera stays).
+            s.camera.position = eye * if i % 2 == 0 { 1.0 } else { 1.0 + 1e-4 };
+        }
         let t = r.render(&s, opts)?;
         assert!(t.plan.lighting, "the frame must relight");
         if i > 0 {
@@ -156,8 +162,9 @@ fn main() -> dermis::Result<()> {
     let base = Scene::builtin_default()?;
     let planned = FrameOptions::default();
     let full = FrameOptions { force_full: true, ..FrameOptions::default() };
-    let rows: [(&str, Edit, &FrameOptions); 8] = [
+    let rows: [(&str, Edit, &FrameOptions); 9] = [
         ("default scene", |_| {}, &planned),
+        ("default scene, the camera moving too", |_| {}, &planned),
         ("default scene, forced full", |_| {}, &full),
         ("pcf_grid 1", |s| s.quality.pcf_grid = 1, &planned),
         ("no transmittance", |s| s.material.transmittance = 0.0, &planned),
@@ -171,7 +178,7 @@ fn main() -> dermis::Result<()> {
         let mut s = base.clone();
         edit(&mut s);
         let mut r = Renderer::new(&ctx, &s)?;
-        let (l, b) = time(&mut r, &s, opts, 9)?;
+        let (l, b) = time(&mut r, &s, opts, 9, name.contains("camera moving"))?;
         println!("| {name} | {l:.1} | {b:.1} | {:.2} |", l / b);
     }
     Ok(())
