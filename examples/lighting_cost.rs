@@ -3,14 +3,16 @@
 //!
 //! Each row is a relit frame: the key light's intensity is nudged by one part in 10⁶ every
 //! frame, so the plan relights (shadow, lighting, blur, final) as under a moving light, with
-//! the shader variant the scene calls for. The "forced full" row runs every pass and
+//! the shader variant the scene calls for; the camera stays, so the culling depth is kept,
+//! except in the "camera moving too" row (the eye nudged every frame as well). The "forced full" row runs every pass and
 //! variant instead (`FrameOptions::force_full`: transmittance and the spot cone compiled in
 //! whatever the scene), as the earlier table did. Medians of 9 frames after one warm-up.
 //!
 //! `lighting_cost --save DIR` writes, for a few scenes, the final image (RGBA8) and the
 //! unblurred light map (f32) of a planned frame; `lighting_cost --compare DIR_A DIR_B`
 //! prints how two builds' images differ (max |diff| in /255 and the count of differing
-//! pixels; the light map's max relative difference).
+//! pixels; the light map's max relative difference; the culling depth's differing texels,
+//! bit for bit).
 
 use std::path::{Path, PathBuf};
 
@@ -21,14 +23,19 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Renders `s` relit (nudging the key light) `n` times; returns the medians of the lighting
-/// pass and of one blur pass, in ms.
-fn time(r: &mut Renderer, s: &Scene, opts: &FrameOptions, n: usize) -> dermis::Result<(f64, f64)> {
+/// Renders `s` relit (nudging the key light, and the camera with `move_camera`) `n` times;
+/// returns the medians of the lighting pass and of one blur pass, in ms.
+fn time(r: &mut Renderer, s: &Scene, opts: &FrameOptions, n: usize, move_camera: bool) -> dermis::Result<(f64, f64)> {
     let mut s = s.clone();
     let base = s.lights[0].radiance;
+    let eye = s.camera.position;
     let (mut light, mut blur) = (vec![], vec![]);
     for i in 0..=n {
         s.lights[0].radiance = base * if i % 2 == 0 { 1.0 } else { 1.0 + 1e-6 };
+        if move_camera {
+            // A new culling depth every frame (the plan keeps it while the camera stays).
+            s.camera.position = eye * if i % 2 == 0 { 1.0 } else { 1.0 + 1e-4 };
+        }
         let t = r.render(&s, opts)?;
         assert!(t.plan.lighting, "the frame must relight");
         if i > 0 {
@@ -79,6 +86,10 @@ fn save(ctx: &Context, dir: &Path) -> dermis::Result<()> {
         d.iter().for_each(|v| bytes.extend_from_slice(&v.to_le_bytes()));
         std::fs::write(dir.join(format!("{name}.light_map.f32")), bytes)
             .map_err(|e| dermis::Error::invalid("save", e.to_string()))?;
+        let (_, _, _, depth) = r.read(Target::CullDepth)?;
+        let bytes: Vec<u8> = depth.iter().flat_map(|v| v.to_le_bytes()).collect();
+        std::fs::write(dir.join(format!("{name}.cull_depth.f32")), bytes)
+            .map_err(|e| dermis::Error::invalid("save", e.to_string()))?;
         println!("wrote {name}");
     }
     Ok(())
@@ -90,8 +101,11 @@ fn load_f32(p: &Path) -> Option<Vec<f32>> {
 }
 
 fn compare(a: &Path, b: &Path) {
-    println!("| scene | final: max diff /255 | final: pixels differing | light map: texels differing | light map: max rel. diff |");
-    println!("|---|---:|---:|---:|---:|");
+    println!(
+        "| scene | final: max diff /255 | final: pixels differing | light map: texels differing | light map: max rel. diff \
+         | culling depth: texels differing |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|");
     let mut names: Vec<PathBuf> = std::fs::read_dir(a)
         .expect("dir A")
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -124,7 +138,14 @@ fn compare(a: &Path, b: &Path) {
                 lcount += differs as usize;
             }
         }
-        println!("| {stem} | {max} | {count} of {} | {lcount} | {lmax:.2e} |", ia.width() * ia.height());
+        let depth = |d: &Path| std::fs::read(d.join(format!("{stem}.cull_depth.f32"))).ok();
+        let dcount = match (depth(a), depth(b)) {
+            (Some(da), Some(db)) if da.len() == db.len() => {
+                da.chunks_exact(4).zip(db.chunks_exact(4)).filter(|(p, q)| p != q).count().to_string()
+            }
+            _ => "-".into(),
+        };
+        println!("| {stem} | {max} | {count} of {} | {lcount} | {lmax:.2e} | {dcount} |", ia.width() * ia.height());
     }
 }
 
@@ -141,8 +162,9 @@ fn main() -> dermis::Result<()> {
     let base = Scene::builtin_default()?;
     let planned = FrameOptions::default();
     let full = FrameOptions { force_full: true, ..FrameOptions::default() };
-    let rows: [(&str, Edit, &FrameOptions); 8] = [
+    let rows: [(&str, Edit, &FrameOptions); 9] = [
         ("default scene", |_| {}, &planned),
+        ("default scene, the camera moving too", |_| {}, &planned),
         ("default scene, forced full", |_| {}, &full),
         ("pcf_grid 1", |s| s.quality.pcf_grid = 1, &planned),
         ("no transmittance", |s| s.material.transmittance = 0.0, &planned),
@@ -156,7 +178,7 @@ fn main() -> dermis::Result<()> {
         let mut s = base.clone();
         edit(&mut s);
         let mut r = Renderer::new(&ctx, &s)?;
-        let (l, b) = time(&mut r, &s, opts, 9)?;
+        let (l, b) = time(&mut r, &s, opts, 9, name.contains("camera moving"))?;
         println!("| {name} | {l:.1} | {b:.1} | {:.2} |", l / b);
     }
     Ok(())
