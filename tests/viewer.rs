@@ -211,10 +211,13 @@ fn each_toggle_changes_the_image_where_expected() {
     let d = differing(&base, &culling, 1);
     assert!(d.is_empty(), "early-Z culling changed {} pixels by more than 1/255", d.len());
 
-    // 7: rim off. Front-lit, the plan has no rim to draw: nothing changes. With the key light
-    // turned behind the head (21 × left), the rim goes and only darkens.
-    let rim_off = run(&x, "rim_off_front_lit", "7");
-    assert!(differing(&base, &rim_off, 0).is_empty(), "rim off changed a front-lit image");
+    // 7: rim off. The default scene's third light stands behind the head and draws the rim
+    // along the silhouette: without it the image only darkens. With the key light turned
+    // behind the head too (21 × left), the rim goes and only darkens.
+    let rim_off = run(&x, "rim_off", "7");
+    let d = differing(&base, &rim_off, 1);
+    assert!(!d.is_empty(), "rim off changed nothing, though the default scene has a rim light");
+    assert!(d.iter().all(|&(x, y)| rim_off.luma(x, y) <= base.luma(x, y)), "rim off brightened a pixel");
     let behind = vec!["left"; 21].join(",");
     let backlit = run(&x, "backlit", &behind);
     let backlit_no_rim = run(&x, "backlit_rim_off", &format!("{behind},7"));

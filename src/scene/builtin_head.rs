@@ -558,18 +558,18 @@ pub fn bake_maps(head: &BuiltinHead, size: u32) -> BuiltinMaps {
     let albedo = bake(m, UvSet::Texture, size, size, 3, rings, |s: &SurfacePoint, out| {
         let a = Paint::at(s);
         // Base skin (linear), mottled at two scales.
-        let mut c = Vec3::new(0.60, 0.37, 0.28);
+        let mut c = Vec3::new(0.58, 0.33, 0.24);
         c *= 0.9 + 0.2 * fbm(a.p * 0.07, 4, 11);
         c *= 0.96 + 0.08 * value_noise(a.p * 0.9, 12);
         // A lighter forehead, a paler neck.
         let forehead = smoothstep(30.0, 60.0, a.p.y) * a.front();
-        c = c.lerp(Vec3::new(0.66, 0.44, 0.35), 0.5 * forehead);
-        c = c.lerp(Vec3::new(0.62, 0.42, 0.34), 0.4 * smoothstep(-70.0, -110.0, a.p.y));
+        c = c.lerp(Vec3::new(0.64, 0.40, 0.31), 0.5 * forehead);
+        c = c.lerp(Vec3::new(0.60, 0.38, 0.30), 0.4 * smoothstep(-70.0, -110.0, a.p.y));
         // Redder where the blood is near the surface: cheeks, nose, ears.
         let flush = (0.7 * a.cheeks()).max(0.55 * a.nose()).max(0.6 * a.ear());
-        c = c.lerp(Vec3::new(0.62, 0.25, 0.21), 0.45 * flush);
+        c = c.lerp(Vec3::new(0.60, 0.22, 0.17), 0.5 * flush);
         // The lips.
-        c = c.lerp(Vec3::new(0.42, 0.13, 0.12), 0.85 * a.lips());
+        c = c.lerp(Vec3::new(0.40, 0.11, 0.10), 0.85 * a.lips());
         // A shadow of beard on the jaw, chin and upper lip.
         let beard = smoothstep(-40.0, -62.0, a.p.y) * smoothstep(-110.0, -90.0, a.p.y) * smoothstep(10.0, 40.0, a.p.z)
             + blob(a.p.x / 20.0, (a.p.y + 42.0) / 5.0) * a.front();

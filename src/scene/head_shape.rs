@@ -202,13 +202,13 @@ pub fn parts(p: Vec3) -> Parts {
     let nostril = ellipsoid(p, Vec3::new(8.8, -30.5, 97.0), Vec3::new(3.0, 2.4, 4.6));
     d = smax(d, -nostril, 1.0);
     // The nasolabial fold: a shallow groove from the ala to the mouth's corner.
-    let fold = capsule(p, Vec3::new(20.0, -26.0, 90.0), Vec3::new(29.0, -56.0, 81.0), 1.4, 1.8);
-    d = smax(d, -fold, 3.0);
+    let fold = capsule(p, Vec3::new(20.0, -27.0, 90.0), Vec3::new(28.0, -54.0, 81.0), 0.8, 1.0);
+    d = smax(d, -fold, 4.0);
 
     // Lips, the mouth's line between them, the philtrum's mass above (its groove is painted
     // into the normal map).
-    let upper = ellipsoid(p, Vec3::new(0.0, -50.0, 86.0), Vec3::new(22.0, 5.5, 6.5));
-    let lower = ellipsoid(p, Vec3::new(0.0, -61.0, 84.5), Vec3::new(20.0, 6.0, 7.0));
+    let upper = ellipsoid(p, Vec3::new(0.0, -50.0, 85.0), Vec3::new(21.0, 5.0, 6.5));
+    let lower = ellipsoid(p, Vec3::new(0.0, -60.5, 83.5), Vec3::new(19.0, 5.5, 7.0));
     let mut lips = smin(upper, lower, 3.0);
     let philtrum = ellipsoid(p, Vec3::new(0.0, -38.0, 86.0), Vec3::new(13.0, 8.0, 8.0));
     lips = smin(lips, philtrum, 6.0);
