@@ -279,7 +279,7 @@ impl Scene {
     }
 
     /// The default scene: the built-in head, a warm key light from the upper left front,
-    /// and a cool fill. Same as `assets/default.toml`.
+    /// a cool fill and a rim light from behind. Same as `assets/default.toml`.
     pub fn builtin_default() -> Result<Scene> {
         let p = Path::new("assets/default.toml");
         SceneFile::parse(DEFAULT_SCENE, p)?.resolve(Path::new("."), p)
