@@ -46,18 +46,7 @@ impl Renderer {
             self.sizes = sizes_of(scene);
             self.plan_state = PlanState::default();
         }
-        let uniforms = FrameUniforms::new(scene, &opts.cull, q.shadow_map, aspect, self.bound);
-        let cull_key = CullDepthKey::new(&uniforms, q.dilate.blurs_gutter());
-        let plan = plan::plan(
-            scene,
-            &self.plan_state,
-            opts.variant,
-            self.bound,
-            self.kernel_nonzero,
-            opts.force_full,
-            aspect,
-            &cull_key,
-        );
+        let (uniforms, cull_key, plan) = self.planned(scene, opts, aspect);
         self.cull_key = plan.cull_depth.then_some(cull_key);
         self.slots[slot].frame.write(0, bytemuck::bytes_of(&uniforms))?;
         // The tap table depends only on (kernel, taps, seed): rebuilt when those change.
@@ -115,9 +104,14 @@ impl Renderer {
     /// The plan the next [`Renderer::render`] of `scene` would follow.
     pub fn plan(&self, scene: &Scene, opts: &FrameOptions) -> FramePlan {
         let aspect = scene.output[0] as f32 / scene.output[1].max(1) as f32;
+        self.planned(scene, opts, aspect).2
+    }
+
+    /// The frame's uniforms, the culling depth's key and the plan, for `scene` at `aspect`.
+    fn planned(&self, scene: &Scene, opts: &FrameOptions, aspect: f32) -> (FrameUniforms, CullDepthKey, FramePlan) {
         let uniforms = FrameUniforms::new(scene, &opts.cull, scene.quality.shadow_map, aspect, self.bound);
         let cull_key = CullDepthKey::new(&uniforms, scene.quality.dilate.blurs_gutter());
-        plan::plan(
+        let plan = plan::plan(
             scene,
             &self.plan_state,
             opts.variant,
@@ -126,7 +120,8 @@ impl Renderer {
             opts.force_full,
             aspect,
             &cull_key,
-        )
+        );
+        (uniforms, cull_key, plan)
     }
 
     /// Records the passes `plan` asks for; each writes a timestamp after it, so a skipped

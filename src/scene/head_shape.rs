@@ -205,8 +205,8 @@ pub fn parts(p: Vec3) -> Parts {
     let fold = capsule(p, Vec3::new(20.0, -27.0, 90.0), Vec3::new(28.0, -54.0, 81.0), 0.8, 1.0);
     d = smax(d, -fold, 4.0);
 
-    // Lips, the mouth's line between them, the philtrum's mass above (its groove is painted
-    // into the normal map).
+    // Lips, the mouth's line between them, the philtrum's mass above (its groove is not
+    // modelled: finer than the grid).
     let upper = ellipsoid(p, Vec3::new(0.0, -50.0, 85.0), Vec3::new(21.0, 5.0, 6.5));
     let lower = ellipsoid(p, Vec3::new(0.0, -60.5, 83.5), Vec3::new(19.0, 5.5, 7.0));
     let mut lips = smin(upper, lower, 3.0);
