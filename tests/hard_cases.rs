@@ -50,13 +50,21 @@ fn check(name: &str, s: &Scene) -> Vec<u8> {
         // Light map A holds the unblurred map after one blur pass.
         let (_, _, _, gpu) = r.read(Target::LightMapA).unwrap();
         let cpu = light_map(&s.mesh, &s.lights, s.quality.light_map, &|_, _, _| 1.0);
+        // Tolerance: texture_lighting.rs's 2e-3 + 2e-3 × |cpu|, plus the GPU's N·L error
+        // (f32 interpolation of vertices snapped to 1/256 texel: up to ~5e-7 at a texel 0.1
+        // texel from an edge) times the lights' radiance. The last term is 2e-6 for the
+        // ordinary lights and 0.1 for the 1e5 one, where a texel on the terminator (N·L ≈
+        // 1e-4) is otherwise off by 3e-3 of its value (seen on the built-in head: 13.97
+        // against 14.01).
+        let radiance: f64 = s.lights.iter().map(|l| l.radiance.max_element() as f64).sum();
         let mut bad = 0;
         for (i, c) in cpu.iter().enumerate() {
             if c.covered && c.edge_distance > 0.1 {
                 for k in 0..3 {
                     let e = c.rgb[k].min(65504.0);
-                    if (gpu[i * 4 + k] as f64 - e).abs() > 2e-3 + 2e-3 * e.abs() {
+                    if (gpu[i * 4 + k] as f64 - e).abs() > 2e-3 + 2e-3 * e.abs() + 1e-6 * radiance {
                         bad += 1;
+                        println!("  texel {i} ch {k}: gpu {} cpu {e} (edge {:.3})", gpu[i * 4 + k], c.edge_distance);
                     }
                 }
             }
