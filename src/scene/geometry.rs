@@ -119,8 +119,20 @@ fn per_vertex(mesh: &Mesh, mm_per_unit: f32, f: impl Fn(&Tracer, DVec3, DVec3) -
 
 /// The inward thickness at every vertex, mm ([`inward_thickness_at`]; infinite where the
 /// rays leave the mesh).
+///
+/// Cached like [`geometry_map`].
 pub fn inward_thickness(mesh: &Mesh, mm_per_unit: f32) -> Vec<f32> {
-    per_vertex(mesh, mm_per_unit, inward_thickness_at)
+    let key = mesh_key(mesh, mm_per_unit, &[u32::MAX]);
+    let path = crate::cache::dir("geometry").join(format!("{key:016x}.thickness"));
+    if let Ok(bytes) = std::fs::read(&path) {
+        if bytes.len() == mesh.vertices.len() * 4 {
+            return bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+        }
+    }
+    let t = per_vertex(mesh, mm_per_unit, inward_thickness_at);
+    let bytes: Vec<u8> = t.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let _ = crate::cache::write_atomic(&path, &bytes);
+    t
 }
 
 /// The openness at every vertex, 0..1 ([`openness_at`]).
@@ -180,7 +192,49 @@ pub(crate) fn barycentric(p: Vec3, t: [Vec3; 3]) -> [f32; 3] {
 /// face, where half of its cone of rays leaves the part); green = the openness,
 /// interpolated from the vertices (48 rays a point is too many for every texel); blue 0,
 /// alpha 1.
+///
+/// Cached by a hash of the mesh, the scale and the size in [`crate::cache::dir`]`("geometry")`
+/// (its ray casts take seconds on a 60 k-triangle head, and every scene load needs it).
 pub fn geometry_map(mesh: &Mesh, mm_per_unit: f32, size: u32) -> TextureData {
+    let size = size.max(1);
+    let key = mesh_key(mesh, mm_per_unit, &[size]);
+    let path = crate::cache::dir("geometry").join(format!("{key:016x}.map"));
+    let n = (size * size * 4) as usize;
+    if let Ok(bytes) = std::fs::read(&path) {
+        if bytes.len() == n {
+            return TextureData { width: size, height: size, format: TexelFormat::Rgba8, bytes };
+        }
+    }
+    let map = geometry_map_uncached(mesh, mm_per_unit, size);
+    // The cache is an optimisation: failing to write it is not an error.
+    let _ = crate::cache::write_atomic(&path, &map.bytes);
+    map
+}
+
+/// Bumped when what the geometry terms compute changes, so old cache entries are not reused.
+const GEOMETRY_VERSION: u64 = 1;
+
+/// A hash of what the geometry terms depend on: the positions, normals and light-map UVs,
+/// the triangles, the scale and `extra`.
+fn mesh_key(mesh: &Mesh, mm_per_unit: f32, extra: &[u32]) -> u64 {
+    let mut h = crate::cache::Fnv::default();
+    h.u64(GEOMETRY_VERSION);
+    h.u64(mm_per_unit.to_bits() as u64);
+    for e in extra {
+        h.u64(*e as u64);
+    }
+    h.u64(mesh.vertices.len() as u64);
+    for v in &mesh.vertices {
+        h.bytes(bytemuck::cast_slice(&v.pos));
+        h.bytes(bytemuck::cast_slice(&v.normal));
+        h.bytes(bytemuck::cast_slice(&v.light_uv));
+    }
+    h.bytes(bytemuck::cast_slice(&mesh.indices));
+    h.0
+}
+
+/// [`geometry_map`] without the cache.
+fn geometry_map_uncached(mesh: &Mesh, mm_per_unit: f32, size: u32) -> TextureData {
     let tracer = tracer_mm(mesh, mm_per_unit);
     let open = per_vertex(mesh, mm_per_unit, openness_at);
     let s = mm_per_unit as f64;
