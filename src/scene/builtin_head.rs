@@ -615,15 +615,6 @@ pub fn bake_maps(head: &BuiltinHead, size: u32) -> BuiltinMaps {
     });
     // The kernel-size map from the geometry: the auto map's rule on the ray-cast inward
     // thickness (full size where the part is thinner than half the profile's reach).
-    let k: Vec<f32> = super::geometry::inward_thickness(m, MM_PER_UNIT)
-        .into_iter()
-        .map(super::geometry::auto_kernel_size_at)
-        .collect();
-    let kernel_size = bake(m, UvSet::Light, size, size, 1, rings, |s, out| {
-        let t = &m.indices[s.tri * 3..s.tri * 3 + 3];
-        let corner = |j: usize| Vec3::from(m.vertices[t[j] as usize].pos);
-        let b = super::geometry::barycentric(s.pos, [corner(0), corner(1), corner(2)]);
-        out[0] = (0..3).map(|j| k[t[j] as usize] * b[j]).sum();
-    });
+    let kernel_size = super::geometry::auto_kernel_size_map(m, MM_PER_UNIT, size);
     BuiltinMaps { albedo, normal, specular, exponent, kernel_size }
 }

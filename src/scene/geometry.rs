@@ -174,7 +174,7 @@ pub fn decode_thickness(v: f32) -> f32 {
 }
 
 /// Barycentric weights of `p` in triangle `t` (clamped to the triangle).
-pub(crate) fn barycentric(p: Vec3, t: [Vec3; 3]) -> [f32; 3] {
+fn barycentric(p: Vec3, t: [Vec3; 3]) -> [f32; 3] {
     let (e0, e1, ep) = (t[1] - t[0], t[2] - t[0], p - t[0]);
     let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
     let (d20, d21) = (ep.dot(e0), ep.dot(e1));
@@ -300,14 +300,18 @@ pub fn profile_reach_mm() -> f64 {
 /// The auto kernel-size map ([`auto_kernel_size_at`] of the [`inward_thickness`] at each
 /// vertex, interpolated), laid out in the light map's UVs like every kernel-size map.
 pub fn auto_kernel_size(mesh: &Mesh, mm_per_unit: f32, size: u32) -> TextureData {
+    TextureData::from_map(&auto_kernel_size_map(mesh, mm_per_unit, size), TexelFormat::R8)
+}
+
+/// [`auto_kernel_size`] as a float map (the built-in head's baked maps take it so).
+pub fn auto_kernel_size_map(mesh: &Mesh, mm_per_unit: f32, size: u32) -> super::bake::FloatMap {
     let k: Vec<f32> = inward_thickness(mesh, mm_per_unit).into_iter().map(auto_kernel_size_at).collect();
-    let map = bake(mesh, UvSet::Light, size.max(1), size.max(1), 1, 8, |s, out| {
+    bake(mesh, UvSet::Light, size.max(1), size.max(1), 1, 8, |s, out| {
         let t = &mesh.indices[s.tri * 3..s.tri * 3 + 3];
         let corner = |j: usize| Vec3::from(mesh.vertices[t[j] as usize].pos);
         let b = barycentric(s.pos, [corner(0), corner(1), corner(2)]);
         out[0] = (0..3).map(|j| k[t[j] as usize] * b[j]).sum();
-    });
-    TextureData::from_map(&map, TexelFormat::R8)
+    })
 }
 
 #[cfg(test)]
