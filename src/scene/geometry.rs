@@ -63,11 +63,21 @@ fn basis(n: DVec3) -> (DVec3, DVec3) {
 /// the cone of inward rays of the depth each reaches along −N before it meets the mesh
 /// (exact for a slab, whatever the cone); `f64::INFINITY` when most rays leave the mesh.
 pub fn inward_thickness_at(tracer: &Tracer, pos: DVec3, normal: DVec3) -> f64 {
-    let Some(n) = normal.try_normalize() else { return f64::INFINITY };
+    inward_thickness_capped(tracer, pos, normal, f64::INFINITY)
+}
+
+/// `min(inward_thickness_at(tracer, pos, normal), cap_mm)`, exactly, in fewer and shorter
+/// rays: each ray is cast only as far as it takes to reach the depth `cap_mm`, and the casts
+/// stop once four of the seven have reached it (the median is then the cap). The truth's
+/// transmittance reads the thickness capped at [`THICKNESS_MAX_MM`], and most of a head is
+/// thicker than that, so most of its inward casts end here early.
+pub fn inward_thickness_capped(tracer: &Tracer, pos: DVec3, normal: DVec3, cap_mm: f64) -> f64 {
+    let Some(n) = normal.try_normalize() else { return cap_mm };
     let (t, b) = basis(n);
     let (s, c) = INWARD_CONE_DEG.to_radians().sin_cos();
     let o = pos - n * START_MM;
     let mut d = [0.0f64; 7];
+    let mut at_cap = 0;
     for (k, dk) in d.iter_mut().enumerate() {
         let dir = if k == 0 {
             -n
@@ -75,8 +85,17 @@ pub fn inward_thickness_at(tracer: &Tracer, pos: DVec3, normal: DVec3) -> f64 {
             let a = (k - 1) as f64 * std::f64::consts::TAU / 6.0;
             (-n * c + (t * a.cos() + b * a.sin()) * s).normalize()
         };
-        // The depth reached along −N: a slab's thickness for every ray of the cone.
-        *dk = tracer.closest(o, dir, 0.0, 1e7).map_or(f64::INFINITY, |h| h.t * dir.dot(-n) + START_MM);
+        // The depth reached along −N: a slab's thickness for every ray of the cone. A ray
+        // that meets nothing before the cap's depth counts as the cap.
+        let cos = dir.dot(-n);
+        let reach = if cap_mm.is_finite() { (cap_mm - START_MM).max(0.0) / cos } else { 1e7 };
+        *dk = tracer.closest(o, dir, 0.0, reach).map_or(f64::INFINITY, |h| h.t * cos + START_MM).min(cap_mm);
+        if *dk >= cap_mm {
+            at_cap += 1;
+            if at_cap == 4 {
+                return cap_mm;
+            }
+        }
     }
     d.sort_by(|x, y| x.total_cmp(y));
     d[3]
@@ -362,6 +381,47 @@ mod tests {
         // No mesh below: the rays leave.
         let open = inward_thickness_at(&tr, DVec3::new(3.0, -4.0, 31.0), DVec3::NEG_Z);
         assert!(open.is_infinite(), "{open}");
+    }
+
+    #[test]
+    fn capped_thickness_is_the_thickness_capped() {
+        // Two blocks with a slot between and a slab over one: thicknesses of 3 to 80 mm, rays
+        // that leave, and cones that straddle an edge. At seeded points and tilted normals the
+        // capped cast must equal min(full cast, cap) exactly, at caps below, at and above them.
+        let mut m = cube(Vec3::new(-90.0, -40.0, -40.0), Vec3::new(-5.0, 40.0, 40.0));
+        for extra in [
+            cube(Vec3::new(5.0, -40.0, -40.0), Vec3::new(40.0, 40.0, 0.0)),
+            cube(Vec3::new(5.0, -40.0, 10.0), Vec3::new(40.0, 40.0, 13.0)),
+        ] {
+            let n = m.vertices.len() as u32;
+            m.vertices.extend(extra.vertices);
+            m.indices.extend(extra.indices.iter().map(|i| i + n));
+        }
+        let tr = tracer_mm(&m, 1.0);
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut finite, mut capped, mut infinite) = (0, 0, 0);
+        for _ in 0..400 {
+            let pos = DVec3::new(next() * 140.0 - 95.0, next() * 90.0 - 45.0, next() * 60.0 - 45.0);
+            let normal = DVec3::new(next() - 0.5, next() - 0.5, next() - 0.5);
+            let full = inward_thickness_at(&tr, pos, normal);
+            for cap in [1.0, 3.0, 12.5, THICKNESS_MAX_MM as f64, 200.0] {
+                let c = inward_thickness_capped(&tr, pos, normal, cap);
+                assert_eq!(c, full.min(cap), "at {pos} normal {normal} cap {cap}: {c} against {full}");
+            }
+            match full {
+                f if f.is_infinite() => infinite += 1,
+                f if f > THICKNESS_MAX_MM as f64 => capped += 1,
+                _ => finite += 1,
+            }
+        }
+        // The points cover all three outcomes, so the comparison is not vacuous.
+        assert!(finite > 20 && capped > 20 && infinite > 20, "{finite} finite, {capped} past the cap, {infinite} open");
     }
 
     #[test]

@@ -234,12 +234,20 @@ impl<'a> Lighting<'a> {
     }
 
     /// The thickness transmittance attenuates by, mm: [`crate::scene::geometry::body_thickness_mm`]
-    /// of [`Lighting::thickness`] toward the light and the inward thickness under `p`.
+    /// of [`Lighting::thickness`] toward the light and the inward thickness under `p`; where
+    /// the inward thickness reaches [`THICKNESS_MAX_MM`](crate::scene::geometry::THICKNESS_MAX_MM),
+    /// that cap (the result would be at least as thick, and passes less than 1e-70 either way).
     pub fn body_thickness(&self, i: usize, p: &Point, l_dir: DVec3) -> f64 {
-        use crate::scene::geometry::{body_thickness_mm, inward_thickness_at, THICKNESS_MAX_MM};
+        use crate::scene::geometry::{body_thickness_mm, inward_thickness_capped, THICKNESS_MAX_MM};
         // The GPU's map stores the inward thickness up to THICKNESS_MAX_MM; past it the
         // transmittance is below 1e-30 either way.
-        let inward = inward_thickness_at(&self.surface.tracer, p.pos, p.normal).min(THICKNESS_MAX_MM as f64);
+        let cap = THICKNESS_MAX_MM as f64;
+        let inward = inward_thickness_capped(&self.surface.tracer, p.pos, p.normal, cap);
+        if inward >= cap {
+            // body_thickness_mm is never below the inward thickness, and T(50 mm) < 1e-70:
+            // the chord toward the light cannot change the result, so it is not cast.
+            return inward;
+        }
         let wrap = (-p.normal.dot(l_dir)).clamp(0.0, 1.0);
         body_thickness_mm(self.thickness(i, p, l_dir), wrap, inward)
     }
