@@ -262,11 +262,19 @@ fn gpu_error_across_a_straight_shadow_edge() {
 
 #[test]
 fn a_truth_past_the_limit_is_refused_with_the_limit_named() {
+    // Too many skin pixels: the head fills most of an 8192² close-up, ~40 M pixels.
     let mut scene = Scene::builtin_default().unwrap();
-    scene.mesh = scene.mesh.subdivided().subdivided();
-    scene.output = [4096, 4096];
+    scene.set_view(dermis::scene::View::Close);
+    scene.output = [8192, 8192];
+    let skin = truth::estimate_skin_pixels(&scene, &truth::surface::Surface::new(&scene).tracer);
+    assert!(skin > truth::MAX_TRUTH_SKIN_PIXELS, "{skin}");
     let e = truth::render(&scene, &TruthSettings::default(), &|_, _| {}).unwrap_err().to_string();
-    assert!(e.contains("limit") && e.contains("triangles × output pixels"), "{e}");
+    assert!(e.contains("limit") && e.contains("skin pixels"), "{e}");
+    // The far view at 2048² covers a few per cent of the image: it is taken (estimated only
+    // here; the far view's truth at 2048² is in bench/paths).
+    scene.set_view(dermis::scene::View::Far);
+    scene.output = [2048, 2048];
+    truth::check_size(&scene).unwrap();
     // Too many triangles at any size: refused before anything is built.
     let mut big = Scene::builtin_default().unwrap();
     big.output = [8, 8];

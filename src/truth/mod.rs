@@ -50,9 +50,12 @@ impl Default for TruthSettings {
     }
 }
 
-/// The largest truth dermis computes: triangles × output pixels. The scan (about 30 k
-/// triangles) at 1024² is 3.1e10; the cost grows with both.
-pub const MAX_TRUTH_WORK: f64 = 4.0e10;
+/// The most skin pixels a truth takes (estimated before it starts, [`estimate_skin_pixels`]).
+/// Its cost grows with them, whatever the image's size or the mesh's triangles: each pixel
+/// integrates the surface around its point, about 1,000 samples of the two narrowest
+/// Gaussians alone. On the 2-core development machine a 512² front view of the built-in head
+/// (about 100 k skin pixels) takes 3–4 minutes; this limit is about 40 times that.
+pub const MAX_TRUTH_SKIN_PIXELS: f64 = 4.0e6;
 
 /// The truth of one scene.
 #[derive(Clone, Debug)]
@@ -115,8 +118,14 @@ impl Lookup {
 /// triangle, so this bounds it near 4 GB (with the BVH and the mesh in f64 beside it).
 pub const MAX_TRUTH_TRIANGLES: usize = 1_000_000;
 
-/// Refuses a truth past [`MAX_TRUTH_WORK`] or [`MAX_TRUTH_TRIANGLES`], with the figures.
+/// Refuses a truth past [`MAX_TRUTH_TRIANGLES`] (checked first, before anything is built) or
+/// [`MAX_TRUTH_SKIN_PIXELS`], with the figures.
 pub fn check_size(scene: &Scene) -> Result<()> {
+    check_triangles(scene)?;
+    check_skin(scene, &Surface::new(scene).tracer)
+}
+
+fn check_triangles(scene: &Scene) -> Result<()> {
     let tris = scene.mesh.triangle_count();
     if tris > MAX_TRUTH_TRIANGLES {
         return Err(Error::invalid(
@@ -128,27 +137,60 @@ pub fn check_size(scene: &Scene) -> Result<()> {
             ),
         ));
     }
-    let work = scene.mesh.triangle_count() as f64 * scene.output[0] as f64 * scene.output[1] as f64;
-    if work > MAX_TRUTH_WORK {
+    Ok(())
+}
+
+fn check_skin(scene: &Scene, tracer: &crate::scene::raycast::Tracer) -> Result<()> {
+    let skin = estimate_skin_pixels(scene, tracer);
+    if skin > MAX_TRUTH_SKIN_PIXELS {
         return Err(Error::invalid(
             "truth",
             format!(
-                "{} triangles × {}×{} pixels = {work:.2e}, past the limit of {MAX_TRUTH_WORK:.1e} (triangles × output \
-                 pixels): lower `output` or use a coarser mesh",
-                scene.mesh.triangle_count(),
-                scene.output[0],
-                scene.output[1]
+                "about {skin:.2e} skin pixels at {}×{}, past the limit of {MAX_TRUTH_SKIN_PIXELS:.1e} skin pixels \
+                 (the truth's cost grows with them): lower `output` or move the camera back",
+                scene.output[0], scene.output[1]
             ),
         ));
     }
     Ok(())
 }
 
+/// The camera ray through pixel (x + 0.5, y + 0.5) of a `w`×`h` image: origin and end on the
+/// near and far planes, mm (`inv`: the inverse view-projection; `s`: mm per unit).
+fn camera_ray(inv: &DMat4, x: f64, y: f64, w: u32, h: u32, s: f64) -> (DVec3, DVec3) {
+    let ndc = |z: f64| {
+        let p = *inv * DVec4::new(x / w as f64 * 2.0 - 1.0, y / h as f64 * 2.0 - 1.0, z, 1.0);
+        p.truncate() / p.w * s
+    };
+    (ndc(0.0), ndc(1.0))
+}
+
+/// The skin pixels of `scene`'s image, estimated from a grid of at most 64×64 camera rays.
+pub fn estimate_skin_pixels(scene: &Scene, tracer: &crate::scene::raycast::Tracer) -> f64 {
+    let [w, h] = scene.output;
+    let s = scene.mm_per_unit as f64;
+    let inv: DMat4 = scene.camera.view_proj(w as f32 / h.max(1) as f32).as_dmat4().inverse();
+    let (gw, gh) = (w.clamp(1, 64), h.clamp(1, 64));
+    let mut hits = 0usize;
+    for gy in 0..gh {
+        for gx in 0..gw {
+            let x = (gx as f64 + 0.5) / gw as f64 * w as f64;
+            let y = (gy as f64 + 0.5) / gh as f64 * h as f64;
+            let (a, b) = camera_ray(&inv, x, y, w, h, s);
+            if let Some(dir) = (b - a).try_normalize() {
+                hits += tracer.closest(a, dir, 0.0, (b - a).length()).is_some() as usize;
+            }
+        }
+    }
+    hits as f64 / (gw * gh) as f64 * w as f64 * h as f64
+}
+
 /// Renders the truth of `scene`. `progress(done, total)` is called after each row.
 pub fn render(scene: &Scene, settings: &TruthSettings, progress: &(dyn Fn(u64, u64) + Sync)) -> Result<Truth> {
-    check_size(scene)?;
+    check_triangles(scene)?;
     let start = Instant::now();
     let surface = Surface::new(scene);
+    check_skin(scene, &surface.tracer)?;
     let lighting = Lighting::new(scene, &surface);
     let diffusion = Diffusion::new(&surface, &lighting, settings.spacing);
     let m = &scene.material;
@@ -190,17 +232,7 @@ pub fn render(scene: &Scene, settings: &TruthSettings, progress: &(dyn Fn(u64, u
                     }
                     row.clear();
                     for x in 0..w as usize {
-                        let ndc = |z: f64| {
-                            let p = inv
-                                * DVec4::new(
-                                    (x as f64 + 0.5) / w as f64 * 2.0 - 1.0,
-                                    (y as f64 + 0.5) / h as f64 * 2.0 - 1.0,
-                                    z,
-                                    1.0,
-                                );
-                            p.truncate() / p.w * s
-                        };
-                        let (a, b) = (ndc(0.0), ndc(1.0));
+                        let (a, b) = camera_ray(&inv, x as f64 + 0.5, y as f64 + 0.5, w, h, s);
                         let Some(dir) = (b - a).try_normalize() else {
                             row.push(None);
                             continue;
