@@ -60,6 +60,10 @@ enum Command {
         /// With --paths: views, comma-separated.
         #[arg(long, value_delimiter = ',', default_value = "front,profile,back,close,far", value_parser = view_parser())]
         views: Vec<View>,
+        /// With --paths: a box of the image, X0,Y0,X1,Y1 in fractions of its width and height
+        /// (y down), whose error is measured apart (the backlit ear).
+        #[arg(long, value_parser = parse_region)]
+        region: Option<[f64; 4]>,
     },
     /// How cost grows with work: frame and per-pass GPU time against light-map size, mesh
     /// triangles, lights and output size, one at a time, with fitted exponents (time ∝
@@ -271,6 +275,27 @@ fn view_parser() -> impl TypedValueParser<Value = View> {
         .map(|s| View::parse(&s).expect("clap accepted only the listed names"))
 }
 
+fn parse_region(s: &str) -> Result<[f64; 4], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|v| v.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("'{s}' is not X0,Y0,X1,Y1"))?;
+    match v[..] {
+        [x0, y0, x1, y1]
+            if (0.0..=1.0).contains(&x0)
+                && (0.0..=1.0).contains(&y1)
+                && x0 < x1
+                && y0 < y1
+                && x1 <= 1.0
+                && y0 >= 0.0 =>
+        {
+            Ok([x0, y0, x1, y1])
+        }
+        _ => Err(format!("'{s}': four fractions of the image, X0 < X1 and Y0 < Y1, each in [0, 1]")),
+    }
+}
+
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
     let (w, h) = s.split_once('x').ok_or_else(|| format!("'{s}' is not WIDTHxHEIGHT"))?;
     let n = |v: &str| v.parse::<u32>().ok().filter(|v| (1..=16384).contains(v)).ok_or(format!("bad size '{s}'"));
@@ -373,13 +398,13 @@ fn run(cli: Cli) -> dermis::Result<()> {
             scene.set_view(view);
             truth_command(&scene, &output, spacing, !no_compare)
         }
-        Command::Sweep { scene, output, quick, samples, repeats, truth, size, replot, paths, sizes, views } => {
+        Command::Sweep { scene, output, quick, samples, repeats, truth, size, replot, paths, sizes, views, region } => {
             if paths {
                 let scene = match scene {
                     Some(s) => load(&s)?,
                     None => Scene::builtin_default()?,
                 };
-                return paths_sweep(&scene, &output, &views, &sizes, repeats, replot);
+                return paths_sweep(&scene, &output, &views, &sizes, repeats, region, replot);
             }
             if truth && replot {
                 let p = output.join("sweep_truth.csv");
@@ -658,6 +683,7 @@ fn paths_sweep(
     views: &[View],
     sizes: &[u32],
     repeats: usize,
+    region: Option<[f64; 4]>,
     replot: bool,
 ) -> dermis::Result<()> {
     use dermis::study::paths;
@@ -681,12 +707,29 @@ fn paths_sweep(
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         let settings = dermis::truth::TruthSettings::default();
-        let ms =
-            paths::run(&ctx, scene, views, sizes, repeats, &|s| dermis::truth::output::cached(s, &settings), |m| {
-                bar.set_message(format!("{} {} {}: {:.0} ms", m.view.name(), m.size, m.path, m.frame_ms));
-                bar.inc(1);
-            })?;
+        let truth = |s: &Scene| dermis::truth::output::cached(s, &settings);
+        let (ms, heat) = paths::run(&ctx, scene, views, sizes, repeats, region, &truth, |m| {
+            bar.set_message(format!("{} {} {}: {:.0} ms", m.view.name(), m.size, m.path, m.frame_ms));
+            bar.inc(1);
+        })?;
         bar.finish_and_clear();
+        // Side by side: texture space's heat map left, screen space's right.
+        for a in heat.iter().filter(|h| h.path == paths::HEAT_MAP_PATHS[0]) {
+            let Some(b) =
+                heat.iter().find(|h| h.path == paths::HEAT_MAP_PATHS[1] && h.view == a.view && h.size == a.size)
+            else {
+                continue;
+            };
+            let n = a.size as usize;
+            let mut px = Vec::with_capacity(n * n * 6);
+            for y in 0..n {
+                px.extend_from_slice(&a.rgb8[y * n * 3..(y + 1) * n * 3]);
+                px.extend_from_slice(&b.rgb8[y * n * 3..(y + 1) * n * 3]);
+            }
+            let p = output.join(format!("heat_{}_{}_texture_vs_screen.png", a.view.name(), a.size));
+            dermis::image_io::save_png_atomic(&p, 2 * a.size, a.size, image::ColorType::Rgb8, &px)?;
+            println!("wrote {}", p.display());
+        }
         let (_, driver) = ctx.driver_info();
         write("paths.csv", paths::csv(&ms))?;
         (ms, format!("{} ({driver})", ctx.device_name()))

@@ -435,6 +435,8 @@ pub struct TruthComparison {
     pub error: crate::truth::compare::ImageError,
     /// Per-pixel relative diffuse error.
     pub relative: Vec<f32>,
+    /// The GPU's linear diffuse radiance at the truth's pixels (0 off the skin).
+    pub diffuse: Vec<[f32; 3]>,
     /// Per-pixel ꟻLIP.
     pub flip: Vec<f32>,
     /// The GPU's final image, RGB8.
@@ -471,7 +473,7 @@ pub fn compare_with_truth(r: &mut Renderer, scene: &Scene, truth: &crate::truth:
     let truth_rgb8 = output::encode_rgb8(truth, &truth.full, scene.exposure as f64, background_rgb8());
     let flip = compare::flip_map(truth, &truth_rgb8, &gpu_rgb8);
     let (error, relative) = compare::compare(truth, &gpu, Some(&flip));
-    Ok(TruthComparison { error, relative, flip, gpu_rgb8, truth_rgb8 })
+    Ok(TruthComparison { error, relative, diffuse: gpu, flip, gpu_rgb8, truth_rgb8 })
 }
 
 /// The renderer's own final image off the head: its clear, as the bytes of the UNORM

@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::gpu::Context;
 use crate::renderer::{FrameOptions, Renderer, Target};
 use crate::scene::{Diffusion, Quality, Scene, View, PRESETS};
-use crate::truth::compare::ImageError;
+use crate::truth::compare::{box_mask, heat_map, rel_l2_masked, silhouette_mask, ImageError, SILHOUETTE_BAND};
 use crate::truth::Truth;
 
 /// One diffusion path.
@@ -46,6 +46,28 @@ pub struct PathMeasured {
     pub skin_pixels: usize,
     /// The image's error against the truth, where the cache holds one.
     pub error: Option<ImageError>,
+    /// Relative L2 over the silhouette band alone
+    /// ([`silhouette_mask`](crate::truth::compare::silhouette_mask), [`SILHOUETTE_BAND`]).
+    pub silhouette: Option<f64>,
+    /// Relative L2 over the region the run names (`--region`), e.g. the backlit ear.
+    pub region: Option<f64>,
+}
+
+/// The paths whose per-pixel error [`run`] keeps for the heat maps: texture space's
+/// `default` preset culled, and the screen-space peer at the same maps and 25 taps.
+pub const HEAT_MAP_PATHS: [&str; 2] = ["texture default culled", "screen default 25"];
+
+/// One heat map of relative error (RGB8, white at 20 %) of a [`HEAT_MAP_PATHS`] path.
+#[derive(Clone, Debug)]
+pub struct HeatMap {
+    /// The view.
+    pub view: View,
+    /// Output side, pixels.
+    pub size: u32,
+    /// The path's name.
+    pub path: String,
+    /// RGB8, size × size, top row first.
+    pub rgb8: Vec<u8>,
 }
 
 /// The paths: texture space at each preset, unculled and culled; screen space with the
@@ -77,31 +99,43 @@ pub fn paths() -> Vec<DiffusionPath> {
 
 /// Runs every path at every (view, size) on `base` (its mesh, material and lights).
 /// `truth(scene)` gives the truth of a scene when there is one (the study never computes
-/// one). `progress` after each measurement.
+/// one); `region` ([x0, y0, x1, y1], fractions of the image, y down) is a box whose error is
+/// measured apart. `progress` after each measurement. Returns the measurements and, where
+/// there is a truth, the [`HEAT_MAP_PATHS`]' heat maps.
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     ctx: &Context,
     base: &Scene,
     views: &[View],
     sizes: &[u32],
     repeats: usize,
+    region: Option<[f64; 4]>,
     truth: &dyn Fn(&Scene) -> Option<Truth>,
     mut progress: impl FnMut(&PathMeasured),
-) -> Result<Vec<PathMeasured>> {
-    let mut out = vec![];
+) -> Result<(Vec<PathMeasured>, Vec<HeatMap>)> {
+    let (mut out, mut heat) = (vec![], vec![]);
     for &view in views {
         for &size in sizes {
             let mut scene = base.clone();
             scene.output = [size, size];
             scene.set_view(view);
             let t = truth(&scene);
+            let band = ((SILHOUETTE_BAND * size as f64).round() as u32).max(1);
+            let masks = t.as_ref().map(|t| (silhouette_mask(t, band), region.map(|r| box_mask(t, r))));
             for p in paths() {
                 let mut s = scene.clone();
                 s.quality = p.quality;
                 let mut r = Renderer::new(ctx, &s)?;
-                let error = match &t {
-                    Some(t) => Some(compare_with_truth(&mut r, &s, t)?.error),
-                    None => None,
-                };
+                let (mut error, mut silhouette, mut in_region) = (None, None, None);
+                if let (Some(t), Some((band_mask, region_mask))) = (&t, &masks) {
+                    let c = compare_with_truth(&mut r, &s, t)?;
+                    error = Some(c.error);
+                    silhouette = rel_l2_masked(t, &c.diffuse, band_mask);
+                    in_region = region_mask.as_ref().and_then(|m| rel_l2_masked(t, &c.diffuse, m));
+                    if HEAT_MAP_PATHS.contains(&p.name.as_str()) {
+                        heat.push(HeatMap { view, size, path: p.name.clone(), rgb8: heat_map(t, &c.relative, 0.2) });
+                    }
+                }
                 let full = FrameOptions { force_full: true, ..FrameOptions::default() };
                 r.render(&s, &full)?;
                 let (mut frame, mut diff, mut fin) = (vec![], vec![], vec![]);
@@ -122,25 +156,28 @@ pub fn run(
                     final_ms: median(fin),
                     skin_pixels: depth.iter().filter(|z| **z < 1.0).count(),
                     error,
+                    silhouette,
+                    region: in_region,
                 };
                 progress(&m);
                 out.push(m);
             }
         }
     }
-    Ok(out)
+    Ok((out, heat))
 }
 
 /// CSV of every measurement.
 pub fn csv(ms: &[PathMeasured]) -> String {
     let mut s = String::from(
-        "view,size,path,diffusion,frame_ms,diffusion_ms,final_ms,skin_pixels,image_rel_l2,image_p99,image_flip\n",
+        "view,size,path,diffusion,frame_ms,diffusion_ms,final_ms,skin_pixels,image_rel_l2,image_p99,image_flip,\
+         silhouette_rel_l2,region_rel_l2\n",
     );
     for m in ms {
         let e = |f: fn(&ImageError) -> f64| m.error.as_ref().map_or(f64::NAN, f);
         writeln!(
             s,
-            "{},{},{},{},{:.3},{:.3},{:.3},{},{:.6},{:.5},{:.5}",
+            "{},{},{},{},{:.3},{:.3},{:.3},{},{:.6},{:.5},{:.5},{:.6},{:.6}",
             m.view.name(),
             m.size,
             m.path,
@@ -151,7 +188,9 @@ pub fn csv(ms: &[PathMeasured]) -> String {
             m.skin_pixels,
             e(|e| e.rel_l2_all),
             e(|e| e.p99),
-            e(|e| e.flip.unwrap_or(f64::NAN))
+            e(|e| e.flip.unwrap_or(f64::NAN)),
+            m.silhouette.unwrap_or(f64::NAN),
+            m.region.unwrap_or(f64::NAN)
         )
         .expect("writing to a String");
     }
@@ -184,6 +223,9 @@ pub fn from_csv(text: &str) -> Result<Vec<PathMeasured>> {
                 flip: num(10).ok(),
                 ..ImageError::default()
             }),
+            // The two masked errors came in a later round: older files have no such columns.
+            silhouette: f.get(11).and_then(|v| v.parse::<f64>().ok()).filter(|v| !v.is_nan()),
+            region: f.get(12).and_then(|v| v.parse::<f64>().ok()).filter(|v| !v.is_nan()),
         });
     }
     Ok(out)
@@ -231,6 +273,30 @@ pub fn markdown(ms: &[PathMeasured], machine: &str) -> String {
             s.push('\n');
         }
         s.push('\n');
+        let masked: Vec<&PathMeasured> =
+            ms.iter().filter(|m| m.view == v && (m.silhouette.is_some() || m.region.is_some())).collect();
+        if !masked.is_empty() {
+            let _ = writeln!(
+                s,
+                "Where the error lies (relative L2): the whole head, the silhouette band (skin within \
+                 {:.2} % of the width of the background) and the run's region:\n",
+                SILHOUETTE_BAND * 100.0
+            );
+            let _ = writeln!(s, "| path | size | whole | silhouette | region |\n|---|---:|---:|---:|---:|");
+            let pct = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{:.2} %", v * 100.0));
+            for m in masked {
+                let _ = writeln!(
+                    s,
+                    "| {} | {}² | {} | {} | {} |",
+                    m.path,
+                    m.size,
+                    pct(m.error.map(|e| e.rel_l2_all)),
+                    pct(m.silhouette),
+                    pct(m.region)
+                );
+            }
+            s.push('\n');
+        }
     }
     s
 }

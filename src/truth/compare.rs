@@ -116,6 +116,64 @@ pub fn compare(t: &Truth, gpu: &[[f32; 3]], flip: Option<&[f32]>) -> (ImageError
     (e, rel)
 }
 
+/// Relative L2 of the linear diffuse radiance over the skin pixels where `mask` is set, as
+/// [`ImageError::rel_l2_all`] over the whole image; None where the mask holds no skin.
+pub fn rel_l2_masked(t: &Truth, gpu: &[[f32; 3]], mask: &[bool]) -> Option<f64> {
+    let (mut num, mut den, mut any) = (0.0f64, 0.0f64, false);
+    for (i, (skin, m)) in t.skin.iter().zip(mask).enumerate() {
+        if *skin && *m {
+            any = true;
+            for c in 0..3 {
+                let w = t.diffuse[i][c] as f64;
+                num += (gpu[i][c] as f64 - w).powi(2);
+                den += w * w;
+            }
+        }
+    }
+    (any && den > 0.0).then(|| (num / den).sqrt())
+}
+
+/// Band of the silhouette, as a fraction of the image's width: 3 pixels at 512².
+pub const SILHOUETTE_BAND: f64 = 3.0 / 512.0;
+
+/// The silhouette band: skin pixels within `band` pixels (Chebyshev distance) of a pixel
+/// with no skin, or of the image's edge. Where the screen-space blur must follow the surface
+/// and texture space's light map is seen at grazing angles.
+pub fn silhouette_mask(t: &Truth, band: u32) -> Vec<bool> {
+    let (w, h, b) = (t.width as usize, t.height as usize, band as usize);
+    // Distance to "no skin" along rows, then the max filter along columns (separable:
+    // the Chebyshev ball is a square).
+    let mut near_row = vec![false; w * h];
+    for y in 0..h {
+        let row = &t.skin[y * w..(y + 1) * w];
+        for x in 0..w {
+            let (lo, hi) = (x.saturating_sub(b), x + b);
+            near_row[y * w + x] = lo + b != x || hi >= w || row[lo..=hi].iter().any(|s| !s);
+        }
+    }
+    let mut out = vec![false; w * h];
+    for y in 0..h {
+        let (lo, hi) = (y.saturating_sub(b), y + b);
+        let edge = lo + b != y || hi >= h;
+        for x in 0..w {
+            out[y * w + x] = t.skin[y * w + x] && (edge || (lo..=hi).any(|yy| near_row[yy * w + x]));
+        }
+    }
+    out
+}
+
+/// A box of the image in fractions of its width and height, [x0, y0, x1, y1] (y down).
+pub fn box_mask(t: &Truth, region: [f64; 4]) -> Vec<bool> {
+    let (w, h) = (t.width as usize, t.height as usize);
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = ((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
+            let (fx, fy) = (x / w as f64, y / h as f64);
+            fx >= region[0] && fx < region[2] && fy >= region[1] && fy < region[3]
+        })
+        .collect()
+}
+
 /// The ꟻLIP error map (0..1 per pixel) of `gpu_rgb8` against `truth_rgb8`, the
 /// background taken from the GPU's image in both.
 pub fn flip_map(t: &Truth, truth_rgb8: &[u8], gpu_rgb8: &[u8]) -> Vec<f32> {
@@ -147,4 +205,68 @@ pub fn heat_map(t: &Truth, err: &[f32], full_scale: f64) -> Vec<u8> {
             ]
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A w×h truth whose skin is the disc of radius r around the centre, diffuse 1.
+    fn disc(w: u32, h: u32, r: f64) -> Truth {
+        let n = (w * h) as usize;
+        let skin: Vec<bool> = (0..n)
+            .map(|i| {
+                let (x, y) =
+                    ((i % w as usize) as f64 + 0.5 - w as f64 / 2.0, (i / w as usize) as f64 + 0.5 - h as f64 / 2.0);
+                x * x + y * y <= r * r
+            })
+            .collect();
+        Truth {
+            width: w,
+            height: h,
+            skin,
+            diffuse: vec![[1.0; 3]; n],
+            full: vec![[1.0; 3]; n],
+            albedo: vec![[1.0; 3]; n],
+            uv: vec![[0.0; 2]; n],
+            seconds: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_silhouette_band_is_the_disc_s_rim() {
+        let t = disc(64, 48, 16.0);
+        let band = silhouette_mask(&t, 3);
+        for (i, b) in band.iter().enumerate() {
+            let (x, y) = ((i % 64) as f64 + 0.5 - 32.0, (i / 64) as f64 + 0.5 - 24.0);
+            let d = (x * x + y * y).sqrt();
+            if d > 16.0 {
+                assert!(!b, "off the skin at {i}");
+            } else if d < 16.0 - 3.0 * 2f64.sqrt() - 0.01 {
+                // Farther than the band's square reaches from every background pixel.
+                assert!(!b, "deep inside at {i} (d {d})");
+            } else if d > 16.0 - 2.99 {
+                assert!(*b, "on the rim at {i} (d {d})");
+            }
+        }
+        // A head cut by the image's edge: its cut is silhouette too.
+        let big = disc(20, 20, 40.0);
+        let m = silhouette_mask(&big, 2);
+        assert!(m[0] && m[19 * 20 + 19] && m[20 + 10] && !m[2 * 20 + 10] && !m[10 * 20 + 10]);
+    }
+
+    #[test]
+    fn masked_error_counts_only_the_mask() {
+        let t = disc(32, 32, 10.0);
+        // 10 % too bright on the left half, exact on the right.
+        let gpu: Vec<[f32; 3]> = (0..32 * 32).map(|i| if i % 32 < 16 { [1.1; 3] } else { [1.0; 3] }).collect();
+        let left = box_mask(&t, [0.0, 0.0, 0.5, 1.0]);
+        let right = box_mask(&t, [0.5, 0.0, 1.0, 1.0]);
+        assert!((rel_l2_masked(&t, &gpu, &left).unwrap() - 0.1).abs() < 1e-6);
+        assert_eq!(rel_l2_masked(&t, &gpu, &right), Some(0.0));
+        let whole = rel_l2_masked(&t, &gpu, &vec![true; 32 * 32]).unwrap();
+        assert!((whole - 0.1 / 2f64.sqrt()).abs() < 1e-3, "{whole}");
+        // The box's corner holds no skin: no figure rather than 0.
+        assert_eq!(rel_l2_masked(&t, &gpu, &box_mask(&t, [0.0, 0.0, 0.1, 0.1])), None);
+    }
 }
