@@ -721,13 +721,15 @@ fn paths_sweep(
                 continue;
             };
             let n = a.size as usize;
-            let mut px = Vec::with_capacity(n * n * 6);
+            // A grey rule of 4 pixels between them.
+            let mut px = Vec::with_capacity((2 * n + 4) * n * 3);
             for y in 0..n {
                 px.extend_from_slice(&a.rgb8[y * n * 3..(y + 1) * n * 3]);
+                px.extend_from_slice(&[128; 12]);
                 px.extend_from_slice(&b.rgb8[y * n * 3..(y + 1) * n * 3]);
             }
             let p = output.join(format!("heat_{}_{}_texture_vs_screen.png", a.view.name(), a.size));
-            dermis::image_io::save_png_atomic(&p, 2 * a.size, a.size, image::ColorType::Rgb8, &px)?;
+            dermis::image_io::save_png_atomic(&p, 2 * a.size + 4, a.size, image::ColorType::Rgb8, &px)?;
             println!("wrote {}", p.display());
         }
         let (_, driver) = ctx.driver_info();
