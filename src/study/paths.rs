@@ -318,7 +318,8 @@ pub fn plot(ms: &[PathMeasured], size: u32, path: &Path, title: &str) -> Result<
     }
     let cols = views.len().min(3) as u32;
     let rows = (views.len() as u32).div_ceil(cols);
-    let (w, h) = (520 * cols, 420 * rows + 40);
+    // At least 1000 pixels wide, so that a single panel keeps the whole title.
+    let (w, h) = ((520 * cols).max(1000), 420 * rows + 40);
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
