@@ -9,10 +9,7 @@
 //!
 //! The resident set is the whole process's, so the scenarios run one at a time (`SERIAL`).
 //!
-//! Renderers created and dropped: the resident set swings by about 9 MB from one renderer
-//! to the next (CI once failed on two readings 8.3 MB apart), so the test compares its
-//! floor, the least of ten readings, 30 renderers apart. What swings is not traced (glibc's
-//! arenas and the driver's caches are the candidates).
+//! Renderers created and dropped are measured in a process of their own: `tests/soak_renderers.rs`.
 
 mod common;
 
@@ -170,38 +167,4 @@ fn set_material_every_10_frames() {
         // A new material relights and blurs again (the kernel-size map changed).
         assert_eq!(t.plan.lighting, i % 10 == 0, "frame {i}:\n{}", t.plan);
     });
-}
-
-#[test]
-fn renderer_created_and_dropped_50_times() {
-    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let ctx = common::ctx();
-    let s = small();
-    let mut rss = vec![];
-    for i in 0..50 {
-        let mut r = Renderer::new(&ctx, &s).unwrap();
-        r.render(&s, &FrameOptions::default()).unwrap();
-        drop(r);
-        assert!(ctx.live_allocations().is_empty(), "renderer {i} left {:?}", ctx.live_allocations());
-        assert_eq!(ctx.allocated_bytes(), Some(0), "renderer {i} left GPU bytes allocated");
-        rss.push(common::rss_bytes());
-    }
-    // The resident set swings by about 9 MB between renderers (measured: 155 and 164 MB
-    // alternate, in either order), so two single readings can differ by that much with
-    // nothing leaked. A leak raises the floor: compare the least reading of renderers 10-20
-    // with that of 40-50, 30 renderers apart, against the bound's rate (8 MB over 40).
-    let floor = |r: &[u64]| r.iter().copied().min().expect("readings");
-    let (early, late) = (floor(&rss[10..20]), floor(&rss[40..50]));
-    let grew = late.saturating_sub(early);
-    let bound = RSS_BOUND / 40 * 30;
-    println!(
-        "soak 50 renderers: RSS floor {:.1} MB over renderers 10-20, {:.1} MB over 40-50 (+{:.2} MB; readings {:.1}-{:.1} MB)",
-        early as f64 / 1048576.0,
-        late as f64 / 1048576.0,
-        grew as f64 / 1048576.0,
-        floor(&rss[10..]) as f64 / 1048576.0,
-        rss[10..].iter().copied().max().unwrap_or(0) as f64 / 1048576.0
-    );
-    assert!(grew < bound, "30 renderers raised the resident set's floor by {grew} bytes (bound {bound})");
-    common::assert_clean(&ctx);
 }
