@@ -4,11 +4,12 @@
 //! rate of `tests/soak.rs`'s bound (8 MB over 40 renderers). The validation layer must say
 //! nothing.
 //!
-//! Why a process of its own. Alone, the floor moves by under 1 MB (seven runs; the readings
+//! Why a process of its own. Alone, the floor moves by under 1 MB (four runs; the readings
 //! swing by about 9 MB from one renderer to the next, so two single readings cannot be
 //! compared). After `tests/soak.rs`'s five 300-frame scenarios in the same process it rose
-//! by 8-11 MB over the 30 renderers, twice here and once in CI, also with
-//! `MALLOC_ARENA_MAX=1`, while dermis's GPU allocations stayed at zero. That growth is not
+//! by 8-11 MB over the 30 renderers (three runs: twice in the tree, once in a fresh-clone
+//! `.ci/run`, one with `MALLOC_ARENA_MAX=1`), while dermis's GPU allocations stayed at zero.
+//! That growth is not
 //! traced (README, "Known driver issues": lavapipe's own memory is the candidate); this test
 //! measures dermis's renderers on a process that has done nothing else.
 
