@@ -3,7 +3,7 @@
 //! with `include_bytes!`. `#include "x.glsl"` resolves under `glsl/`. A compile error fails
 //! the build and names the file and line.
 //!
-//! shaderc links against Debian's system libraries; see README "Building" and
+//! shaderc links against Debian's system libraries; see docs/building.md and
 //! `crates/system-glslang`.
 
 use std::fmt::Write as _;
@@ -17,12 +17,29 @@ mod shader_constants {
     include!("src/shader_constants.rs");
 }
 
+// The Rust structs behind every uniform and push-constant block: their GLSL is written
+// from them here (one source; see src/shader_interface.rs).
+#[allow(dead_code)]
+mod shader_interface {
+    include!("src/shader_interface.rs");
+}
+
 fn main() {
     let root = PathBuf::from(env::var("CARGO_MANIFEST_DIR").unwrap()).join("glsl");
     let out = PathBuf::from(env::var("OUT_DIR").unwrap());
     let release = env::var("PROFILE").map(|p| p == "release").unwrap_or(false);
     println!("cargo:rerun-if-changed={}", root.display());
     println!("cargo:rerun-if-changed=src/shader_constants.rs");
+    println!("cargo:rerun-if-changed=src/shader_interface.rs");
+    // `#include "generated/…"`: the blocks written from src/shader_interface.rs, also kept
+    // under OUT_DIR for reading.
+    let generated: std::collections::HashMap<&str, String> = shader_interface::generated_includes().into_iter().collect();
+    for (name, text) in &generated {
+        let p = out.join(name);
+        fs::create_dir_all(p.parent().unwrap()).unwrap();
+        fs::write(&p, text).unwrap();
+    }
+    let generated = std::sync::Arc::new(generated);
 
     let mut sources: Vec<PathBuf> = fs::read_dir(&root).expect("glsl/ folder").map(|e| e.unwrap().path()).collect();
     sources.sort();
@@ -76,7 +93,12 @@ fn main() {
             options.set_generate_debug_info();
         }
         let inc_root = root.clone();
+        let (generated, out_dir) = (generated.clone(), out.clone());
         options.set_include_callback(move |name, _ty, _from, _depth| {
+            if let Some(text) = generated.get(name) {
+                let p = out_dir.join(name);
+                return Ok(shaderc::ResolvedInclude { resolved_name: p.display().to_string(), content: text.clone() });
+            }
             let p = inc_root.join(name);
             fs::read_to_string(&p)
                 .map(|content| shaderc::ResolvedInclude { resolved_name: p.display().to_string(), content })

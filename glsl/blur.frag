@@ -18,14 +18,7 @@ layout(std140, set = 0, binding = 3) uniform Taps {
     // [2i]: xy offset (unit disc, or mm for the profile-matched kernel); [2i+1]: rgb weight.
     vec4 taps[2 * MAX_TAPS];
 };
-layout(push_constant) uniform Push {
-    vec2 inv_size;        // 1 / light-map size
-    float radius_mm;      // radius at kernel size 1.0, for this pass
-    float mm_per_unit;    // scene scale
-    int tap_count;
-    float max_radius_texels;
-    float gutter_radius_texels;  // radius at texels outside the mesh (no stretch there)
-} pc;
+#include "generated/blur_push.glsl"
 layout(location = 0) out vec4 out_color;
 
 void main() {

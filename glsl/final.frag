@@ -2,7 +2,7 @@
 // Final pass: albedo x blurred light, bump-mapped specular with a per-pixel exponent
 // (dimmed by the blurred light's luminance for the shadowing light), rim light when
 // backlit; exposure, filmic tone map, sRGB encode.
-#include "common.glsl"
+#include "frame.glsl"
 #include "geometry.glsl"
 
 layout(constant_id = 0) const bool SPECULAR = true;

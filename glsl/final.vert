@@ -1,6 +1,6 @@
 #version 460
 // Final pass: the mesh from the camera.
-#include "common.glsl"
+#include "frame.glsl"
 layout(location = 0) in vec3 in_pos;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;

@@ -23,15 +23,7 @@
 layout(set = 0, binding = 0) uniform sampler2D src;
 layout(set = 0, binding = 1) uniform sampler2D kernel_size_map;
 layout(set = 0, binding = 2) uniform sampler2D stretch_map;
-layout(push_constant) uniform Push {
-    vec2 dir;             // (1, 0) or (0, 1)
-    vec2 inv_size;
-    float variance_from;  // the previous Gaussian's variance at kernel size 1, mm^2 (0: the light map)
-    float mm_per_unit;
-    int taps;             // odd
-    float max_radius_texels;
-    float variance_to;    // this Gaussian's variance at kernel size 1, mm^2
-} pc;
+#include "generated/gauss_push.glsl"
 layout(location = 0) out vec4 out_color;
 
 // erfc(x) for x >= 0 (Abramowitz & Stegun 7.1.26, |error| < 1.5e-7), as the reference's erf.

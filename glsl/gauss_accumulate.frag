@@ -6,9 +6,7 @@
 // gathered, not each Gaussian by its own.
 #include "common.glsl"
 layout(set = 0, binding = 0) uniform sampler2D blurred;
-layout(push_constant) uniform Push {
-    vec4 weight;  // rgb: this Gaussian's weight per channel
-} pc;
+#include "generated/weight_push.glsl"
 layout(location = 0) out vec4 out_num;
 layout(location = 1) out vec4 out_den;
 void main() {

@@ -6,10 +6,7 @@
 #include "common.glsl"
 
 layout(set = 0, binding = 0) uniform sampler2D map;
-layout(push_constant) uniform Push {
-    vec4 rect;  // x, y, size (pixels) of the square the map fills; w: white level
-    int mode;
-} pc;
+#include "generated/inspect_push.glsl"
 layout(location = 0) out vec4 out_color;
 
 void main() {

@@ -5,12 +5,7 @@
 
 layout(std430, set = 0, binding = 0) readonly buffer Font { uint glyphs[]; };
 layout(std430, set = 0, binding = 1) readonly buffer Text { uint chars[]; };
-layout(push_constant) uniform Push {
-    ivec2 origin;  // top-left pixel of the panel
-    int cols;
-    int rows;
-    int scale;     // screen pixels per font pixel
-} pc;
+#include "generated/overlay_push.glsl"
 layout(location = 0) out vec4 out_color;
 
 void main() {

@@ -22,14 +22,7 @@ layout(std140, set = 0, binding = 2) uniform Taps {
     // [2i]: (offset mm at k = 1, K_rgb(|offset|)); [2i+1]: (weight rgb, 0).
     vec4 taps[2 * MAX_SCREEN_TAPS];
 };
-layout(push_constant) uniform Push {
-    vec2 dir;            // (1, 0) or (0, 1)
-    vec2 inv_size;       // 1 / output size
-    float proj_scale;    // pixels per mesh unit at view depth 1: (height / 2) / tan(fov / 2)
-    float mm_per_unit;
-    int tap_count;
-    float follow_surface;  // 1: weight by the 3-D distance; 0: by the screen offset alone (FOLLOW_SURFACE)
-} pc;
+#include "generated/screen_push.glsl"
 layout(location = 0) out vec4 out_color;
 
 // The profile's marginal K(x) = sum_i w_i exp(-x^2 / 2 v_i) / sqrt(2 pi v_i), per channel.

@@ -3,7 +3,7 @@
 // rim the final pass kept apart; then exposure, the tone map and sRGB, as final.frag ends.
 // Drawn at z = 1 against the final pass's depth (the background keeps its clear); pixels
 // the depth test passes that are not skin (a host's own geometry) are discarded.
-#include "common.glsl"
+#include "frame.glsl"
 
 layout(set = 0, binding = 1) uniform sampler2D diffuse;   // rgb: blurred E
 layout(set = 0, binding = 2) uniform sampler2D specular;  // rgb: specular + rim

@@ -4,7 +4,7 @@
 // (w = 1 marks the mesh; the clear, 0, outside) and the interpolated normal, unnormalized,
 // in fp32. They depend only on the mesh and the light-map size, so they are drawn once for
 // them, not with every relit frame.
-#include "common.glsl"
+#include "frame.glsl"
 layout(location = 0) in float v_stretch;
 layout(location = 1) in vec3 v_pos;
 layout(location = 2) in vec3 v_normal;

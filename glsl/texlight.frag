@@ -8,7 +8,7 @@
 // 4 x 4 blocks, about 3.5 lanes per texel at 512^2 on lavapipe; a full-screen pass runs
 // one. When the blur is culled the pass copies this output into the other ping-pong target
 // (src/passes/texture_lighting.rs).
-#include "common.glsl"
+#include "frame.glsl"
 #include "shadow_lookup.glsl"
 #include "profile.glsl"
 #include "geometry.glsl"

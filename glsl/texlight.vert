@@ -3,7 +3,7 @@
 // depth only (the lighting itself is a full-screen pass, texlight.frag).
 // z carries the early-Z culling decision: z < CULL_TEST_Z where the camera will use the
 // texel (front-facing, near enough, inside the frustum), z > CULL_TEST_Z elsewhere.
-#include "common.glsl"
+#include "frame.glsl"
 layout(location = 0) in vec3 in_pos;
 layout(location = 1) in vec3 in_normal;
 layout(location = 6) in vec2 in_light_uv;  // the light map's UVs (Vertex::light_uv)
