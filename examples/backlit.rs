@@ -1,4 +1,4 @@
-//! The backlit look, measured and written as PNGs (`dermis::study::backlit`).
+//! The backlit look, measured and written as PNGs (`dermis_lab::study::backlit`).
 //!
 //! `cargo run --release --example backlit [out_dir] [size]` renders both backlit heads
 //! (the real scan when `../shared/assets` has it, and the built-in head) at `size`² (768 by
@@ -9,8 +9,8 @@
 
 use std::path::PathBuf;
 
-use dermis::scene::{builtin_head, head_shape};
-use dermis::study::backlit;
+use dermis::scene::{builtin, builtin::shape};
+use dermis_lab::study::backlit;
 use dermis::{Context, ContextDesc, Scene};
 use glam::Vec3;
 
@@ -21,11 +21,11 @@ fn main() -> dermis::Result<()> {
     let ctx = Context::new(&ContextDesc::default())?;
     // The visible (left, +X) ear of each head: centre and radius, mesh units.
     let builtin_ear = {
-        let h = builtin_head::build(1);
+        let h = builtin::build(1);
         let (mut c, mut n) = (Vec3::ZERO, 0.0);
         for v in &h.mesh.vertices {
             let p = Vec3::from(v.pos);
-            if p.x > 0.0 && head_shape::parts(p * builtin_head::MM_PER_UNIT).ear < 1.0 {
+            if p.x > 0.0 && shape::parts(p * builtin::MM_PER_UNIT).ear < 1.0 {
                 c += p;
                 n += 1.0;
             }

@@ -21,7 +21,7 @@ fn main() -> dermis::Result<()> {
     let mut renderer = Renderer::new(&ctx, &scene)?;
     let key = scene.key_light().expect("the default scene has a key light");
     let LightKind::Directional { to_light } = scene.lights[key].kind else { unreachable!("directional") };
-    let mb = || dermis::process::resident_set_bytes().map_or(f64::NAN, |b| b as f64 / 1048576.0);
+    let mb = || dermis_lab::process::resident_set_bytes().map_or(f64::NAN, |b| b as f64 / 1048576.0);
     for f in 0..=frames {
         let turn = glam::Mat3::from_rotation_y(f as f32 * 0.01);
         scene.lights[key].kind = LightKind::Directional { to_light: turn * to_light };

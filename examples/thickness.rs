@@ -15,8 +15,8 @@
 use std::path::PathBuf;
 
 use dermis::kernel::profile::transmittance;
-use dermis::scene::raster::for_each_texel;
-use dermis::truth::surface::{Lighting, Surface};
+use dermis::scene::uv::raster::for_each_texel;
+use dermis_lab::truth::surface::{Lighting, Surface};
 use dermis::{Context, ContextDesc, FrameOptions, Renderer, Scene, Target};
 
 fn main() -> dermis::Result<()> {

@@ -21,7 +21,7 @@ fn main() -> dermis::Result<()> {
             let (mut texels, mut blocks) = (0usize, 0usize);
             let mut last = usize::MAX;
             let mut touched: HashSet<(u32, u32)> = HashSet::new();
-            dermis::scene::raster::for_each_texel(&s.mesh, size, size, |h| {
+            dermis::scene::uv::raster::for_each_texel(&s.mesh, size, size, |h| {
                 if h.tri != last {
                     blocks += touched.len();
                     touched.clear();

@@ -1,4 +1,4 @@
-//! Image files dermis writes: PNGs and linear OpenEXR images, each written through a
+//! Image files dermis writes (PNGs; the lab adds linear OpenEXR), each written through a
 //! temporary file in the same folder and then renamed, so that an existing file is never
 //! left half-written (an interrupted `dermis truth` leaves no partial image).
 
@@ -6,7 +6,9 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 
-fn atomic(path: &Path, write: impl FnOnce(&Path) -> std::result::Result<(), image::ImageError>) -> Result<()> {
+/// Writes `path` through a temporary file beside it (same extension, so that `image` picks
+/// the encoder from it), then renames it over `path`.
+pub fn save_atomic(path: &Path, write: impl FnOnce(&Path) -> std::result::Result<(), image::ImageError>) -> Result<()> {
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
     // The temporary keeps the extension: `image` picks the encoder from it.
@@ -20,13 +22,5 @@ fn atomic(path: &Path, write: impl FnOnce(&Path) -> std::result::Result<(), imag
 
 /// Writes a PNG atomically.
 pub fn save_png_atomic(path: &Path, w: u32, h: u32, ct: image::ColorType, px: &[u8]) -> Result<()> {
-    atomic(path, |tmp| image::save_buffer_with_format(tmp, px, w, h, ct, image::ImageFormat::Png))
-}
-
-/// Writes linear RGB floats (`w`×`h`, top row first) as an OpenEXR image, atomically.
-pub fn save_exr_atomic(path: &Path, w: u32, h: u32, rgb: &[[f32; 3]]) -> Result<()> {
-    let flat: Vec<f32> = rgb.iter().flatten().copied().collect();
-    let img = image::Rgb32FImage::from_raw(w, h, flat)
-        .ok_or_else(|| Error::invalid("exr", format!("{} pixels for a {w}×{h} image", rgb.len())))?;
-    atomic(path, |tmp| img.save_with_format(tmp, image::ImageFormat::OpenExr))
+    save_atomic(path, |tmp| image::save_buffer_with_format(tmp, px, w, h, ct, image::ImageFormat::Png))
 }

@@ -4,8 +4,7 @@
 //! The validation layer must say nothing.
 //!
 //! The bound is far below what the driver issue this guards against would add (lavapipe
-//! grew about 250 KB per relit frame, 62 MB over these 250 frames; README, "Known driver
-//! issues") and far above the noise of a clean run (measured: under 1 MB).
+//! grew about 250 KB per relit frame, 62 MB over these 250 frames; docs/driver-issues.md) and far above the noise of a clean run (measured: under 1 MB).
 //!
 //! The resident set is the whole process's, so the scenarios run one at a time (`SERIAL`).
 //!

@@ -10,7 +10,7 @@
 //! by 8-11 MB over the 30 renderers (three runs: twice in the tree, once in a fresh-clone
 //! `.ci/run`, one with `MALLOC_ARENA_MAX=1`), while dermis's GPU allocations stayed at zero.
 //! That growth is not
-//! traced (README, "Known driver issues": lavapipe's own memory is the candidate); this test
+//! traced (docs/driver-issues.md: lavapipe's own memory is the candidate); this test
 //! measures dermis's renderers on a process that has done nothing else.
 
 mod common;

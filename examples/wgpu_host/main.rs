@@ -1,4 +1,4 @@
-//! dermis inside a wgpu app: see `host.rs` (the recipe is in its header and the README).
+//! dermis inside a wgpu app: see `host.rs` (the recipe is in its header and docs/embedding.md).
 //!
 //! `cargo run --release --example wgpu_host [out_dir]` renders 12 frames, 2 in flight, with
 //! wgpu's validation and the Khronos layer on, and writes frames 0, 5 and 11 as PNGs

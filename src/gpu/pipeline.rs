@@ -18,16 +18,33 @@ pub enum BindingKind {
     Storage,
 }
 
-/// Vertex input layout.
+/// One attribute of an interleaved vertex buffer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum VertexInput {
+pub struct VertexAttribute {
+    /// Shader input location.
+    pub location: u32,
+    /// Its format.
+    pub format: vk::Format,
+    /// Byte offset in the vertex.
+    pub offset: u32,
+}
+
+/// Vertex input layout. The layer above says what a vertex is (`passes::MESH_VERTEX`, from
+/// the mesh's `Vertex` with `offset_of!`); this one only maps it to Vulkan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VertexInput<'a> {
     /// No vertex buffers (full-screen triangle from `gl_VertexIndex`).
     None,
-    /// The attributes of [`crate::scene::Vertex`] at these locations (0 position, 1 normal,
-    /// 2 uv, 3 tangent, 4 stretch, 5 normal cone: vec3, vec3, vec2, vec4, float, float),
-    /// exactly those the
-    /// vertex shader consumes.
-    Mesh(&'static [u32]),
+    /// One interleaved buffer at binding 0: `stride` bytes a vertex, of whose `attributes`
+    /// the pipeline takes those at `locations`, exactly those the vertex shader consumes.
+    Buffer {
+        /// Bytes per vertex.
+        stride: u32,
+        /// Every attribute of the vertex.
+        attributes: &'a [VertexAttribute],
+        /// The locations the vertex shader reads.
+        locations: &'a [u32],
+    },
 }
 
 /// Blending of colour attachment 0 (all attachments get the same state).
@@ -67,7 +84,7 @@ pub struct PipelineDesc<'a> {
     /// Fragment shader SPIR-V bytes; `None` for depth-only passes.
     pub fragment: Option<&'a [u8]>,
     /// Vertex layout.
-    pub vertex_input: VertexInput,
+    pub vertex_input: VertexInput<'a>,
     /// Formats of the colour attachments.
     pub color_formats: &'a [vk::Format],
     /// Colour write masks per attachment; empty means RGBA for all.
@@ -188,47 +205,22 @@ impl Pipeline {
                     .specialization_info(&spec),
             );
         }
-        let vb =
-            [vk::VertexInputBindingDescription { binding: 0, stride: 64, input_rate: vk::VertexInputRate::VERTEX }];
-        let va = [
-            vk::VertexInputAttributeDescription {
-                location: 0,
-                binding: 0,
-                format: vk::Format::R32G32B32_SFLOAT,
-                offset: 0,
-            },
-            vk::VertexInputAttributeDescription {
-                location: 1,
-                binding: 0,
-                format: vk::Format::R32G32B32_SFLOAT,
-                offset: 12,
-            },
-            vk::VertexInputAttributeDescription {
-                location: 2,
-                binding: 0,
-                format: vk::Format::R32G32_SFLOAT,
-                offset: 24,
-            },
-            vk::VertexInputAttributeDescription {
-                location: 3,
-                binding: 0,
-                format: vk::Format::R32G32B32A32_SFLOAT,
-                offset: 32,
-            },
-            vk::VertexInputAttributeDescription { location: 4, binding: 0, format: vk::Format::R32_SFLOAT, offset: 48 },
-            vk::VertexInputAttributeDescription { location: 5, binding: 0, format: vk::Format::R32_SFLOAT, offset: 52 },
-            vk::VertexInputAttributeDescription {
-                location: 6,
-                binding: 0,
-                format: vk::Format::R32G32_SFLOAT,
-                offset: 56,
-            },
-        ];
         let used: Vec<vk::VertexInputAttributeDescription>;
+        let vb: [vk::VertexInputBindingDescription; 1];
         let vertex_input = match desc.vertex_input {
             VertexInput::None => vk::PipelineVertexInputStateCreateInfo::default(),
-            VertexInput::Mesh(locations) => {
-                used = va.iter().copied().filter(|a| locations.contains(&a.location)).collect();
+            VertexInput::Buffer { stride, attributes, locations } => {
+                vb = [vk::VertexInputBindingDescription { binding: 0, stride, input_rate: vk::VertexInputRate::VERTEX }];
+                used = attributes
+                    .iter()
+                    .filter(|a| locations.contains(&a.location))
+                    .map(|a| vk::VertexInputAttributeDescription {
+                        location: a.location,
+                        binding: 0,
+                        format: a.format,
+                        offset: a.offset,
+                    })
+                    .collect();
                 vk::PipelineVertexInputStateCreateInfo::default()
                     .vertex_binding_descriptions(&vb)
                     .vertex_attribute_descriptions(&used)

@@ -112,13 +112,14 @@ pub fn pack(taps: &[Tap], max: usize) -> Vec<[f32; 4]> {
     out
 }
 
-/// The tap table a scene's quality asks for.
-pub fn table(q: &crate::scene::Quality) -> Vec<Tap> {
-    match q.kernel {
-        crate::scene::KernelKind::Uniform => poisson_disc(q.blur_taps as usize, q.seed),
-        crate::scene::KernelKind::Profile => profile_kernel(q.blur_taps as usize),
+/// The tap table of a kernel with `taps` taps (a scene's `quality.kernel`, `blur_taps` and
+/// `seed`, the Poisson disc's).
+pub fn table(kernel: super::KernelKind, taps: u32, seed: u64) -> Vec<Tap> {
+    match kernel {
+        super::KernelKind::Uniform => poisson_disc(taps as usize, seed),
+        super::KernelKind::Profile => profile_kernel(taps as usize),
         // The peer does not use the Poisson table.
-        crate::scene::KernelKind::Sog => poisson_disc(1, q.seed),
+        super::KernelKind::Sog => poisson_disc(1, seed),
     }
 }
 

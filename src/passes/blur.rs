@@ -19,31 +19,7 @@ use crate::gpu::{
 use crate::scene::DilateMode;
 use crate::shaders;
 
-/// Push constants of `blur.frag`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct BlurPush {
-    /// 1 / light-map size.
-    pub inv_size: [f32; 2],
-    /// Radius (mm) at kernel size 1, for one pass.
-    pub radius_mm: f32,
-    /// Millimetres per mesh unit.
-    pub mm_per_unit: f32,
-    /// Taps to use from the table.
-    pub tap_count: i32,
-    /// Clamp of the radius in texels.
-    pub max_radius_texels: f32,
-    /// Radius at texels outside the mesh, where dilation needs to reach covered neighbours.
-    pub gutter_radius_texels: f32,
-}
-
-// The push-constant block of glsl/blur.frag (std430: scalars packed after the vec2).
-const _: () = {
-    use std::mem::{offset_of, size_of};
-    assert!(offset_of!(BlurPush, radius_mm) == 8 && offset_of!(BlurPush, mm_per_unit) == 12);
-    assert!(offset_of!(BlurPush, tap_count) == 16 && offset_of!(BlurPush, max_radius_texels) == 20);
-    assert!(offset_of!(BlurPush, gutter_radius_texels) == 24 && size_of::<BlurPush>() == 28);
-};
+pub use crate::shader_interface::BlurPush;
 
 /// Settings of one blur (all its passes).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -11,7 +11,7 @@ use super::{GpuMesh, Samplers, COLOR_FORMAT, DEPTH_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
     Access, Attachment, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline,
-    PipelineCache, PipelineDesc, VertexInput,
+    PipelineCache, PipelineDesc,
 };
 use crate::shaders;
 
@@ -96,7 +96,7 @@ impl FinalPass {
                     name: &name,
                     vertex: shaders::FINAL_VERT,
                     fragment: Some(if screen { shaders::FINAL_SCREEN_FRAG } else { shaders::FINAL_FRAG }),
-                    vertex_input: VertexInput::Mesh(&[0, 1, 2, 3, 6]),
+                    vertex_input: super::mesh_input(&[0, 1, 2, 3, 6]),
                     color_formats: colors,
                     color_write_masks: &[],
                     blend: Blend::None,

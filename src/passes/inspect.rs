@@ -25,15 +25,7 @@ pub enum Colouring {
     EarlyZMask,
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Push {
-    rect: [f32; 4],
-    mode: i32,
-}
-
-// The push-constant block of glsl/inspect.frag.
-const _: () = assert!(std::mem::offset_of!(Push, mode) == 16 && std::mem::size_of::<Push>() == 20);
+use crate::shader_interface::InspectPush as Push;
 
 /// The map-view pass. Pipelines are keyed by the target's format.
 pub struct InspectPass {

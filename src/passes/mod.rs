@@ -3,12 +3,12 @@
 //! their previous use to its own and leaves them ready for the next reader.
 //!
 //! Two display passes sit beside them, for viewers and engines' debug views: `inspect`
-//! (an intermediate map full-screen) and `overlay` (text, with the `viewer` feature).
+//! (an intermediate map full-screen) and `overlay` (text, with the `present` feature).
 
 pub mod blur;
 pub mod final_pass;
 pub mod inspect;
-#[cfg(feature = "viewer")]
+#[cfg(feature = "present")]
 pub mod overlay;
 pub mod screen_space;
 pub mod shadow;
@@ -18,9 +18,37 @@ pub mod texture_lighting;
 use std::sync::Arc;
 
 use crate::error::Result;
+use std::mem::{offset_of, size_of};
+
+use ash::vk;
+
 use crate::gpu::{
-    BindingKind, Blend, Buffer, Context, Filter, Pipeline, PipelineCache, PipelineDesc, Sampler, VertexInput,
+    BindingKind, Blend, Buffer, Context, Filter, Pipeline, PipelineCache, PipelineDesc, Sampler, VertexAttribute,
+    VertexInput,
 };
+use crate::scene::Vertex;
+
+/// Every attribute of [`Vertex`] as the vertex shaders read it, at the location each
+/// shader declares (`tests/root/spirv.rs` checks the shaders' inputs against this table).
+pub const MESH_ATTRIBUTES: [VertexAttribute; 7] = {
+    const fn a(location: u32, format: vk::Format, offset: usize) -> VertexAttribute {
+        VertexAttribute { location, format, offset: offset as u32 }
+    }
+    [
+        a(0, vk::Format::R32G32B32_SFLOAT, offset_of!(Vertex, pos)),
+        a(1, vk::Format::R32G32B32_SFLOAT, offset_of!(Vertex, normal)),
+        a(2, vk::Format::R32G32_SFLOAT, offset_of!(Vertex, uv)),
+        a(3, vk::Format::R32G32B32A32_SFLOAT, offset_of!(Vertex, tangent)),
+        a(4, vk::Format::R32_SFLOAT, offset_of!(Vertex, stretch)),
+        a(5, vk::Format::R32_SFLOAT, offset_of!(Vertex, cone)),
+        a(6, vk::Format::R32G32_SFLOAT, offset_of!(Vertex, light_uv)),
+    ]
+};
+
+/// A mesh's vertex input, taking the [`MESH_ATTRIBUTES`] at `locations`.
+pub const fn mesh_input(locations: &'static [u32]) -> VertexInput<'static> {
+    VertexInput::Buffer { stride: size_of::<Vertex>() as u32, attributes: &MESH_ATTRIBUTES, locations }
+}
 
 /// Vertex and index buffers of a mesh on the GPU.
 pub struct GpuMesh {

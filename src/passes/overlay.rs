@@ -10,21 +10,7 @@ use crate::error::{Error, Result};
 use crate::gpu::{Attachment, Bind, BindingKind, Blend, Buffer, Cmd, Context, Load, MemoryLocation};
 use crate::shaders;
 
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Push {
-    origin: [i32; 2],
-    cols: i32,
-    rows: i32,
-    scale: i32,
-}
-
-// The push-constant block of glsl/overlay.frag.
-const _: () = assert!(
-    std::mem::offset_of!(Push, cols) == 8
-        && std::mem::offset_of!(Push, scale) == 16
-        && std::mem::size_of::<Push>() == 20
-);
+use crate::shader_interface::OverlayPush as Push;
 
 /// Font pixels of padding around the text (as in `glsl/overlay.frag`).
 const PAD: u32 = 4;

@@ -34,31 +34,7 @@ pub const GBUFFER_FORMATS: [vk::Format; 4] =
 /// −1 (a pixel the pass ran on holds k ≥ 0 there, or −2 off the skin).
 pub const PING_CLEAR: [f32; 4] = [0.0, 0.0, 0.0, -1.0];
 
-/// Push constants of `ssss.frag`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct ScreenPush {
-    /// (1, 0) or (0, 1).
-    pub dir: [f32; 2],
-    /// 1 / output size.
-    pub inv_size: [f32; 2],
-    /// Pixels per mesh unit at view depth 1: (height / 2) / tan(fov / 2).
-    pub proj_scale: f32,
-    /// Millimetres per mesh unit.
-    pub mm_per_unit: f32,
-    /// Taps to use from the table.
-    pub tap_count: i32,
-    /// 1: follow-surface (3-D distance) weighting; 0: the screen offset alone.
-    pub follow_surface: f32,
-}
-
-// The push-constant block of glsl/ssss.frag.
-const _: () = {
-    use std::mem::{offset_of, size_of};
-    assert!(offset_of!(ScreenPush, inv_size) == 8 && offset_of!(ScreenPush, proj_scale) == 16);
-    assert!(offset_of!(ScreenPush, tap_count) == 24 && offset_of!(ScreenPush, follow_surface) == 28);
-    assert!(size_of::<ScreenPush>() == 32);
-};
+pub use crate::shader_interface::ScreenPush;
 
 /// The screen-space targets, at the output's size.
 pub struct ScreenTargets {

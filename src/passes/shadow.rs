@@ -13,8 +13,8 @@ use super::{GpuMesh, DEPTH_FORMAT, LIGHT_MAP_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
     Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineDesc,
-    VertexInput,
 };
+use crate::shader_interface::AbsorbancePush;
 use crate::shaders;
 
 /// Format of the translucent shadow buffer (RGB absorbance, A opaque depth).
@@ -54,7 +54,7 @@ impl ShadowPass {
             name,
             vertex: shaders::SHADOW_VERT,
             fragment,
-            vertex_input: VertexInput::Mesh(&[0]),
+            vertex_input: super::mesh_input(&[0]),
             color_formats: if color { &[TRANSLUCENT_SHADOW_FORMAT] } else { &[] },
             color_write_masks: masks,
             blend,
@@ -90,7 +90,7 @@ impl ShadowPass {
                 &[rgb],
                 Blend::AdditiveRgb,
                 depth(false, vk::CompareOp::LESS),
-                16,
+                std::mem::size_of::<AbsorbancePush>() as u32,
             ),
         )?;
         Ok(ShadowPass { depth_only, opaque, translucent })
@@ -130,7 +130,7 @@ impl ShadowPass {
             cmd.bind_pipeline(&self.translucent);
             cmd.push_bindings(&self.translucent, &[Bind::Uniform(frame)]);
             for c in casters {
-                let a = [c.absorbance[0], c.absorbance[1], c.absorbance[2], 0.0];
+                let a = AbsorbancePush { absorbance: [c.absorbance[0], c.absorbance[1], c.absorbance[2], 0.0] };
                 cmd.push_constants(&self.translucent, bytemuck::bytes_of(&a));
                 cmd.bind_mesh(&c.mesh.vertices, &c.mesh.indices);
                 cmd.draw_indexed(c.mesh.index_count);

@@ -17,28 +17,7 @@ use crate::gpu::{
 use crate::kernel::profile::DEON_GAUSSIANS;
 use crate::shaders;
 
-/// Push constants of `gauss.frag`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
-struct GaussPush {
-    dir: [f32; 2],
-    inv_size: [f32; 2],
-    /// The previous Gaussian's variance at kernel size 1, mm² (0 for the light map).
-    variance_from: f32,
-    mm_per_unit: f32,
-    taps: i32,
-    max_radius_texels: f32,
-    /// This Gaussian's variance at kernel size 1, mm².
-    variance_to: f32,
-}
-
-// The push-constant block of glsl/gauss.frag.
-const _: () = {
-    use std::mem::{offset_of, size_of};
-    assert!(offset_of!(GaussPush, inv_size) == 8 && offset_of!(GaussPush, variance_from) == 16);
-    assert!(offset_of!(GaussPush, taps) == 24 && offset_of!(GaussPush, max_radius_texels) == 28);
-    assert!(offset_of!(GaussPush, variance_to) == 32 && size_of::<GaussPush>() == 36);
-};
+use crate::shader_interface::{GaussPush, WeightPush};
 
 /// The images the peer reads and writes.
 pub struct SogTargets<'a> {
@@ -119,7 +98,7 @@ impl SumOfGaussiansPass {
                 // num and den: RGB added.
                 accumulate: Pipeline::new(
                     ctx,
-                    &desc("dermis.sog.accumulate", shaders::GAUSS_ACCUMULATE_FRAG, &two, Blend::AdditiveRgb, ONE, 16),
+                    &desc("dermis.sog.accumulate", shaders::GAUSS_ACCUMULATE_FRAG, &two, Blend::AdditiveRgb, ONE, std::mem::size_of::<WeightPush>() as u32),
                 )?,
                 resolve: Pipeline::new(
                     ctx,
@@ -213,7 +192,7 @@ impl SumOfGaussiansPass {
             cmd.begin_rendering(&[(t.num, Load::Load), (t.den, Load::Load)], None);
             cmd.bind_pipeline(accumulate);
             cmd.push_bindings(accumulate, &[Bind::Sampled(t.g, &samplers.nearest)]);
-            let wv = [w[0] as f32, w[1] as f32, w[2] as f32, 0.0];
+            let wv = WeightPush { weight: [w[0] as f32, w[1] as f32, w[2] as f32, 0.0] };
             cmd.push_constants(accumulate, bytemuck::bytes_of(&wv));
             cmd.draw(3);
             cmd.end_rendering();

@@ -102,7 +102,7 @@ impl TextureLightingPass {
                 name: "dermis.uv_stretch",
                 vertex: shaders::STRETCH_VERT,
                 fragment: Some(shaders::STRETCH_FRAG),
-                vertex_input: VertexInput::Mesh(&[0, 1, 4, 6]),
+                vertex_input: super::mesh_input(&[0, 1, 4, 6]),
                 color_formats: &[STRETCH_FORMAT, SURFACE_FORMAT, SURFACE_FORMAT],
                 color_write_masks: &[],
                 blend: Blend::None,
@@ -119,7 +119,7 @@ impl TextureLightingPass {
                 name: "dermis.texture_lighting.cull_depth",
                 vertex: shaders::TEXLIGHT_VERT,
                 fragment: None,
-                vertex_input: VertexInput::Mesh(&[0, 1, 5, 6]),
+                vertex_input: super::mesh_input(&[0, 1, 5, 6]),
                 color_formats: &[],
                 color_write_masks: &[],
                 blend: Blend::None,
@@ -200,7 +200,7 @@ impl TextureLightingPass {
     }
 
     /// Records the pass; `surface` holds what [`Self::record_stretch`] wrote for this mesh
-    /// and light-map size; `geometry_map` is the material's ([`crate::scene::geometry`]: the
+    /// and light-map size; `geometry_map` is the material's ([`crate::scene::bake::geometry`]: the
     /// inward thickness, a lower bound of the transmittance's). Afterwards `light_a` is in
     /// [`Access::FragmentSampled`], `light_b`
     /// (with `copy_to_b`) in [`Access::TransferDst`] and `depth` in

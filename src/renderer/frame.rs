@@ -52,7 +52,7 @@ impl Renderer {
         // The tap table depends only on (kernel, taps, seed): rebuilt when those change.
         let key = (q.kernel, q.blur_taps, q.seed);
         if self.tap_cache.as_ref().map(|c| c.0) != Some(key) {
-            self.tap_cache = Some((key, taps::pack(&taps::table(q), MAX_TAPS)));
+            self.tap_cache = Some((key, taps::pack(&taps::table(q.kernel, q.blur_taps, q.seed), MAX_TAPS)));
         }
         let packed = &self.tap_cache.as_ref().expect("filled above").1;
         let s = &mut self.slots[slot];

@@ -1,7 +1,10 @@
 //! The renderer: owns the passes, the scene's GPU resources and the frame targets, and
 //! records a whole frame. Above `passes`, `kernel` and the scene; below the viewer and the CLI.
 
+#[cfg(feature = "lab")]
 mod dump;
+#[cfg(feature = "lab")]
+mod lab;
 mod frame;
 mod host;
 mod map_view;
@@ -30,7 +33,10 @@ use host::Output;
 pub use host::{HostFrame, HostTarget};
 pub use map_view::MapView;
 pub use plan::{BlurPath, FramePlan, PlanState};
-pub use readback::CullCounts;
+#[cfg(feature = "lab")]
+pub use lab::CullCounts;
+#[cfg(feature = "lab")]
+pub use readback::Target;
 use targets::{make_targets, sizes_of, upload_geometry, upload_mesh, Blurred, GpuMaterial, OwnTarget, Targets};
 pub use uniforms::{cull_reach, CullTests, FrameUniforms};
 
@@ -81,44 +87,6 @@ impl FrameTimings {
     pub fn sum(&self, prefix: &str) -> f64 {
         self.passes.iter().filter(|p| p.0.starts_with(prefix)).map(|p| p.1).sum()
     }
-}
-
-/// An intermediate or final image of a frame, for readback and `--dump`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Target {
-    /// The key light's shadow map (depth).
-    ShadowMap,
-    /// The translucent shadow buffer (RGB absorbance, A opaque depth).
-    TranslucentShadow,
-    /// Ping-pong light map A (the unblurred light map until a second blur pass).
-    LightMapA,
-    /// Ping-pong light map B.
-    LightMapB,
-    /// The light map the final pass reads (after the blur).
-    Blurred,
-    /// UV stretch (world units per texel).
-    Stretch,
-    /// Texture-space culling depth.
-    CullDepth,
-    /// The final image (RGBA8, sRGB-encoded).
-    Final,
-    /// The final image's depth (1 where the head is not: its coverage, for comparing a
-    /// host's frame with [`Renderer::render`]'s on the head's pixels only).
-    FinalDepth,
-    /// Screen-space diffusion: the final pass's unblurred irradiance (rgb) and kernel size (a).
-    ScreenDiffuse,
-    /// Screen-space diffusion: the irradiance after both 1-D passes (rgb), kernel size (a);
-    /// alpha −1 where the passes were culled.
-    ScreenBlurred,
-    /// Screen-space diffusion: the first (horizontal) pass's output; alpha −1 where the
-    /// pass was culled ([`crate::passes::screen_space::PING_CLEAR`]).
-    ScreenPing,
-    /// Screen-space diffusion: specular and rim.
-    ScreenSpecular,
-    /// Screen-space diffusion: linear albedo.
-    ScreenAlbedo,
-    /// Screen-space diffusion: view depth (mesh units), 0 off the skin.
-    ScreenDepth,
 }
 
 /// Renders a [`Scene`]. Create once; call [`Renderer::render`] per frame.

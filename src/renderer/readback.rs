@@ -1,119 +1,54 @@
-//! Reading targets back, the bench hooks that re-run a pass, poisoning for tests, PNGs.
-use ash::vk;
+//! Reading the final image back (and, for the lab, any target: [`Target`]), and PNGs.
 
 use std::path::Path;
 
-use super::plan::PlanState;
-use super::targets::Blurred;
-use super::{Renderer, Target};
 use crate::error::{Error, Result};
-use crate::gpu::{self, Access};
+use crate::gpu;
 use crate::image_io::save_png_atomic;
-use crate::kernel::{taps, MAX_TAPS};
-use crate::passes::blur::BlurSettings;
+use super::Renderer;
 
-/// Texel counts of a frame's early-Z culling depth ([`Renderer::cull_counts`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct CullCounts {
-    /// Every texel of the light map: what an unculled blur pass shades.
-    pub texels: usize,
-    /// Texels the mesh covers.
-    pub covered: usize,
-    /// Covered texels the culled blur skips.
-    pub culled: usize,
-    /// Every texel the culled blur skips: the culled covered ones and the gutter outside the
-    /// mesh (unless the dilation needs the gutter blurred).
-    pub skipped: usize,
-}
-
-impl CullCounts {
-    /// Culled share of the covered texels.
-    pub fn culled_fraction(&self) -> f64 {
-        self.culled as f64 / self.covered.max(1) as f64
-    }
-
-    /// Skipped share of every texel the unculled blur shades: what the time saved should
-    /// follow.
-    pub fn skipped_fraction(&self) -> f64 {
-        self.skipped as f64 / self.texels.max(1) as f64
-    }
+/// An intermediate or final image of a frame, for readback and `--dump`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(not(feature = "lab"), allow(dead_code))]
+pub enum Target {
+    /// The key light's shadow map (depth).
+    ShadowMap,
+    /// The translucent shadow buffer (RGB absorbance, A opaque depth).
+    TranslucentShadow,
+    /// Ping-pong light map A (the unblurred light map until a second blur pass).
+    LightMapA,
+    /// Ping-pong light map B.
+    LightMapB,
+    /// The light map the final pass reads (after the blur).
+    Blurred,
+    /// UV stretch (world units per texel).
+    Stretch,
+    /// Texture-space culling depth.
+    CullDepth,
+    /// The final image (RGBA8, sRGB-encoded).
+    Final,
+    /// The final image's depth (1 where the head is not: its coverage, for comparing a
+    /// host's frame with [`Renderer::render`]'s on the head's pixels only).
+    FinalDepth,
+    /// Screen-space diffusion: the final pass's unblurred irradiance (rgb) and kernel size (a).
+    ScreenDiffuse,
+    /// Screen-space diffusion: the irradiance after both 1-D passes (rgb), kernel size (a);
+    /// alpha −1 where the passes were culled.
+    ScreenBlurred,
+    /// Screen-space diffusion: the first (horizontal) pass's output; alpha −1 where the
+    /// pass was culled ([`crate::passes::screen_space::PING_CLEAR`]).
+    ScreenPing,
+    /// Screen-space diffusion: specular and rim.
+    ScreenSpecular,
+    /// Screen-space diffusion: linear albedo.
+    ScreenAlbedo,
+    /// Screen-space diffusion: view depth (mesh units), 0 off the skin.
+    ScreenDepth,
 }
 
 impl Renderer {
-    /// Re-runs only the blur of the last frame with `settings` and returns its GPU time in
-    /// milliseconds (benchmarks). The culling depth is the last frame's, so the view is the
-    /// last frame's too.
-    pub fn time_blur(&mut self, settings: &BlurSettings, taps: u32, seed: u64) -> Result<f64> {
-        let table = taps::poisson_disc(taps as usize, seed);
-        self.time_blur_with(settings, &table)
-    }
-
-    /// As [`Renderer::time_blur`], with a given tap table.
-    pub fn time_blur_with(&mut self, settings: &BlurSettings, table: &[taps::Tap]) -> Result<f64> {
-        self.slots[0].taps.write(0, bytemuck::cast_slice(&taps::pack(table, MAX_TAPS)))?;
-        let ts = &self.timestamps;
-        let taps_ubo = &self.slots[0].taps;
-        let in_b = self.ctx.one_shot(|cmd| {
-            cmd.reset_queries(ts, 0, 2);
-            cmd.timestamp(ts, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
-            let targets = self.blur_targets(taps_ubo);
-            let r = self.blur.record(cmd, &targets, &self.samplers, settings, |_| {})?;
-            cmd.timestamp(ts, 1, vk::PipelineStageFlags2::ALL_COMMANDS);
-            Ok(r)
-        })?;
-        self.result = if in_b { Blurred::B } else { Blurred::A };
-        self.light_a_blur = settings.passes;
-        // The blurred map now is this blur's, not the last frame's.
-        self.plan_state = PlanState::default();
-        let s = self.timestamps.read(0, 2)?;
-        Ok(s[1].saturating_sub(s[0]) as f64 * self.timestamps.period_ns * 1e-6)
-    }
-
-    /// Of the texels the mesh covers, the fraction the blur culls in the last frame.
-    pub fn culled_fraction(&self) -> Result<f64> {
-        self.cull_counts().map(|c| c.culled_fraction())
-    }
-
-    /// What the last frame's early-Z culling depth says about every light-map texel.
-    pub fn cull_counts(&self) -> Result<CullCounts> {
-        let (_, _, _, depth) = self.read(Target::CullDepth)?;
-        let test = crate::passes::texture_lighting::CULL_TEST_Z;
-        let mut c = CullCounts { texels: depth.len(), ..CullCounts::default() };
-        // The lighting pass writes z in [0.01, 0.99] on covered texels; the clear is 0 (the
-        // gutter runs the blur: slides' dilation) or 1 (it does not).
-        for &z in &depth {
-            let skipped = z >= test;
-            if z > 0.0 && z < 1.0 {
-                c.covered += 1;
-                c.culled += skipped as usize;
-            }
-            c.skipped += skipped as usize;
-        }
-        Ok(c)
-    }
-
-    /// Fills every colour target with NaN (tests: whatever a pass fails to write shows).
-    pub fn poison_targets(&mut self) -> Result<()> {
-        // The final image too: made now at the output size the next `render` will use.
-        self.own_target(self.own_size)?;
-        let t = &self.targets;
-        let own = self.own.as_ref().map(|o| &o.color);
-        let sog = t.sog.iter().flat_map(|s| s.iter());
-        let screen = self.screen_targets.iter().flat_map(|s| s.all());
-        for img in [&t.light_a, &t.light_b, &t.stretch, &t.surface_position, &t.surface_normal]
-            .into_iter()
-            .chain(sog)
-            .chain(own)
-            .chain(screen)
-        {
-            gpu::poison(&self.ctx, img, f32::NAN, Access::FragmentSampled)?;
-        }
-        self.plan_state = PlanState::default();
-        Ok(())
-    }
-
     /// Reads a target of the last frame back as f32 channels (top row first).
-    pub fn read(&self, target: Target) -> Result<(u32, u32, usize, Vec<f32>)> {
+    pub(crate) fn read_target(&self, target: Target) -> Result<(u32, u32, usize, Vec<f32>)> {
         let t = &self.targets;
         let img = match target {
             Target::ShadowMap => &t.shadow,
@@ -159,7 +94,7 @@ impl Renderer {
 
     /// Reads the final image as RGBA8.
     pub fn read_final_rgba8(&self) -> Result<(u32, u32, Vec<u8>)> {
-        let (w, h, _, d) = self.read(Target::Final)?;
+        let (w, h, _, d) = self.read_target(Target::Final)?;
         Ok((w, h, d.iter().map(|v| crate::color::unorm8(*v)).collect()))
     }
 

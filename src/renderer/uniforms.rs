@@ -1,72 +1,10 @@
-//! CPU mirror of `glsl/common.glsl`'s `FrameUniforms` (std140) and how it is filled.
+//! How the frame's uniforms ([`FrameUniforms`], declared once in `shader_interface`) are filled.
 
 use glam::{Mat4, Vec3, Vec4};
 
 use crate::scene::{stable_look_at, Light, LightKind, Scene, MAX_LIGHTS};
 
-/// One light as the shaders see it.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct GpuLight {
-    /// xyz: direction to the light (w = 0) or position (w = 1).
-    pub position: [f32; 4],
-    /// rgb: radiance; w: shadowed by the shadow map.
-    pub radiance: [f32; 4],
-    /// xyz: spot axis; w: cos outer.
-    pub spot: [f32; 4],
-    /// x: cos inner.
-    pub spot2: [f32; 4],
-}
-
-/// `FrameUniforms` of `common.glsl`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct FrameUniforms {
-    /// Camera projection × view.
-    pub view_proj: [[f32; 4]; 4],
-    /// Key light projection × view.
-    pub shadow_view_proj: [[f32; 4]; 4],
-    /// xyz: eye; w: mm per unit.
-    pub camera_pos: [f32; 4],
-    /// x: 1/size, y: normal offset, z: PCF radius (texels), w: on.
-    pub shadow_params: [f32; 4],
-    /// x: back-face, y: distance, z: frustum, w: max distance.
-    pub cull: [f32; 4],
-    /// x: frustum margin (NDC), y: distance margin (units).
-    pub cull_margin: [f32; 4],
-    /// x: exposure, y: specular scale, z: rim, w: F0.
-    pub final_params: [f32; 4],
-    /// x, y: exponent range.
-    pub exponent_range: [f32; 4],
-    /// x: light-map size, y: its inverse, z: PCF grid side.
-    pub light_map: [f32; 4],
-    /// x: shadow near, y: far, z: orthographic, w: transmittance scale.
-    pub shadow_depth: [f32; 4],
-    /// x: light count, y: the key (shadowed) light's index or -1.
-    pub counts: [i32; 4],
-    /// Lights.
-    pub lights: [GpuLight; MAX_LIGHTS],
-}
-
-// The std140 layout of `FrameUniforms` in glsl/common.glsl: every member a vec4 or a mat4,
-// the lights an array of four-vec4 structs. A member moved on either side fails the build.
-const _: () = {
-    use std::mem::{offset_of, size_of};
-    assert!(size_of::<GpuLight>() == 64);
-    assert!(offset_of!(GpuLight, radiance) == 16 && offset_of!(GpuLight, spot2) == 48);
-    assert!(offset_of!(FrameUniforms, shadow_view_proj) == 64);
-    assert!(offset_of!(FrameUniforms, camera_pos) == 128);
-    assert!(offset_of!(FrameUniforms, shadow_params) == 144);
-    assert!(offset_of!(FrameUniforms, cull) == 160);
-    assert!(offset_of!(FrameUniforms, cull_margin) == 176);
-    assert!(offset_of!(FrameUniforms, final_params) == 192);
-    assert!(offset_of!(FrameUniforms, exponent_range) == 208);
-    assert!(offset_of!(FrameUniforms, light_map) == 224);
-    assert!(offset_of!(FrameUniforms, shadow_depth) == 240);
-    assert!(offset_of!(FrameUniforms, counts) == 256);
-    assert!(offset_of!(FrameUniforms, lights) == 272);
-    assert!(size_of::<FrameUniforms>() == 272 + 64 * MAX_LIGHTS);
-};
+pub use crate::shader_interface::{FrameUniforms, GpuLight};
 
 /// Which early-Z tests run, and their thresholds.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -90,7 +28,7 @@ impl Default for CullTests {
 /// The culling margin in mesh units: `quality.cull_margin` blur reaches. The back-face
 /// test's share of it lives in the vertices' normal cones (`Mesh::normal_cones`).
 pub fn cull_reach(scene: &Scene) -> f32 {
-    scene.quality.cull_margin.max(0.0) * crate::kernel::blur_reach_mm(scene) / scene.mm_per_unit.max(1e-12)
+    scene.quality.cull_margin.max(0.0) * crate::kernel::blur_reach_mm(scene.quality.kernel, scene.quality.blur_taps, scene.material.max_radius_mm) / scene.mm_per_unit.max(1e-12)
 }
 
 /// The frustum and distance tests' margins for `scene`: how far they are widened so that

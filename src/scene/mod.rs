@@ -1,35 +1,26 @@
 //! The scene: mesh, material maps, lights, camera, quality and output, read from TOML.
 
-pub mod atlas;
+// Grouped by job: the file format, import and export, UVs and the atlas, the geometry bakes,
+// the built-in head. The scene's own types are below.
 pub mod bake;
-pub mod builtin_head;
-pub mod export;
-mod file;
-pub mod geometry;
-mod gltf_file;
-pub mod head_shape;
-pub mod keys;
-mod mesh;
+pub mod builtin;
+pub mod format;
+pub mod import;
 mod quality;
-pub mod raster;
-pub mod raycast;
-mod read;
 mod resolve;
-pub mod texture;
-pub mod uv_check;
-mod validate;
+pub mod uv;
 
 use glam::{Mat4, Vec3};
 
-pub use file::{
+pub use format::file::{
     CameraFile, LightFile, MapSource, MaterialFile, OutputFile, Region, SceneFile, TranslucentFile, ValueOrRgb,
     DEFAULT_MM_PER_UNIT, DEFAULT_SCENE, MAX_BAKE_SIZE, MAX_SIZE,
 };
-pub use mesh::{MapRef, MaterialPaths, Mesh, Vertex, MAX_OBJ_BYTES};
+pub use import::mesh::{MapRef, MaterialPaths, Mesh, Vertex, MAX_OBJ_BYTES};
 pub use quality::{Diffusion, DilateMode, KernelKind, Quality, DEFAULT_SCREEN_TAPS, PRESETS};
 pub use resolve::LoadOptions;
-pub use texture::{TexelFormat, TextureData};
-pub use validate::{format_problems, Problem, MAX_BLUR_PASSES, MAX_PCF_GRID};
+pub use import::texture::{TexelFormat, TextureData};
+pub use format::validate::{format_problems, Problem, MAX_BLUR_PASSES, MAX_PCF_GRID};
 
 /// A light.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -142,8 +133,8 @@ pub struct Material {
     pub exponent: TextureData,
     /// The kernel-size map: blur radius as a fraction of `max_radius_mm`.
     pub kernel_size_map: TextureData,
-    /// Terms baked from the mesh's geometry ([`geometry::geometry_map`], RGBA8 linear):
-    /// red = the inward thickness ([`geometry::encode_thickness`]), the lower bound of the
+    /// Terms baked from the mesh's geometry ([`bake::geometry::geometry_map`], RGBA8 linear):
+    /// red = the inward thickness ([`bake::geometry::encode_thickness`]), the lower bound of the
     /// transmittance's thickness; green = the openness, which attenuates the rim light in
     /// creases. It belongs to the mesh: [`Scene::with_mesh`] and the scene loader bake it.
     pub geometry_map: TextureData,
@@ -242,7 +233,7 @@ impl Scene {
     /// and embedding.
     pub fn with_mesh(mesh: Mesh, mm_per_unit: f32, lights: Vec<Light>) -> Scene {
         let (c, r) = mesh.bounding_sphere();
-        let geometry_map = geometry::geometry_map(&mesh, mm_per_unit, GEOMETRY_MAP_SIZE);
+        let geometry_map = bake::geometry::geometry_map(&mesh, mm_per_unit, GEOMETRY_MAP_SIZE);
         Scene {
             material: Material {
                 albedo: TextureData::constant(TexelFormat::Srgba8, [0.62, 0.4, 0.32, 1.0]),

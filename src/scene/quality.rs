@@ -1,6 +1,8 @@
 //! The quality settings: what the renderer runs at (sizes, taps, passes, kernel,
 //! dilation, culling), its defaults and the presets from the sweep's Pareto front.
 
+pub use crate::kernel::KernelKind;
+
 /// How the blur treats texels outside the mesh.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum DilateMode {
@@ -39,31 +41,6 @@ impl DilateMode {
             DilateMode::Slides => 1,
             DilateMode::Coverage => 2,
         }
-    }
-}
-
-/// Blur kernel shape.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum KernelKind {
-    /// The seed's uniform Poisson disc, radius = kernel size × `max_radius_mm`.
-    #[default]
-    Uniform,
-    /// Taps and weights importance-sampled from d'Eon's profile (per channel), scaled by
-    /// the kernel size (1 = the profile itself); `max_radius_mm` does not apply.
-    Profile,
-    /// The peer: d'Eon's separable sum of six Gaussians (18 passes; `blur_taps` per 1-D
-    /// pass; `blur_passes` > 0 turns it on).
-    Sog,
-}
-
-impl KernelKind {
-    /// Every kernel, as a scene file names it.
-    pub const NAMES: [(&'static str, KernelKind); 3] =
-        [("uniform", KernelKind::Uniform), ("profile", KernelKind::Profile), ("sog", KernelKind::Sog)];
-
-    /// The name a scene file uses.
-    pub fn name(self) -> &'static str {
-        Self::NAMES.iter().find(|(_, k)| *k == self).map_or("uniform", |(n, _)| n)
     }
 }
 

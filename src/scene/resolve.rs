@@ -4,15 +4,15 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 
-use super::atlas::diffusion_uvs;
+use super::uv::atlas::diffusion_uvs;
 use super::bake::{bake, FloatMap};
-use super::builtin_head;
-use super::file::{CameraFile, LightFile, MapSource, MaterialFile, SceneFile, DEFAULT_SCENE};
-use super::geometry;
-use super::mesh::MapRef;
-use super::raster::UvSet;
-use super::texture::{TexelFormat, TextureData};
-use super::validate::{self};
+use super::builtin;
+use super::format::file::{CameraFile, LightFile, MapSource, MaterialFile, SceneFile, DEFAULT_SCENE};
+use super::bake::geometry;
+use super::import::mesh::MapRef;
+use super::uv::raster::UvSet;
+use super::import::texture::{TexelFormat, TextureData};
+use super::format::validate::{self};
 use super::{Material, Mesh, Scene};
 use crate::error::{Error, Result};
 
@@ -50,7 +50,7 @@ impl SceneFile {
         let mut notes = self.notes();
 
         let builtin = self.mesh == "builtin";
-        let mut head = builtin.then(|| builtin_head::build(1));
+        let mut head = builtin.then(|| builtin::build(1));
         let mesh_path = if builtin { PathBuf::from("builtin") } else { base.join(&self.mesh) };
         let mut mesh = match &head {
             Some(h) => h.mesh.clone(),
@@ -65,7 +65,7 @@ impl SceneFile {
             h.mesh = mesh.clone();
         }
         let atlas = mesh.vertices.iter().any(|v| v.uv != v.light_uv);
-        let maps = head.as_ref().map(|h| builtin_head::bake_maps(h, m.bake_size));
+        let maps = head.as_ref().map(|h| builtin::bake_maps(h, m.bake_size));
         let unscaled = |v: [f32; 3]| Vec3::from(v) * self.scale;
         let notes_cell = std::cell::RefCell::new(&mut notes);
         // A texture the mesh file names: read it, or (unless strict) say why not and use the
@@ -148,9 +148,9 @@ impl SceneFile {
         if kernel_auto {
             notes_cell.borrow_mut().push(format!(
                 "kernel_size: \"auto\", baked from the mesh's inward thickness (full size below {:.1} mm, {} above {:.1} mm)",
-                0.5 * geometry::profile_reach_mm(),
+                0.5 * crate::kernel::profile::reach_mm(),
                 geometry::AUTO_KERNEL_BASE,
-                2.0 * geometry::profile_reach_mm()
+                2.0 * crate::kernel::profile::reach_mm()
             ));
         }
         let material = Material {

@@ -21,11 +21,22 @@ pub fn assert_clean(ctx: &Context) {
     assert!(msgs.is_empty(), "{} validation message(s):\n{}", msgs.len(), msgs.join("\n"));
 }
 
-/// The real head's OBJ, or `None` with a printed reason (the test then skips).
+/// The repository's root (the `dermis` package's folder), from whichever workspace crate's
+/// tests include this file.
+pub fn root() -> PathBuf {
+    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    here.ancestors().find(|d| d.join("glsl").is_dir() && d.join("build.rs").is_file()).unwrap_or(&here).to_path_buf()
+}
+
+/// The real head's OBJ, or `None` with a printed reason (the test then skips). Under CI
+/// (`CI` set) a missing scan fails the test instead: CI has `shared/` beside the clone, so
+/// its absence there is a broken setup, not a reason to pass.
 pub fn real_head() -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/assets/lee-perry-smith/LeePerrySmith.obj");
+    let p = root().join("../shared/assets/lee-perry-smith/LeePerrySmith.obj");
     if p.exists() {
         Some(p)
+    } else if std::env::var_os("CI").is_some() {
+        panic!("{} is not here, and CI must have the scan (shared/ beside the clone)", p.display());
     } else {
         eprintln!("SKIP: {} is not here (the CC BY 3.0 scan lives outside the repository)", p.display());
         None
@@ -34,7 +45,7 @@ pub fn real_head() -> Option<PathBuf> {
 
 /// Folder for PNGs tests write, to be looked at.
 pub fn out_dir(test: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/test-output").join(test);
+    let d = root().join("target/test-output").join(test);
     std::fs::create_dir_all(&d).unwrap();
     d
 }
@@ -61,7 +72,7 @@ pub fn assert_finite(what: &str, data: &[f32]) {
 
 /// This process's resident set in bytes.
 pub fn rss_bytes() -> u64 {
-    dermis::process::resident_set_bytes().expect("VmRSS in /proc/self/status")
+    dermis_lab::process::resident_set_bytes().expect("VmRSS in /proc/self/status")
 }
 
 /// A tessellated plane through `centre` with normal `n` (UVs over [0.05, 0.95]²).

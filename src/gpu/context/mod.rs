@@ -93,7 +93,7 @@ enum AllocatorSlot {
 
 pub(crate) struct Shared {
     /// Kept alive for the loader's lifetime; surfaces are created through it.
-    #[cfg_attr(not(feature = "viewer"), allow(dead_code))]
+    #[cfg_attr(not(feature = "present"), allow(dead_code))]
     pub(crate) entry: ash::Entry,
     pub(crate) instance: ash::Instance,
     pub(crate) physical: vk::PhysicalDevice,

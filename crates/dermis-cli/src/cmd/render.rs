@@ -1,0 +1,115 @@
+//! Render a scene (the built-in default when none is given) to a PNG.
+
+use super::prelude::*;
+
+/// `dermis render`'s arguments.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scene file (TOML). Default: the built-in head.
+    pub scene: Option<PathBuf>,
+    /// Output PNG.
+    #[arg(short, long, default_value = "dermis.png")]
+    pub output: PathBuf,
+    /// Render any mesh (OBJ, glTF, GLB) instead of a scene: its textures or a default skin,
+    /// framed automatically.
+    #[arg(long, conflicts_with = "scene")]
+    pub mesh: Option<PathBuf>,
+    /// Millimetres per unit for --mesh.
+    #[arg(long, default_value_t = dermis::scene::DEFAULT_MM_PER_UNIT)]
+    pub mm_per_unit: f32,
+    /// Refuse a texture the mesh file names that cannot be read (default: a warning and
+    /// the default skin for that map).
+    #[arg(long)]
+    pub strict: bool,
+    /// Write every intermediate map as a PNG into this folder.
+    #[arg(long)]
+    pub dump: Option<PathBuf>,
+    /// Print per-pass GPU times.
+    #[arg(long)]
+    pub timings: bool,
+    /// Print the frame plan: which passes and shader variants run, and why.
+    #[arg(long)]
+    pub plan: bool,
+    /// Run every pass and variant, whatever the plan would skip.
+    #[arg(long)]
+    pub full: bool,
+    /// Camera: the scene's, or a standard view around its target.
+    #[arg(long, default_value = "scene", value_parser = view_parser())]
+    pub view: View,
+    /// Turn off the specular term.
+    #[arg(long)]
+    pub no_specular: bool,
+    /// Turn off the rim light.
+    #[arg(long)]
+    pub no_rim: bool,
+    /// Turn off light transmitted through thin parts.
+    #[arg(long)]
+    pub no_transmittance: bool,
+    /// Turn off the blur (the final pass reads the unblurred light map).
+    #[arg(long)]
+    pub no_blur: bool,
+    /// Early-Z culling of the blur (default: the scene's).
+    #[arg(long, value_enum)]
+    pub culling: Option<OnOff>,
+    /// Where the diffusion runs (default: the scene's `quality.diffusion`).
+    #[arg(long, value_enum)]
+    pub diffusion: Option<DiffusionArg>,
+}
+
+/// Runs the command.
+pub fn run(args: Args) -> Result<()> {
+    let Args { scene, output, mesh, mm_per_unit, strict, dump, timings, plan, full, view, no_specular, no_rim, no_transmittance, no_blur, culling, diffusion } = args;
+    let opts = LoadOptions { strict };
+    let mut scene = match (scene, mesh) {
+        (Some(s), _) => load_with(&s, &opts)?,
+        (None, Some(m)) => {
+            let (scene, notes) = Scene::from_mesh_with(&m, mm_per_unit, &opts)?;
+            for n in notes {
+                eprintln!("dermis: {}: {n}", m.display());
+            }
+            scene
+        }
+        (None, None) => Scene::builtin_default()?,
+    };
+    scene.set_view(view);
+    if no_transmittance {
+        scene.material.transmittance = 0.0;
+    }
+    if no_blur {
+        scene.quality.blur_passes = 0;
+    }
+    if let Some(c) = culling {
+        scene.quality.culling = c == OnOff::On;
+    }
+    if let Some(d) = diffusion {
+        scene.quality.diffusion = d.mode();
+    }
+    let mut opts = FrameOptions::default();
+    opts.variant.specular = !no_specular;
+    opts.variant.rim = !no_rim;
+    opts.force_full = full;
+    let ctx = Context::new(&ContextDesc::default())?;
+    let mut r = Renderer::new(&ctx, &scene)?;
+    let t = r.render(&scene, &opts)?;
+    if plan {
+        print!("{}", t.plan);
+    }
+    if timings {
+        for (name, ms) in &t.passes {
+            println!("{name:>18}: {ms:9.3} ms");
+        }
+        println!("{:>18}: {:9.3} ms", "frame", t.total_ms());
+    }
+    r.save_final_png(&output)?;
+    println!("wrote {}", output.display());
+    if let Some(dir) = dump {
+        for f in r.dump(&scene, &opts, &dir)? {
+            println!("wrote {}", dir.join(f).display());
+        }
+    }
+    let log = ctx.validation_log().take();
+    for m in &log {
+        eprintln!("validation: {m}");
+    }
+    Ok(())
+}

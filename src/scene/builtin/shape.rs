@@ -1,0 +1,256 @@
+//! The shape of dermis's built-in head: a signed distance field, in millimetres, built from
+//! a few dozen primitives blended smoothly (Quílez's polynomial smooth minimum), which
+//! [`crate::scene::builtin`] meshes with surface nets.
+//!
+//! Why a distance field and not a deformed parametric surface: the features that make a
+//! head read as a face are not height fields over one sphere. The nostrils are pits under
+//! the nose, the ear is a thin folded plate that stands off the skull with a cavity (the
+//! concha) behind its rim, the lips meet in a groove. A field blends each of them into the
+//! skull with one line, and its meshing is closed and manifold by construction; the UVs
+//! then come from the diffusion atlas, as for any mesh without usable UVs.
+//!
+//! Axes as the scan: Y up, the face looks toward +Z, the model's left ear at +X. The field
+//! is symmetric in X. Origin: the middle of the head at eye level.
+//!
+//! Landmarks (mm): vertex y = 132, chin y ≈ −100, eyes at y = 16, nose tip z ≈ 118, ears
+//! from y ≈ −26 to 36, the neck down to the start of the shoulders, cut flat at
+//! [`BOTTOM_MM`] so that the mesh is closed.
+
+use glam::{Vec2, Vec3};
+
+/// Where the body is cut (a flat, closed bottom at the start of the shoulders), mm.
+pub const BOTTOM_MM: f32 = -178.0;
+
+/// The box the surface lies in, mm (with a margin of a few millimetres).
+pub const BOUNDS_MM: (Vec3, Vec3) = (Vec3::new(-112.0, -183.0, -126.0), Vec3::new(112.0, 138.0, 126.0));
+
+/// Quadratic smooth minimum: `min(a, b)` with the corner rounded over `k` mm.
+fn smin(a: f32, b: f32, k: f32) -> f32 {
+    let h = (k - (a - b).abs()).max(0.0) / k;
+    a.min(b) - h * h * k * 0.25
+}
+
+/// Smooth maximum (smooth subtraction of `-b`).
+fn smax(a: f32, b: f32, k: f32) -> f32 {
+    -smin(-a, -b, k)
+}
+
+/// An ellipsoid's distance (the bound of Quílez's "ellipsoid" estimate: exact on the axes,
+/// close elsewhere, never far off for the mild ratios used here).
+fn ellipsoid(p: Vec3, c: Vec3, r: Vec3) -> f32 {
+    let q = p - c;
+    let k0 = (q / r).length();
+    let k1 = (q / (r * r)).length();
+    if k1 <= 1e-9 {
+        return -r.min_element();
+    }
+    k0 * (k0 - 1.0) / k1
+}
+
+/// A 2-D ellipse's distance (same estimate).
+fn ellipse(q: Vec2, r: Vec2) -> f32 {
+    let k0 = (q / r).length();
+    let k1 = (q / (r * r)).length();
+    if k1 <= 1e-9 {
+        return -r.min_element();
+    }
+    k0 * (k0 - 1.0) / k1
+}
+
+/// A capsule from `a` to `b` whose radius runs from `ra` to `rb`.
+fn capsule(p: Vec3, a: Vec3, b: Vec3, ra: f32, rb: f32) -> f32 {
+    let pa = p - a;
+    let ba = b - a;
+    let t = (pa.dot(ba) / ba.length_squared()).clamp(0.0, 1.0);
+    (pa - ba * t).length() - (ra + (rb - ra) * t)
+}
+
+fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
+    let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// The parts of the head, as distances (mm), for painting the materials.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Parts {
+    /// The whole surface.
+    pub surface: f32,
+    /// The ear (plate, helix, lobe, tragus).
+    pub ear: f32,
+    /// The nose (bridge, tip, alae).
+    pub nose: f32,
+    /// The lips.
+    pub lips: f32,
+    /// The closed eyelids.
+    pub eyelid: f32,
+    /// The neck and shoulders.
+    pub neck: f32,
+}
+
+/// The ear's frame: origin, backward (along the head), up (along the ear), outward.
+struct EarFrame {
+    origin: Vec3,
+    back: Vec3,
+    up: Vec3,
+    out: Vec3,
+}
+
+fn ear_frame() -> EarFrame {
+    // The ear's plane turns 24° off the skull (its back edge stands off it) and leans back 14°.
+    let (sa, ca) = 24f32.to_radians().sin_cos();
+    let back = Vec3::new(sa, 0.0, -ca);
+    let (sb, cb) = 14f32.to_radians().sin_cos();
+    let up0 = Vec3::new(0.0, cb, -sb);
+    let up = (up0 - back * back.dot(up0)).normalize();
+    let mut out = back.cross(up).normalize();
+    if out.x < 0.0 {
+        out = -out;
+    }
+    EarFrame { origin: Vec3::new(73.5, 6.0, -9.0), back, up, out }
+}
+
+/// The ear (the model's left one; the field is mirrored), in the ear's frame: `s` backward,
+/// `h` up, `w` outward, mm. Returns its distance.
+fn ear(p: Vec3, f: &EarFrame) -> f32 {
+    let q = p - f.origin;
+    let (s, h, w) = (q.dot(f.back), q.dot(f.up), q.dot(f.out));
+    // The outline: an egg 64 mm long, narrower toward the lobe.
+    let narrow = 1.0 - 0.28 * smoothstep(4.0, -28.0, h);
+    let c = Vec2::new(16.0, 4.0);
+    let outline = ellipse(Vec2::new((s - c.x) / narrow, h - c.y), Vec2::new(18.0, 33.0)) * narrow;
+    // The plate's mid-surface: dipped toward the head in the concha's bowl and the fossae.
+    let concha = Vec2::new(s - 9.0, h + 2.0).length();
+    let fossa = Vec2::new(s - 14.0, h - 18.0).length();
+    let mid = -4.5 * (-(concha / 8.0).powi(2)).exp() - 2.0 * (-(fossa / 7.0).powi(2)).exp() + 0.10 * s;
+    let dw = w - mid;
+    // The plate: 3.4 mm of cartilage and skin, rounded off at the outline.
+    let plate = {
+        let e = Vec2::new(outline.max(0.0), (dw.abs() - 1.7).max(0.0)).length();
+        e + outline.max(dw.abs() - 1.7).min(0.0)
+    };
+    // The helix: a rolled rim inside the outline, from the front top round the back to the
+    // lobe; none at the front below the crus (where the tragus is).
+    let rim_r = 2.8 + 1.2 * smoothstep(-20.0, 20.0, h);
+    let front_gap = smoothstep(8.0, 2.0, s) * smoothstep(14.0, 6.0, h);
+    let helix = Vec2::new(outline + rim_r, dw - 1.6).length() - rim_r + 12.0 * front_gap;
+    // The antihelix: a lower ridge along an inner arc, on the back and top of the concha.
+    let inner = ellipse(Vec2::new(s - 16.0, h - 5.0), Vec2::new(9.0, 18.0));
+    let anti_mask = smoothstep(9.0, 14.0, s).max(smoothstep(10.0, 18.0, h));
+    let antihelix = Vec2::new(inner, dw - 1.8).length() - 2.4 + 8.0 * (1.0 - anti_mask);
+    // The lobe: fleshy, 7 mm thick.
+    let lobe = {
+        let l = Vec3::new(s - 13.0, h + 22.0, dw - 0.3);
+        ellipsoid(l, Vec3::ZERO, Vec3::new(8.5, 8.0, 3.6))
+    };
+    // The tragus, in front of the concha, and the antitragus below it.
+    let tragus = ellipsoid(Vec3::new(s, h, w), Vec3::new(1.0, -4.0, 1.5), Vec3::new(3.5, 5.0, 3.0));
+    let antitragus = ellipsoid(Vec3::new(s, h, w), Vec3::new(12.0, -13.0, 0.0), Vec3::new(4.5, 3.5, 2.8));
+    let mut d = smin(plate, helix, 2.0);
+    d = smin(d, antihelix, 1.5);
+    d = smin(d, lobe, 4.0);
+    d = smin(d, tragus, 3.0);
+    smin(d, antitragus, 3.0)
+}
+
+/// The head's distance field at `p` (mm), with its parts.
+pub fn parts(p: Vec3) -> Parts {
+    // Mirror: the model's right side is its left one.
+    let p = Vec3::new(p.x.abs(), p.y, p.z);
+    let ef = ear_frame();
+
+    // Skull and face.
+    let cranium = ellipsoid(p, Vec3::new(0.0, 42.0, -10.0), Vec3::new(76.0, 90.0, 98.0));
+    let face = ellipsoid(p, Vec3::new(0.0, -10.0, 36.0), Vec3::new(62.0, 62.0, 55.0));
+    let mut d = smin(cranium, face, 28.0);
+    // The forehead: a little flatter and more upright than the ellipsoid.
+    d = smin(d, ellipsoid(p, Vec3::new(0.0, 52.0, 40.0), Vec3::new(56.0, 40.0, 50.0)), 20.0);
+    // The jaw: from its angle under the ear to the chin, and the chin.
+    let jaw = capsule(p, Vec3::new(52.0, -50.0, -6.0), Vec3::new(20.0, -88.0, 64.0), 14.0, 12.0);
+    d = smin(d, jaw, 22.0);
+    let chin = ellipsoid(p, Vec3::new(0.0, -85.0, 79.0), Vec3::new(21.0, 14.0, 14.0));
+    d = smin(d, chin, 16.0);
+    // Cheekbones and the cheeks' fat over the nasolabial fold.
+    d = smin(d, ellipsoid(p, Vec3::new(47.0, 2.0, 62.0), Vec3::new(19.0, 12.0, 17.0)), 20.0);
+    d = smin(d, ellipsoid(p, Vec3::new(30.0, -34.0, 74.0), Vec3::new(15.0, 17.0, 12.0)), 12.0);
+    d = smin(d, ellipsoid(p, Vec3::new(40.0, -28.0, 50.0), Vec3::new(22.0, 26.0, 24.0)), 26.0);
+    // The mouth's arch, which carries the lips forward.
+    d = smin(d, ellipsoid(p, Vec3::new(0.0, -54.0, 68.0), Vec3::new(30.0, 22.0, 22.0)), 12.0);
+    // The brow ridge.
+    let brow = capsule(p, Vec3::new(0.0, 32.0, 87.0), Vec3::new(44.0, 30.0, 70.0), 8.0, 7.0);
+    d = smin(d, brow, 12.0);
+
+    // Eye sockets, and the closed eyes in them: the eyeball under the lids, the lids' line.
+    let socket = ellipsoid(p, Vec3::new(33.0, 17.0, 84.0), Vec3::new(17.0, 11.0, 11.0));
+    d = smax(d, -socket, 8.0);
+    let lid = ellipsoid(p, Vec3::new(33.0, 15.5, 67.0), Vec3::new(14.0, 12.5, 13.0));
+    let lid_line = ellipsoid(p, Vec3::new(33.0, 13.0, 76.0), Vec3::new(14.0, 1.1, 9.0));
+    let eyelid = smax(lid, -lid_line, 1.2);
+    d = smin(d, eyelid, 4.0);
+
+    // The nose: a narrow bridge, the tip, the alae; the nostrils are pits from below.
+    let nose_bridge = {
+        let q = Vec3::new(p.x * 1.6, p.y, p.z);
+        capsule(q, Vec3::new(0.0, 22.0, 86.0), Vec3::new(0.0, -15.0, 103.0), 8.0, 10.0)
+    };
+    let tip = ellipsoid(p, Vec3::new(0.0, -19.0, 104.0), Vec3::new(9.5, 8.5, 9.0));
+    let ala = ellipsoid(p, Vec3::new(13.0, -26.0, 95.0), Vec3::new(6.5, 6.5, 8.0));
+    let columella = capsule(p, Vec3::new(0.0, -24.0, 103.0), Vec3::new(0.0, -31.0, 95.0), 4.0, 4.5);
+    let mut nose = smin(nose_bridge, tip, 6.0);
+    nose = smin(nose, ala, 5.0);
+    nose = smin(nose, columella, 3.0);
+    d = smin(d, nose, 8.0);
+    let nostril = ellipsoid(p, Vec3::new(8.8, -30.5, 97.0), Vec3::new(3.0, 2.4, 4.6));
+    d = smax(d, -nostril, 1.0);
+    // The nasolabial fold: a shallow groove from the ala to the mouth's corner.
+    let fold = capsule(p, Vec3::new(20.0, -27.0, 90.0), Vec3::new(28.0, -54.0, 81.0), 0.8, 1.0);
+    d = smax(d, -fold, 4.0);
+
+    // Lips, the mouth's line between them, the philtrum's mass above (its groove is not
+    // modelled: finer than the grid).
+    let upper = ellipsoid(p, Vec3::new(0.0, -50.0, 85.0), Vec3::new(21.0, 5.0, 6.5));
+    let lower = ellipsoid(p, Vec3::new(0.0, -60.5, 83.5), Vec3::new(19.0, 5.5, 7.0));
+    let mut lips = smin(upper, lower, 3.0);
+    let philtrum = ellipsoid(p, Vec3::new(0.0, -38.0, 86.0), Vec3::new(13.0, 8.0, 8.0));
+    lips = smin(lips, philtrum, 6.0);
+    d = smin(d, lips, 5.0);
+    let mouth_line = ellipsoid(p, Vec3::new(0.0, -55.8, 88.5), Vec3::new(19.5, 1.2, 10.0));
+    d = smax(d, -mouth_line, 1.4);
+    // The fold between the lower lip and the chin.
+    let sulcus = capsule(p, Vec3::new(0.0, -71.0, 89.0), Vec3::new(13.0, -70.0, 85.0), 3.0, 2.5);
+    d = smax(d, -sulcus, 5.0);
+
+    // The ear.
+    let ear_d = ear(p, &ef);
+    d = smin(d, ear_d, 4.0);
+
+    // The neck, leaning forward a little, and the start of the shoulders; cut flat.
+    let neck = {
+        let a = Vec3::new(0.0, -40.0, -12.0);
+        let b = Vec3::new(0.0, -175.0, -22.0);
+        let q = Vec3::new(p.x * 0.95, p.y, p.z);
+        capsule(q, a, b, 56.0, 60.0)
+    };
+    let shoulders = ellipsoid(p, Vec3::new(0.0, -206.0, -22.0), Vec3::new(112.0, 44.0, 68.0));
+    let mut body = smin(neck, shoulders, 30.0);
+    // The larynx: a small bump on the front of the neck.
+    body = smin(body, ellipsoid(p, Vec3::new(0.0, -112.0, 44.0), Vec3::new(12.0, 16.0, 9.0)), 10.0);
+    d = smin(d, body, 24.0);
+    d = smax(d, BOTTOM_MM - p.y, 6.0);
+    // Keep the field inside the box the mesher samples.
+    d = smax(d, p.x - (BOUNDS_MM.1.x - 4.0), 2.0);
+
+    Parts { surface: d, ear: ear_d, nose, lips, eyelid, neck: body }
+}
+
+/// The head's distance at `p` (mm).
+pub fn distance(p: Vec3) -> f32 {
+    parts(p).surface
+}
+
+/// The field's unit gradient at `p` (central differences over `h` mm): the outward normal.
+pub fn normal(p: Vec3, h: f32) -> Vec3 {
+    let dx = distance(p + Vec3::X * h) - distance(p - Vec3::X * h);
+    let dy = distance(p + Vec3::Y * h) - distance(p - Vec3::Y * h);
+    let dz = distance(p + Vec3::Z * h) - distance(p - Vec3::Z * h);
+    Vec3::new(dx, dy, dz).try_normalize().unwrap_or(Vec3::Z)
+}

@@ -1,0 +1,224 @@
+//! The built-in head (`scene::head_shape`, meshed by `scene::builtin_head`): deterministic,
+//! closed and manifold, no degenerate triangles, an atlas without overlap, the features a
+//! face has where a face has them, and a default render without holes.
+
+use crate::common;
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use dermis::scene::builtin::{self, MM_PER_UNIT};
+use dermis::scene::uv::raster::UvSet;
+use dermis::scene::uv::check::check_uvs;
+use dermis::scene::{builtin::shape, Mesh};
+use glam::Vec3;
+
+fn positions_mm(m: &Mesh, t: &[u32]) -> [Vec3; 3] {
+    [0, 1, 2].map(|k| Vec3::from(m.vertices[t[k] as usize].pos) * MM_PER_UNIT)
+}
+
+/// Every undirected edge (by position, so across the atlas's seams) and how often each
+/// direction of it is used.
+fn edges(m: &Mesh) -> HashMap<([u32; 3], [u32; 3]), (u32, u32)> {
+    let key = |i: u32| m.vertices[i as usize].pos.map(f32::to_bits);
+    let mut e: HashMap<([u32; 3], [u32; 3]), (u32, u32)> = HashMap::new();
+    for t in m.indices.chunks_exact(3) {
+        for k in 0..3 {
+            let (a, b) = (key(t[k]), key(t[(k + 1) % 3]));
+            let entry = e.entry((a.min(b), a.max(b))).or_default();
+            if a < b {
+                entry.0 += 1;
+            } else {
+                entry.1 += 1;
+            }
+        }
+    }
+    e
+}
+
+/// The same bytes twice: the surface, and the atlas unwrapped afresh in two empty caches.
+/// The only test here that sets `DERMIS_CACHE_DIR` (the others read the cache it leaves).
+#[test]
+fn deterministic() {
+    let bytes = |m: &Mesh| {
+        let mut b: Vec<u8> = bytemuck::cast_slice(&m.vertices).to_vec();
+        b.extend_from_slice(bytemuck::cast_slice(&m.indices));
+        b
+    };
+    let a = builtin::mesh_surface(builtin::CELL_MM);
+    let b = builtin::mesh_surface(builtin::CELL_MM);
+    assert!(bytes(&a) == bytes(&b), "the surface differs between two runs");
+    let base = std::env::temp_dir().join(format!("dermis-builtin-det-{}", std::process::id()));
+    let mut built = vec![];
+    for run in 0..2 {
+        let dir = base.join(run.to_string());
+        std::env::set_var("DERMIS_CACHE_DIR", &dir);
+        let t = Instant::now();
+        let h = builtin::build(1);
+        println!("build {run} with an empty cache: {:.2} s", t.elapsed().as_secs_f64());
+        built.push(bytes(&h.mesh));
+    }
+    let t = Instant::now();
+    builtin::build(1);
+    println!("build with the atlas cached: {:.2} s", t.elapsed().as_secs_f64());
+    std::env::remove_var("DERMIS_CACHE_DIR");
+    let _ = std::fs::remove_dir_all(&base);
+    assert!(built[0] == built[1], "the head's mesh (with its atlas) differs between two fresh builds");
+}
+
+/// Closed and manifold: every edge is shared by exactly two triangles that use it in
+/// opposite directions (consistent winding), across the atlas's seams too.
+#[test]
+fn closed_and_manifold() {
+    let h = builtin::build(1);
+    let n = h.mesh.triangle_count();
+    println!("{n} triangles, {} vertices", h.mesh.vertices.len());
+    assert!((15_000..=60_000).contains(&n), "{n} triangles: the scan's range is 15k–60k");
+    let e = edges(&h.mesh);
+    let open = e.values().filter(|&&(a, b)| a + b == 1).count();
+    let non_manifold = e.values().filter(|&&(a, b)| a + b > 2).count();
+    let misoriented = e.values().filter(|&&(a, b)| a + b == 2 && a != 1).count();
+    println!("{} edges: {open} open, {non_manifold} shared by more than two, {misoriented} misoriented", e.len());
+    assert_eq!((open, non_manifold, misoriented), (0, 0, 0));
+    // Euler characteristic 2: one closed surface without handles.
+    let mut verts: Vec<[u32; 3]> = h.mesh.vertices.iter().map(|v| v.pos.map(f32::to_bits)).collect();
+    verts.sort_unstable();
+    verts.dedup();
+    let chi = verts.len() as i64 - e.len() as i64 + n as i64;
+    println!("Euler characteristic {chi}");
+    assert_eq!(chi, 2, "the head should be one closed surface of genus 0");
+}
+
+/// No degenerate triangles: none with an angle under 2° or an area under 0.02 mm² (the
+/// grid's cell is 3 mm, a fair triangle about 4.5 mm²; measured: smallest angle 3.8°, median
+/// 50°); and each wound with the field's outward normal, but for the few the ear's folds
+/// turn over (the surface bends within a cell there), stated: under 0.05 %.
+#[test]
+fn no_degenerate_or_folded_triangles() {
+    let h = builtin::build(1);
+    let m = &h.mesh;
+    let (mut smallest, mut sharpest, mut folded) = (f32::MAX, 180f32, 0);
+    for t in m.indices.chunks_exact(3) {
+        let p = positions_mm(m, t);
+        let cross = (p[1] - p[0]).cross(p[2] - p[0]);
+        smallest = smallest.min(0.5 * cross.length());
+        for k in 0..3 {
+            sharpest = sharpest.min((p[(k + 1) % 3] - p[k]).angle_between(p[(k + 2) % 3] - p[k]).to_degrees());
+        }
+        let n = shape::normal((p[0] + p[1] + p[2]) / 3.0, 0.5);
+        if cross.dot(n) <= 0.0 {
+            folded += 1;
+        }
+    }
+    let share = folded as f64 / m.triangle_count() as f64;
+    println!(
+        "smallest triangle {smallest:.3} mm², sharpest angle {sharpest:.2}°; {folded} folded ({:.3} %)",
+        100.0 * share
+    );
+    assert!(smallest >= 0.02, "a triangle of {smallest} mm²");
+    assert!(sharpest >= 2.0, "a triangle with a {sharpest}° angle");
+    assert!(share < 5e-4, "{folded} triangles face against the surface's normal");
+}
+
+/// The atlas: no overlap, nothing collapsed, flipped or outside [0, 1] (the textures and
+/// the light map share it).
+#[test]
+fn uvs_without_overlap() {
+    let h = builtin::build(1);
+    for set in [UvSet::Texture, UvSet::Light] {
+        let r = check_uvs(&h.mesh, set);
+        println!(
+            "{set:?}: overlap {:.4} %, collapsed {}, flipped {}, outside {:.4} %, used {:.1} %",
+            100.0 * r.overlap,
+            r.collapsed_triangles,
+            r.flipped_triangles,
+            100.0 * r.outside,
+            100.0 * r.used
+        );
+        assert_eq!(r.overlap, 0.0, "{set:?}: charts overlap");
+        assert_eq!((r.collapsed_triangles, r.flipped_triangles), (0, 0));
+        assert_eq!(r.outside, 0.0);
+        assert!(r.used > 0.4, "{set:?}: the atlas uses {:.0} % of the page", 100.0 * r.used);
+    }
+}
+
+/// First hit along a ray, mm (brute force over the triangles).
+fn hit(m: &Mesh, o: Vec3, d: Vec3) -> Option<Vec3> {
+    let mut best: Option<f32> = None;
+    for t in m.indices.chunks_exact(3) {
+        let p = positions_mm(m, t);
+        let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
+        let q = d.cross(e2);
+        let det = e1.dot(q);
+        if det.abs() < 1e-9 {
+            continue;
+        }
+        let s = o - p[0];
+        let u = s.dot(q) / det;
+        let r = s.cross(e1);
+        let v = d.dot(r) / det;
+        let tt = e2.dot(r) / det;
+        if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && tt > 0.0 && best.map_or(true, |b| tt < b) {
+            best = Some(tt);
+        }
+    }
+    best.map(|t| o + d * t)
+}
+
+/// The features where a face has them, measured on the mesh by rays (mm): the nose stands
+/// out of the face, the eyes sit in sockets under the brow, the lips in front of the chin's
+/// fold, the ears off the skull, with their rim standing out of the concha.
+#[test]
+fn features_where_a_face_has_them() {
+    let m = builtin::build(1).mesh;
+    let front = |x: f32, y: f32| hit(&m, Vec3::new(x, y, 300.0), Vec3::NEG_Z).expect("a ray from the front").z;
+    let side = |y: f32, z: f32| hit(&m, Vec3::new(300.0, y, z), Vec3::NEG_X).expect("a ray from the side").x;
+    let nose_tip = front(0.0, -19.0);
+    let cheek = front(45.0, -15.0);
+    let eye = front(33.0, 16.0);
+    let brow = front(33.0, 31.0);
+    let upper_lip = front(0.0, -50.0);
+    let chin_fold = front(0.0, -71.0);
+    let skull_side = side(60.0, -10.0);
+    let ear_rim = side(15.0, -36.0);
+    println!(
+        "nose tip z {nose_tip:.1}, cheek {cheek:.1}, eye {eye:.1}, brow {brow:.1}, upper lip {upper_lip:.1}, \
+         chin's fold {chin_fold:.1}; skull's side x {skull_side:.1}, ear's back rim {ear_rim:.1}"
+    );
+    assert!(nose_tip - cheek > 25.0, "the nose should stand out of the face");
+    assert!(brow - eye > 4.0, "the eyes should sit under the brow");
+    assert!(upper_lip - chin_fold > 2.0, "the lips should stand in front of the chin's fold");
+    assert!(ear_rim - skull_side > 8.0, "the ear should stand off the skull");
+}
+
+/// The default scene renders with every pixel of the head lit and no hole: no isolated
+/// black pixel (a light-map footprint that missed its chart), and not a dark image.
+#[test]
+fn default_render_has_no_holes() {
+    let mut scene = dermis::Scene::builtin_default().unwrap();
+    scene.output = [256, 256];
+    let px = common::render_final(&scene, "builtin_head", "default");
+    let lum = |x: usize, y: usize| {
+        let i = (y * 256 + x) * 4;
+        px[i] as u32 + px[i + 1] as u32 + px[i + 2] as u32
+    };
+    let (mut head, mut sum, mut holes) = (0, 0u64, 0);
+    for y in 1..255 {
+        for x in 1..255 {
+            let l = lum(x, y);
+            if l > 0 {
+                head += 1;
+                sum += l as u64;
+            }
+            let around = [lum(x - 1, y), lum(x + 1, y), lum(x, y - 1), lum(x, y + 1)];
+            if l == 0 && around.iter().all(|&a| a > 60) {
+                holes += 1;
+            }
+        }
+    }
+    let mean = sum as f64 / head.max(1) as f64 / 3.0;
+    println!("{head} head pixels, mean {mean:.1}/255, {holes} isolated black");
+    assert!(head > 256 * 256 / 4, "the head covers {head} pixels");
+    assert!(mean > 60.0, "the head is dark: mean {mean:.1}/255");
+    assert_eq!(holes, 0);
+}

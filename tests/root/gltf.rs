@@ -1,0 +1,172 @@
+//! glTF 2.0: the built-in head written as a GLB (positions, normals, UVs, tangents, indices,
+//! its albedo and normal maps embedded as PNGs) renders as the same head written as an OBJ
+//! with an MTL, within 1/255; malformed files get errors that name the file and the problem.
+//!
+//! The GLB is written by `dermis::scene::import::export::write_glb` (whose JSON goes through
+//! `gltf-json`'s types before it is packed); the malformed files by the test.
+
+use crate::common;
+
+use std::path::{Path, PathBuf};
+
+use dermis::scene::{builtin, Mesh, SceneFile, TextureData};
+use dermis::{Error, Scene};
+
+fn dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dermis-gltf-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn png(t: &TextureData) -> Vec<u8> {
+    t.encode_png().unwrap()
+}
+
+fn scene(mesh: &Path, d: &Path) -> Scene {
+    let text = format!(
+        r#"mesh = "{}"
+[material]
+specular = "specular.png"
+exponent = "exponent.png"
+kernel_size = "kernel_size.png"
+[[light]]
+kind = "directional"
+direction = [-0.5, 0.4, 0.75]
+intensity = 2.0
+shadows = true
+[quality]
+light_map = 512
+shadow_map = 1024
+[output]
+width = 256
+height = 256
+"#,
+        mesh.display()
+    );
+    let p = d.join("scene.toml");
+    SceneFile::parse(&text, &p).unwrap().resolve(d, &p).unwrap()
+}
+
+fn render(scene: &Scene, name: &str) -> Vec<u8> {
+    common::render_final(scene, "gltf", name)
+}
+
+#[test]
+fn glb_renders_as_the_obj() {
+    let d = dir().join("round_trip");
+    std::fs::create_dir_all(&d).unwrap();
+    let head = builtin::build(1);
+    let maps = builtin::bake_maps(&head, 256);
+    let tex = |m, f| TextureData::from_map(m, f);
+    use dermis::scene::TexelFormat::{Rgba8, Srgba8, R8};
+    let (albedo, normal) = (png(&tex(&maps.albedo, Srgba8)), png(&tex(&maps.normal, Rgba8)));
+    for (name, m) in [("specular", &maps.specular), ("exponent", &maps.exponent), ("kernel_size", &maps.kernel_size)] {
+        std::fs::write(d.join(format!("{name}.png")), png(&tex(m, R8))).unwrap();
+    }
+    std::fs::write(d.join("albedo.png"), &albedo).unwrap();
+    std::fs::write(d.join("normal.png"), &normal).unwrap();
+    std::fs::write(d.join("head.mtl"), "newmtl skin\nmap_Kd albedo.png\nmap_Bump normal.png\n").unwrap();
+    let mut f = std::io::BufWriter::new(std::fs::File::create(d.join("head.obj")).unwrap());
+    head.mesh.write_obj(&mut f, Some("head.mtl")).unwrap();
+    drop(f);
+    std::fs::write(d.join("head.glb"), dermis::scene::import::export::write_glb(&head.mesh, &albedo, &normal).unwrap())
+        .unwrap();
+
+    let (obj, glb) = (scene(&d.join("head.obj"), &d), scene(&d.join("head.glb"), &d));
+    assert_eq!(obj.mesh.triangle_count(), glb.mesh.triangle_count());
+    assert!(matches!(glb.mesh.material_paths.albedo, Some(dermis::scene::MapRef::Encoded { .. })));
+    assert_eq!(glb.material.albedo.bytes, obj.material.albedo.bytes, "the embedded albedo");
+    let (a, b) = (render(&obj, "obj"), render(&glb, "glb"));
+    let lit = a.chunks_exact(4).filter(|p| p[..3].iter().any(|&c| c > 20)).count();
+    assert!(lit > 5000, "only {lit} lit pixels: is the image black?");
+    let max = a.iter().zip(&b).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+    println!("GLB against OBJ: max difference {max}/255 over {} pixels ({lit} lit)", a.len() / 4);
+    assert!(max <= 1, "the GLB renders {max}/255 away from the OBJ");
+}
+
+fn gltf_error(name: &str, bytes: &[u8], needle: &str) {
+    let p = dir().join(name);
+    std::fs::write(&p, bytes).unwrap();
+    let e = Mesh::load(&p).expect_err(name);
+    assert!(matches!(e, Error::Asset { .. }), "{name}: {e:?}");
+    let s = e.to_string();
+    println!("{name}: {s}");
+    assert!(s.contains(name), "{name}: the error does not name the file: {s}");
+    assert!(s.contains(needle), "{name}: {s}");
+}
+
+#[test]
+fn malformed_gltf_gets_errors() {
+    let tri = |extra: &str, accessors: &str, buffers: &str| {
+        format!(
+            r#"{{"asset": {{"version": "2.0"}}, "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}{extra}}}]}}],
+"nodes": [{{"mesh": 0}}], "accessors": [{accessors}],
+"bufferViews": [{{"buffer": 0, "byteLength": 36}}], "buffers": [{buffers}]}}"#
+        )
+    };
+    let pos = r#"{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}"#;
+    let data = "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA";
+    let ok_buffer = format!(r#"{{"byteLength": 36, "uri": "{data}"}}"#);
+    // The well-formed file loads (so the cases below fail for their one defect).
+    let p = dir().join("ok.gltf");
+    std::fs::write(&p, tri("", pos, &ok_buffer)).unwrap();
+    let m = Mesh::load(&p).unwrap();
+    assert_eq!(m.triangle_count(), 1);
+    assert!(m.uv_missing);
+
+    gltf_error("empty.glb", b"", "empty");
+    gltf_error("truncated.glb", &b"glTF\x02\x00\x00\x00\xff\x00\x00\x00JSON"[..], "not a valid glTF");
+    gltf_error("not_json.gltf", b"{ this is not json", "not a valid glTF");
+    gltf_error("no_asset.gltf", br#"{"meshes": []}"#, "not a valid glTF");
+    gltf_error(
+        "bad_accessor.gltf",
+        tri("", pos, &ok_buffer).replace(r#""POSITION": 0"#, r#""POSITION": 7"#).as_bytes(),
+        "accessor 7",
+    );
+    gltf_error(
+        "short_buffer.gltf",
+        tri("", pos, &ok_buffer).replace(r#""byteLength": 36, "uri""#, r#""byteLength": 360, "uri""#).as_bytes(),
+        "",
+    );
+    gltf_error(
+        "missing_bin.gltf",
+        tri("", pos, r#"{"byteLength": 36, "uri": "nowhere.bin"}"#).as_bytes(),
+        "nowhere.bin",
+    );
+    gltf_error(
+        "bad_base64.gltf",
+        tri("", pos, r#"{"byteLength": 36, "uri": "data:application/octet-stream;base64,@@@@"}"#).as_bytes(),
+        "base64",
+    );
+    gltf_error("points.gltf", tri(r#", "mode": 0"#, pos, &ok_buffer).as_bytes(), "no triangles");
+    // Read from the positions' bytes: 1.0f32 as a u32 is 1065353216.
+    let idx = r#"{"bufferView": 0, "byteOffset": 12, "componentType": 5125, "count": 3, "type": "SCALAR"}"#;
+    gltf_error(
+        "bad_index.gltf",
+        tri(r#", "indices": 1"#, &format!("{pos}, {idx}"), &ok_buffer).as_bytes(),
+        "out of range",
+    );
+}
+
+#[test]
+fn exported_builtin_head_renders_as_the_builtin_one() {
+    // `dermis export builtin`: its scene over head.obj and the PNG maps renders as the
+    // default scene does; its GLB loads as the same mesh.
+    let d = dir().join("export");
+    let names = dermis::scene::import::export::export_builtin(&d, 512).unwrap();
+    assert!(names.iter().any(|n| n == "head.glb") && names.iter().any(|n| n == "scene.toml"), "{names:?}");
+    let mut exported = Scene::load(&d.join("scene.toml")).unwrap();
+    let mut builtin = Scene::builtin_default().unwrap();
+    for s in [&mut exported, &mut builtin] {
+        s.output = [256, 256];
+    }
+    let (a, b) = (render(&builtin, "builtin_default"), render(&exported, "exported"));
+    let max = a.iter().zip(&b).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+    println!("exported scene against the built-in default: max {max}/255");
+    assert!(max <= 1, "{max}/255");
+    let glb = Mesh::load(&d.join("head.glb")).unwrap();
+    assert_eq!(
+        (glb.triangle_count(), glb.vertices.len()),
+        (builtin.mesh.triangle_count(), builtin.mesh.vertices.len())
+    );
+}
