@@ -7,11 +7,12 @@ use glam::Vec3;
 use super::uv::atlas::diffusion_uvs;
 use super::bake::{bake, FloatMap};
 use super::builtin;
-use super::format::file::{CameraFile, LightFile, MapSource, MaterialFile, SceneFile, DEFAULT_SCENE};
+use super::format::file::{CameraFile, LightFile, MapSource, MaterialFile, SceneFile, DEFAULT_MM_PER_UNIT, DEFAULT_SCENE};
 use super::bake::geometry;
 use super::import::mesh::MapRef;
 use super::uv::raster::UvSet;
 use super::import::texture::{TexelFormat, TextureData};
+use super::import::units::{self, MeshUnit, UnitSource};
 use super::format::validate::{self};
 use super::{Material, Mesh, Scene};
 use crate::error::{Error, Result};
@@ -56,6 +57,19 @@ impl SceneFile {
             Some(h) => h.mesh.clone(),
             None => Mesh::load(&mesh_path)?,
         };
+        // The unit, from the file as written (before `scale`, which divides it).
+        let (lo, hi) = mesh.bounds();
+        let unit = match self.mm_per_unit {
+            Some(mm) => MeshUnit::stated(mm, UnitSource::Scene),
+            None if builtin => MeshUnit::stated(DEFAULT_MM_PER_UNIT, UnitSource::Builtin),
+            None => {
+                let u = MeshUnit::of_file(&mesh_path, (hi - lo).max_element());
+                notes.push(units::unit_note(&u, lo, hi));
+                u
+            }
+        };
+        let extent_mm = (hi - lo).max_element() * unit.mm_per_unit;
+        notes.extend(units::size_warnings(extent_mm, quality.light_map, crate::kernel::profile::reach_mm() as f32));
         if self.scale != 1.0 {
             mesh.scale(self.scale);
         }
@@ -138,7 +152,7 @@ impl SceneFile {
         let paths = mesh.material_paths.clone();
         let bm = maps.as_ref();
         // `kernel_size = "auto"`, and the default for a mesh that brings no kernel-size map.
-        let mm_per_unit = self.mm_per_unit / self.scale;
+        let mm_per_unit = unit.mm_per_unit / self.scale;
         let kernel_auto = match &m.kernel_size {
             Some(MapSource::Named(s)) if s == "auto" => true,
             None => !builtin,
@@ -286,13 +300,16 @@ impl Scene {
     }
 
     /// Any mesh (OBJ with its MTL's textures, glTF with its material's), the default skin
-    /// where it brings none, framed automatically, lit by the default lights.
+    /// where it brings none, framed automatically, lit by the default lights, at
+    /// `mm_per_unit` millimetres per mesh unit.
     pub fn from_mesh(mesh: &Path, mm_per_unit: f32) -> Result<Scene> {
-        Scene::from_mesh_with(mesh, mm_per_unit, &LoadOptions::default()).map(|(s, _)| s)
+        Scene::from_mesh_with(mesh, Some(mm_per_unit), &LoadOptions::default()).map(|(s, _)| s)
     }
 
-    /// [`Scene::from_mesh`] with [`LoadOptions`], returning what dermis decided.
-    pub fn from_mesh_with(mesh: &Path, mm_per_unit: f32, opts: &LoadOptions) -> Result<(Scene, Vec<String>)> {
+    /// [`Scene::from_mesh`] with [`LoadOptions`], returning what dermis decided. With
+    /// `mm_per_unit` `None`, the mesh's own unit: glTF's metre, or for an OBJ the one its size
+    /// implies (the notes say which).
+    pub fn from_mesh_with(mesh: &Path, mm_per_unit: Option<f32>, opts: &LoadOptions) -> Result<(Scene, Vec<String>)> {
         let mut f = SceneFile::parse(DEFAULT_SCENE, Path::new("assets/default.toml"))?;
         f.mesh = mesh.display().to_string();
         f.mm_per_unit = mm_per_unit;

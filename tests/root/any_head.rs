@@ -209,10 +209,10 @@ f -4/-4/-1 -3/-3/-1 -2/-2/-1\nf -3/-3/-1 -1/-1/-1 -2/-2/-1\n";
     let albedo = m.material_paths.albedo.as_ref().expect("map_Kd with a backslash").name();
     assert!(albedo.ends_with("tex/skin.png"), "{albedo}");
     // The missing normal map: a warning and the default, not a refusal; --strict refuses.
-    let (s, notes) = Scene::from_mesh_with(&d.join("tool.obj"), 45.0, &LoadOptions::default()).unwrap();
+    let (s, notes) = Scene::from_mesh_with(&d.join("tool.obj"), Some(45.0), &LoadOptions::default()).unwrap();
     println!("{notes:?}");
     assert!(notes.iter().any(|n| n.contains("missing.png") && n.contains("default")), "{notes:?}");
     assert_eq!((s.material.albedo.width, s.material.normal.width), (2, 1));
-    let e = Scene::from_mesh_with(&d.join("tool.obj"), 45.0, &LoadOptions { strict: true }).unwrap_err();
+    let e = Scene::from_mesh_with(&d.join("tool.obj"), Some(45.0), &LoadOptions { strict: true }).unwrap_err();
     assert!(e.to_string().contains("missing.png"), "{e}");
 }

@@ -22,10 +22,12 @@ fn png(t: &TextureData) -> Vec<u8> {
     t.encode_png().unwrap()
 }
 
-fn scene(mesh: &Path, d: &Path) -> Scene {
+/// A scene over `mesh`, with `mm_per_unit` stated where given (else the file's own unit).
+fn scene(mesh: &Path, d: &Path, mm_per_unit: Option<f32>) -> Scene {
+    let unit = mm_per_unit.map_or(String::new(), |m| format!("mm_per_unit = {m:?}\n"));
     let text = format!(
         r#"mesh = "{}"
-[material]
+{unit}[material]
 specular = "specular.png"
 exponent = "exponent.png"
 kernel_size = "kernel_size.png"
@@ -69,10 +71,12 @@ fn glb_renders_as_the_obj() {
     let mut f = std::io::BufWriter::new(std::fs::File::create(d.join("head.obj")).unwrap());
     head.mesh.write_obj(&mut f, Some("head.mtl")).unwrap();
     drop(f);
-    std::fs::write(d.join("head.glb"), dermis::scene::import::export::write_glb(&head.mesh, &albedo, &normal).unwrap())
-        .unwrap();
+    // The GLB in metres, glTF's unit; the OBJ in the head's own, stated.
+    let glb = dermis::scene::import::export::write_glb(&head.mesh, builtin::MM_PER_UNIT, &albedo, &normal).unwrap();
+    std::fs::write(d.join("head.glb"), glb).unwrap();
 
-    let (obj, glb) = (scene(&d.join("head.obj"), &d), scene(&d.join("head.glb"), &d));
+    let (obj, glb) = (scene(&d.join("head.obj"), &d, Some(builtin::MM_PER_UNIT)), scene(&d.join("head.glb"), &d, None));
+    assert_eq!(glb.mm_per_unit, 1000.0, "a GLB is in metres");
     assert_eq!(obj.mesh.triangle_count(), glb.mesh.triangle_count());
     assert!(matches!(glb.mesh.material_paths.albedo, Some(dermis::scene::MapRef::Encoded { .. })));
     assert_eq!(glb.material.albedo.bytes, obj.material.albedo.bytes, "the embedded albedo");

@@ -31,6 +31,7 @@ mod spirv;
 mod sum_of_gaussians;
 mod texture_lighting;
 mod truth;
+mod units;
 mod unsafe_audit;
 mod validation_gate;
 mod wgpu_host;

@@ -54,7 +54,9 @@ fn replaced(text: &str, edits: &[(&str, &str)]) -> String {
 fn a_mesh_alone_reads_as_every_default() {
     let f = parse("mesh = \"builtin\"\n");
     assert_eq!(f, SceneFile::default());
-    assert_eq!(f.mm_per_unit, DEFAULT_MM_PER_UNIT);
+    // Left out, the unit is the mesh's own (the built-in head's 45 mm; units.rs tests the rest).
+    assert_eq!(f.mm_per_unit, None);
+    assert_eq!(Scene::builtin_default().unwrap().mm_per_unit, DEFAULT_MM_PER_UNIT);
     assert_eq!(f.quality, Quality::default());
     // The template, every default written out, reads the same as a mesh and its light.
     let t = parse(&keys::template());
@@ -72,7 +74,7 @@ fn defaults_are_the_default_scenes_values() {
     let d = parse(dermis::scene::DEFAULT_SCENE);
     assert_eq!(d.material, MaterialFile::default(), "material defaults = assets/default.toml's");
     assert_eq!(d.lights[0], LightFile::default_key(), "the default key light = assets/default.toml's");
-    assert_eq!(d.mm_per_unit, DEFAULT_MM_PER_UNIT);
+    assert_eq!(d.mm_per_unit, Some(DEFAULT_MM_PER_UNIT), "assets/default.toml states its unit");
     // The default scene runs the `default` preset (it leaves the blur out).
     let q = Quality::default();
     assert_eq!(d.quality, q);

@@ -13,8 +13,8 @@ use crate::scene::format::validate::{self, Problem};
 use crate::scene::{Camera, Light, LightKind};
 use crate::error::{Error, Result};
 
-/// Millimetres per mesh unit when a scene leaves `mm_per_unit` out: the built-in head's
-/// (and, near enough, the Lee Perry-Smith scan's).
+/// Millimetres per unit of the built-in head (and, near enough, of the Lee Perry-Smith scan,
+/// whose scenes state it). The one place the number is written.
 pub const DEFAULT_MM_PER_UNIT: f32 = 45.0;
 
 /// A scene file as written, with every key it leaves out at its default.
@@ -22,8 +22,10 @@ pub const DEFAULT_MM_PER_UNIT: f32 = 45.0;
 pub struct SceneFile {
     /// `"builtin"` or a path to an OBJ, glTF or GLB file. The one key a file must have.
     pub mesh: String,
-    /// Millimetres per mesh unit (default [`DEFAULT_MM_PER_UNIT`]).
-    pub mm_per_unit: f32,
+    /// Millimetres per mesh unit. Left out: the mesh file's own unit (glTF's metre, the
+    /// built-in head's [`DEFAULT_MM_PER_UNIT`]) or, for an OBJ, the one its size implies
+    /// ([`crate::scene::import::units`]).
+    pub mm_per_unit: Option<f32>,
     /// Uniform scale applied to the mesh at load (mm_per_unit is divided by it).
     pub scale: f32,
     /// Which UVs the light map uses: the asset's, or a generated diffusion atlas.
@@ -52,7 +54,7 @@ impl Default for SceneFile {
     fn default() -> Self {
         SceneFile {
             mesh: "builtin".into(),
-            mm_per_unit: DEFAULT_MM_PER_UNIT,
+            mm_per_unit: None,
             scale: 1.0,
             uv: UvMode::Auto,
             material: MaterialFile::default(),
@@ -426,7 +428,9 @@ impl SceneFile {
             )),
         }
         validate::output(self.output.width, self.output.height, &mut p);
-        validate::positive("mm_per_unit", self.mm_per_unit, &mut p);
+        if let Some(mm) = self.mm_per_unit {
+            validate::positive("mm_per_unit", mm, &mut p);
+        }
         validate::positive("scale", self.scale, &mut p);
         let m = &self.material;
         validate::material(m.max_radius_mm, m.exponent_range, &mut p);

@@ -168,7 +168,7 @@ fn build() -> Vec<KeyDoc> {
     };
     vec![
         k(Top, "mesh", Required, Some("\"builtin\""), "\"builtin\" (a head dermis builds), or an OBJ, glTF or GLB path, relative to this file"),
-        v(Top, "mm_per_unit", f(top.mm_per_unit), &format!("millimetres per mesh unit (the built-in head and the scan: {DEFAULT_MM_PER_UNIT})")),
+        k(Top, "mm_per_unit", Otherwise("the mesh's unit"), Some("45.0"), &format!("millimetres per mesh unit; left out: glTF's metre, the built-in head's {DEFAULT_MM_PER_UNIT}, or for an OBJ the unit among mm, cm, inch and m that makes it a head's size (said in a note)")),
         v(Top, "scale", f(top.scale), "uniform scale applied to the mesh at load (mm_per_unit is divided by it)"),
         v(Top, "uv", s(top.uv.name()), &format!("{}: the light map's UVs: the mesh's where `dermis check` finds they can carry the diffusion, else a generated atlas; always the atlas; always the mesh's (the textures keep the mesh's UVs)", choices(&UvMode::NAMES))),
         k(Top, "preset", Otherwise("none"), Some("\"default\""), &format!("a quality preset, {}: sets light_map, shadow_map, blur_taps, blur_passes and kernel, overriding [quality]; left out: none, [quality] as written", PRESETS.map(s).join(", "))),

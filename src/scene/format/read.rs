@@ -26,7 +26,7 @@ pub(in crate::scene) fn read(text: &str) -> Result<(SceneFile, Vec<Problem>), to
         None if root.t.contains_key("mesh") => {}
         None => r.missing(&root, "mesh", "\"builtin\" or an OBJ path"),
     }
-    r.num(&root, "mm_per_unit", &mut f.mm_per_unit);
+    f.mm_per_unit = r.opt_num(&root, "mm_per_unit");
     r.num(&root, "scale", &mut f.scale);
     r.choice(&root, "uv", &UvMode::NAMES, &mut f.uv);
     f.preset = r.text(&root, "preset");

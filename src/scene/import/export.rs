@@ -10,10 +10,12 @@ use crate::scene::import::texture::{TexelFormat, TextureData};
 use crate::scene::Mesh;
 use crate::error::{Error, Result};
 
-/// A GLB of `mesh`: positions, normals, UVs (made glTF's v-down), tangents and indices, with
-/// `albedo` and `normal` (PNG bytes) embedded as its material's base colour and normal
+/// A GLB of `mesh`, whose unit is `mm_per_unit` millimetres, in metres as glTF's spec says:
+/// positions (scaled to metres), normals, UVs (made glTF's v-down), tangents and indices,
+/// with `albedo` and `normal` (PNG bytes) embedded as its material's base colour and normal
 /// textures. The JSON goes through `gltf-json`'s types, so what is written is valid glTF.
-pub fn write_glb(mesh: &Mesh, albedo: &[u8], normal: &[u8]) -> Result<Vec<u8>> {
+pub fn write_glb(mesh: &Mesh, mm_per_unit: f32, albedo: &[u8], normal: &[u8]) -> Result<Vec<u8>> {
+    let metres = mm_per_unit / 1000.0;
     let mut bin: Vec<u8> = vec![];
     let mut views = vec![];
     let mut push = |bytes: &[u8], target: Option<u32>| {
@@ -25,7 +27,7 @@ pub fn write_glb(mesh: &Mesh, albedo: &[u8], normal: &[u8]) -> Result<Vec<u8>> {
         bin.extend_from_slice(bytes);
     };
     let n = mesh.vertices.len();
-    let pos: Vec<[f32; 3]> = mesh.vertices.iter().map(|v| v.pos).collect();
+    let pos: Vec<[f32; 3]> = mesh.vertices.iter().map(|v| (glam::Vec3::from(v.pos) * metres).into()).collect();
     let nrm: Vec<[f32; 3]> = mesh.vertices.iter().map(|v| v.normal).collect();
     // glTF's v grows down the image.
     let uv: Vec<[f32; 2]> = mesh.vertices.iter().map(|v| [v.uv[0], 1.0 - v.uv[1]]).collect();
@@ -38,6 +40,7 @@ pub fn write_glb(mesh: &Mesh, albedo: &[u8], normal: &[u8]) -> Result<Vec<u8>> {
     push(albedo, None);
     push(normal, None);
     let (lo, hi) = mesh.bounds();
+    let (lo, hi) = (lo * metres, hi * metres);
     let json = format!(
         r#"{{
   "asset": {{"version": "2.0", "generator": "dermis"}},
@@ -80,8 +83,9 @@ pub fn write_glb(mesh: &Mesh, albedo: &[u8], normal: &[u8]) -> Result<Vec<u8>> {
     glb.to_vec().map_err(|e| bad(e.to_string()))
 }
 
-/// Writes the built-in head into `dir`: `head.obj` + `head.mtl`, `head.glb` (the same mesh
-/// with the albedo and normal maps embedded), the baked maps as PNGs at `bake_size`
+/// Writes the built-in head into `dir`: `head.obj` + `head.mtl` (in the head's own unit,
+/// 45 mm, which `scene.toml` states), `head.glb` (the same mesh in metres, glTF's unit, with
+/// the albedo and normal maps embedded), the baked maps as PNGs at `bake_size`
 /// (albedo, normal, specular, exponent, kernel_size), and `scene.toml`: the default scene
 /// over `head.obj` and those maps. Returns the names written.
 pub fn export_builtin(dir: &Path, bake_size: u32) -> Result<Vec<String>> {
@@ -110,7 +114,7 @@ pub fn export_builtin(dir: &Path, bake_size: u32) -> Result<Vec<String>> {
     let mut obj = vec![];
     head.mesh.write_obj(&mut obj, Some("head.mtl")).map_err(io(&dir.join("head.obj")))?;
     write("head.obj", &obj)?;
-    write("head.glb", &write_glb(&head.mesh, &albedo, &normal)?)?;
+    write("head.glb", &write_glb(&head.mesh, builtin::MM_PER_UNIT, &albedo, &normal)?)?;
     let scene = crate::scene::format::file::DEFAULT_SCENE
         .replace("mesh = \"builtin\"", "mesh = \"head.obj\"")
         .replace("albedo = \"builtin\"", "albedo = \"albedo.png\"")

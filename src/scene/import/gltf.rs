@@ -9,8 +9,8 @@
 //! `normal`, embedded in a GLB, in a data URI, or an external file; `KHR_texture_transform`
 //! on the base colour texture is applied to the UVs.
 //!
-//! glTF's unit is the metre. dermis's scenes give `mm_per_unit` (default 45, the heads'),
-//! so a head authored in metres needs `mm_per_unit = 1000`.
+//! glTF's unit is the metre: a scene that leaves `mm_per_unit` out takes a glTF mesh at
+//! 1000 mm per unit ([`crate::scene::import::units`]).
 //!
 //! A malformed file gets an error that names it and what is wrong; a panic inside the
 //! parser (a broken accessor) is caught and reported the same way.

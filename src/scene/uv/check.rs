@@ -227,27 +227,39 @@ fn coverage_counts(tris: &[[usize; 3]], uv: &dyn Fn(usize) -> DVec2, n: u32) -> 
     (once, more)
 }
 
-/// `dermis check`: a mesh file's size, textures and UV verdict as text; where the UVs fail
-/// (or `force_atlas`), the atlas dermis would make, its time, and the check of its UVs.
-pub fn check_mesh_file(path: &std::path::Path, mm_per_unit: f32, force_atlas: bool) -> crate::Result<String> {
+/// `dermis check`: a mesh file's size in millimetres with its unit and where that came from
+/// (`mm_per_unit` given: the flag; else the file's own unit or the inference of
+/// [`crate::scene::import::units`]), the size warnings, its textures and UV verdict as text;
+/// where the UVs fail (or `force_atlas`), the atlas dermis would make, its time, and the
+/// check of its UVs.
+pub fn check_mesh_file(path: &std::path::Path, mm_per_unit: Option<f32>, force_atlas: bool) -> crate::Result<String> {
+    use crate::scene::import::units::{self, MeshUnit, UnitSource};
     use std::fmt::Write;
     let start = std::time::Instant::now();
     let mesh = Mesh::load(path)?;
     let load_s = start.elapsed().as_secs_f64();
     let mut s = String::new();
     let (lo, hi) = mesh.bounds();
-    let size = (hi - lo) * mm_per_unit;
+    let unit = match mm_per_unit {
+        Some(mm) => MeshUnit::stated(mm, UnitSource::Flag),
+        None => MeshUnit::of_file(path, (hi - lo).max_element()),
+    };
     let _ = writeln!(s, "{}", path.display());
     let _ = writeln!(
         s,
-        "  {} triangles, {} vertices, read in {:.2} s; {:.0} x {:.0} x {:.0} mm at {mm_per_unit} mm per unit",
+        "  {} triangles, {} vertices, read in {:.2} s; {}",
         mesh.triangle_count(),
         mesh.vertices.len(),
         load_s,
-        size.x,
-        size.y,
-        size.z
+        units::size_mm(lo, hi, unit.mm_per_unit)
     );
+    let plausible = if unit.source == UnitSource::Inferred && !unit.plausible { ", the nearest: no unit makes it a head's size" } else { "" };
+    let _ = writeln!(s, "  unit: {unit}, {}{plausible}", unit.source.describe());
+    let extent_mm = (hi - lo).max_element() * unit.mm_per_unit;
+    let light_map = crate::scene::Quality::default().light_map;
+    for w in units::size_warnings(extent_mm, light_map, crate::kernel::profile::reach_mm() as f32) {
+        let _ = writeln!(s, "  warning: {w}");
+    }
     let p = &mesh.material_paths;
     for (name, r) in [("albedo", &p.albedo), ("normal", &p.normal), ("specular", &p.specular)] {
         let _ = match r {

@@ -9,9 +9,10 @@ use super::prelude::*;
 pub struct Args {
     /// The mesh file.
     pub mesh: PathBuf,
-    /// Millimetres per mesh unit (for the size it prints).
-    #[arg(long, default_value_t = dermis::scene::DEFAULT_MM_PER_UNIT)]
-    pub mm_per_unit: f32,
+    /// Millimetres per mesh unit (default: the file's own unit, glTF's metre, or for an OBJ
+    /// the one that makes it a head's size).
+    #[arg(long)]
+    pub mm_per_unit: Option<f32>,
     /// Make the atlas even when the mesh's UVs pass.
     #[arg(long)]
     pub atlas: bool,

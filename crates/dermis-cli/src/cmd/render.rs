@@ -14,9 +14,11 @@ pub struct Args {
     /// framed automatically.
     #[arg(long, conflicts_with = "scene")]
     pub mesh: Option<PathBuf>,
-    /// Millimetres per unit for --mesh.
-    #[arg(long, default_value_t = dermis::scene::DEFAULT_MM_PER_UNIT)]
-    pub mm_per_unit: f32,
+    /// Millimetres per unit for --mesh (default: the file's own unit, glTF's metre, or for an
+    /// OBJ the one that makes it a head's size; the note says which).
+    /// With a scene, it overrides the scene's `mm_per_unit`.
+    #[arg(long)]
+    pub mm_per_unit: Option<f32>,
     /// Refuse a texture the mesh file names that cannot be read (default: a warning and
     /// the default skin for that map).
     #[arg(long)]
@@ -61,6 +63,15 @@ pub fn run(args: Args) -> Result<()> {
     let Args { scene, output, mesh, mm_per_unit, strict, dump, timings, plan, full, view, no_specular, no_rim, no_transmittance, no_blur, culling, diffusion } = args;
     let opts = LoadOptions { strict };
     let mut scene = match (scene, mesh) {
+        (Some(s), _) if mm_per_unit.is_some() => {
+            let mut f = dermis::scene::SceneFile::load(&s)?;
+            f.mm_per_unit = mm_per_unit;
+            let (scene, notes) = f.resolve_with_notes(s.parent().unwrap_or(std::path::Path::new(".")), &s, &opts)?;
+            for n in notes {
+                eprintln!("dermis: {}: {n}", s.display());
+            }
+            scene
+        }
         (Some(s), _) => load_with(&s, &opts)?,
         (None, Some(m)) => {
             let (scene, notes) = Scene::from_mesh_with(&m, mm_per_unit, &opts)?;
