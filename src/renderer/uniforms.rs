@@ -69,7 +69,7 @@ pub fn shadow_camera(light: &Light, c: Vec3, r: f32, toward_light: f32) -> Shado
             let eye = c + to_light * (2.0 * r + extra);
             let view = stable_look_at(eye, c, Vec3::Y);
             let (near, far) = (r * 0.99, (3.0 * r + extra) * 1.01);
-            ShadowCamera { view_proj: Mat4::orthographic_rh(-r, r, -r, r, near, far) * view, near, far, ortho: true }
+            ShadowCamera { view_proj: glam::camera::rh::proj::directx::orthographic(-r, r, -r, r, near, far) * view, near, far, ortho: true }
         }
         LightKind::Spot { position, .. } => {
             let d = (position - c).length();
@@ -80,7 +80,7 @@ pub fn shadow_camera(light: &Light, c: Vec3, r: f32, toward_light: f32) -> Shado
                 // The light is inside the bounding sphere: a wide frustum, near plane close.
                 (150f32.to_radians(), r * 1e-3, d + r * 1.01)
             };
-            ShadowCamera { view_proj: Mat4::perspective_rh(fov, 1.0, near, far) * view, near, far, ortho: false }
+            ShadowCamera { view_proj: glam::camera::rh::proj::directx::perspective(fov, 1.0, near, far) * view, near, far, ortho: false }
         }
     }
 }

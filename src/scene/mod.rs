@@ -92,7 +92,7 @@ pub fn stable_look_at(eye: Vec3, target: Vec3, up: Vec3) -> Mat4 {
     } else {
         up
     };
-    Mat4::look_to_rh(eye, fwd, up)
+    glam::camera::rh::view::look_to_mat4(eye, fwd, up)
 }
 
 impl Camera {
@@ -101,7 +101,7 @@ impl Camera {
         let view = stable_look_at(self.position, self.target, Vec3::Y);
         let near = self.near.max(1e-6);
         let far = self.far.max(near * 1.001);
-        let mut proj = Mat4::perspective_rh(self.fov_deg.clamp(0.1, 179.0).to_radians(), aspect.max(1e-6), near, far);
+        let mut proj = glam::camera::rh::proj::directx::perspective(self.fov_deg.clamp(0.1, 179.0).to_radians(), aspect.max(1e-6), near, far);
         proj.y_axis.y = -proj.y_axis.y;
         proj * view
     }
