@@ -22,10 +22,21 @@ pub enum Error {
     /// No physical device qualified; the message lists why each was rejected.
     #[error("no usable Vulkan device: {0}")]
     NoDevice(String),
+    /// The device was lost (`VK_ERROR_DEVICE_LOST`: a driver reset, a hang, a removed GPU).
+    /// Nothing recorded since can be trusted and no further submit will run. What the host
+    /// does: drop its `Renderer`s and then the `Context` (both are safe to drop; they wait for
+    /// nothing on a lost device), recreate its own device (or have dermis make one), then a
+    /// new `Context` and new renderers. Scenes are CPU data and stay valid.
+    #[error("the Vulkan device was lost in {call}: drop the renderers and the context, recreate the device")]
+    DeviceLost {
+        /// The Vulkan entry point that reported it.
+        call: &'static str,
+    },
     /// The device lacks an extension or feature dermis needs.
     #[error("device does not support {0}")]
     Unsupported(String),
-    /// gpu-allocator refused an allocation (out of device memory, among others).
+    /// gpu-allocator refused an allocation (out of device memory, among others). Whatever
+    /// the call that failed had allocated is freed again before it returns.
     #[error("GPU memory allocation '{name}' failed: {source}")]
     Alloc {
         /// The allocation's name.
@@ -80,6 +91,17 @@ pub(crate) trait VkResultExt<T> {
 
 impl<T> VkResultExt<T> for Result<T, vk::Result> {
     fn vk(self, call: &'static str) -> Result<T> {
-        self.map_err(|result| Error::Vk { call, result })
+        self.map_err(|result| Error::from_vk(call, result))
+    }
+}
+
+impl Error {
+    /// A Vulkan call's error: [`Error::DeviceLost`] for `VK_ERROR_DEVICE_LOST`, else
+    /// [`Error::Vk`].
+    pub(crate) fn from_vk(call: &'static str, result: vk::Result) -> Error {
+        match result {
+            vk::Result::ERROR_DEVICE_LOST => Error::DeviceLost { call },
+            result => Error::Vk { call, result },
+        }
     }
 }

@@ -307,7 +307,7 @@ impl Pipeline {
                 d.destroy_shader_module(fs, None);
             }
         }
-        p.raw = r.map_err(|(_, e)| Error::Vk { call: "vkCreateGraphicsPipelines", result: e })?[0];
+        p.raw = r.map_err(|(_, e)| Error::from_vk("vkCreateGraphicsPipelines", e))?[0];
         ctx.name(p.raw, desc.name);
         Ok(p)
     }

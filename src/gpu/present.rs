@@ -159,7 +159,7 @@ impl Presenter {
             Err(e) => {
                 // SAFETY: nothing was made from the surface yet.
                 unsafe { surface_fn.destroy_surface(surface, None) };
-                return Err(Error::Vk { call: "vkCreateCommandPool", result: e });
+                return Err(Error::from_vk("vkCreateCommandPool", e));
             }
         };
         let wanted = vk::Extent2D { width: size[0].max(1), height: size[1].max(1) };
@@ -205,7 +205,7 @@ impl Presenter {
                 Err(e) => {
                     // SAFETY: as above, for a semaphore.
                     unsafe { d.destroy_fence(fence, None) };
-                    return Err(Error::Vk { call: "vkCreateSemaphore", result: e });
+                    return Err(Error::from_vk("vkCreateSemaphore", e));
                 }
             };
             ctx.name(cmd, &format!("dermis.present.frame{i}.cmd"));
@@ -429,7 +429,7 @@ impl Presenter {
                 self.stale = true;
                 return Ok(None);
             }
-            Err(e) => return Err(Error::Vk { call: "vkAcquireNextImageKHR", result: e }),
+            Err(e) => return Err(Error::from_vk("vkAcquireNextImageKHR", e)),
         };
         // SAFETY: the slot's fence signalled, so its command buffer is no longer executing.
         unsafe {
@@ -550,7 +550,7 @@ impl Presenter {
         match presented {
             Ok(suboptimal) => self.stale |= suboptimal,
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.stale = true,
-            Err(e) => return Err(Error::Vk { call: "vkQueuePresentKHR", result: e }),
+            Err(e) => return Err(Error::from_vk("vkQueuePresentKHR", e)),
         }
         Ok(())
     }

@@ -18,6 +18,7 @@ mod builtin_head;
 mod culling;
 mod effects;
 mod embed;
+mod faults;
 mod final_pass;
 mod gltf;
 mod hard_cases;

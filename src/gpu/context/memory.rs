@@ -11,6 +11,11 @@ use crate::error::{Error, Result};
 impl Context {
     /// Allocates memory through gpu-allocator, recording the allocation as live.
     pub(crate) fn allocate(&self, desc: &AllocationCreateDesc<'_>) -> Result<(u64, Allocation)> {
+        #[cfg(feature = "fault-injection")]
+        if self.0.faults.allocation_fails() {
+            let source = gpu_allocator::AllocationError::OutOfMemory;
+            return Err(Error::Alloc { name: format!("{} (injected)", desc.name), source });
+        }
         let r = match &self.0.allocator {
             AllocatorSlot::Owned(m) => {
                 let mut g = m.lock().unwrap_or_else(|e| e.into_inner());

@@ -22,6 +22,8 @@ mod submit;
 use adapter::{candidates, check_device, cstr_name, type_score};
 pub use adapter::{list_devices, DeviceCandidate};
 pub(crate) use submit::OneShot;
+#[cfg(feature = "fault-injection")]
+mod faults;
 
 use super::debug::{messenger_callback, validation_requested, ValidationLog};
 use crate::error::{Error, Result, VkResultExt};
@@ -110,6 +112,8 @@ pub(crate) struct Shared {
     allocator: AllocatorSlot,
     live: Mutex<BTreeMap<u64, String>>,
     next_id: AtomicU64,
+    #[cfg(feature = "fault-injection")]
+    pub(crate) faults: faults::Faults,
     pub(crate) one_shot: Mutex<OneShot>,
     pub(crate) properties: vk::PhysicalDeviceProperties,
     owns_device: bool,
@@ -187,7 +191,7 @@ impl Context {
                 Err(e) => {
                     // SAFETY: nothing was created from the instance yet.
                     unsafe { instance.destroy_instance(None) };
-                    return Err(Error::Vk { call: "vkCreateDebugUtilsMessengerEXT", result: e });
+                    return Err(Error::from_vk("vkCreateDebugUtilsMessengerEXT", e));
                 }
             }
         } else {
@@ -227,7 +231,7 @@ impl Context {
             Ok(d) => d,
             Err(e) => {
                 destroy_instance(&instance);
-                return Err(Error::Vk { call: "vkCreateDevice", result: e });
+                return Err(Error::from_vk("vkCreateDevice", e));
             }
         };
         // SAFETY: family `family` was requested with one queue in `dev_info`.
@@ -377,6 +381,8 @@ impl Context {
             allocator,
             live: Mutex::new(BTreeMap::new()),
             next_id: AtomicU64::new(1),
+            #[cfg(feature = "fault-injection")]
+            faults: faults::Faults::from_env(),
             one_shot: Mutex::new(OneShot { pool, cb: vk::CommandBuffer::null(), fence: vk::Fence::null() }),
             properties,
             owns_device: owns,

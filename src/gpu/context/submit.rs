@@ -55,6 +55,10 @@ impl Context {
             let cbs = [vk::CommandBufferSubmitInfo::default().command_buffer(cb)];
             let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cbs)];
             {
+                #[cfg(feature = "fault-injection")]
+                if self.0.faults.submit_fails() {
+                    return Err(crate::error::Error::DeviceLost { call: "vkQueueSubmit2 (injected)" });
+                }
                 let _q = self.lock_queue();
                 // SAFETY: the queue lock is held; `submit` points to locals alive for the call.
                 unsafe { d.queue_submit2(self.0.queue, &submit, fence) }.vk("vkQueueSubmit2")?;

@@ -143,14 +143,14 @@ fn per_vertex(mesh: &Mesh, mm_per_unit: f32, f: impl Fn(&Tracer, DVec3, DVec3) -
 pub fn inward_thickness(mesh: &Mesh, mm_per_unit: f32) -> Vec<f32> {
     let key = mesh_key(mesh, mm_per_unit, &[u32::MAX]);
     let path = crate::cache::dir("geometry").join(format!("{key:016x}.thickness"));
-    if let Ok(bytes) = std::fs::read(&path) {
+    if let Some(bytes) = crate::cache::read_entry(&path) {
         if bytes.len() == mesh.vertices.len() * 4 {
             return bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
         }
     }
     let t = per_vertex(mesh, mm_per_unit, inward_thickness_at);
     let bytes: Vec<u8> = t.iter().flat_map(|v| v.to_le_bytes()).collect();
-    let _ = crate::cache::write_atomic(&path, &bytes);
+    let _ = crate::cache::write_entry(&path, &bytes);
     t
 }
 
@@ -219,14 +219,14 @@ pub fn geometry_map(mesh: &Mesh, mm_per_unit: f32, size: u32) -> TextureData {
     let key = mesh_key(mesh, mm_per_unit, &[size]);
     let path = crate::cache::dir("geometry").join(format!("{key:016x}.map"));
     let n = (size * size * 4) as usize;
-    if let Ok(bytes) = std::fs::read(&path) {
+    if let Some(bytes) = crate::cache::read_entry(&path) {
         if bytes.len() == n {
             return TextureData { width: size, height: size, format: TexelFormat::Rgba8, bytes };
         }
     }
     let map = geometry_map_uncached(mesh, mm_per_unit, size);
     // The cache is an optimisation: failing to write it is not an error.
-    let _ = crate::cache::write_atomic(&path, &map.bytes);
+    let _ = crate::cache::write_entry(&path, &map.bytes);
     map
 }
 
@@ -357,6 +357,32 @@ mod tests {
             m.indices.extend_from_slice(&[b, b + 1, b + 2, b, b + 2, b + 3]);
         }
         m
+    }
+
+    #[test]
+    fn a_damaged_cache_entry_is_recomputed_not_trusted() {
+        // A box of its own size, so that no other test shares its entries.
+        let m = cube(Vec3::new(-1.0, -1.5, -0.75), Vec3::new(1.0, 1.5, 0.7531));
+        let fresh = inward_thickness(&m, 10.0);
+        let map = geometry_map(&m, 10.0, 16);
+        let key = |extra: &[u32]| mesh_key(&m, 10.0, extra);
+        let paths = [
+            crate::cache::dir("geometry").join(format!("{:016x}.thickness", key(&[u32::MAX]))),
+            crate::cache::dir("geometry").join(format!("{:016x}.map", key(&[16]))),
+        ];
+        for p in &paths {
+            let whole = std::fs::read(p).expect("the entry was written");
+            // Corrupt: one byte of the payload flipped, same length. Then truncated.
+            let mut bad = whole.clone();
+            let at = bad.len() - 3;
+            bad[at] ^= 0x40;
+            for damaged in [bad, whole[..whole.len() / 2].to_vec()] {
+                std::fs::write(p, &damaged).unwrap();
+                assert_eq!(inward_thickness(&m, 10.0), fresh);
+                assert_eq!(geometry_map(&m, 10.0, 16).bytes, map.bytes);
+                assert_eq!(std::fs::read(p).unwrap(), whole, "{}: rewritten whole", p.display());
+            }
+        }
     }
 
     #[test]

@@ -112,13 +112,13 @@ pub fn with_atlas_in(
     }
     let key = key.0;
     let path = cache::dir("atlas").join(format!("{key:016x}.atlas"));
-    let cached = std::fs::read(&path).ok().and_then(|b| decode(&b, mesh.vertices.len() as u32));
+    let cached = cache::read_entry(&path).and_then(|b| decode(&b, mesh.vertices.len() as u32));
     let (layout, from_cache) = match cached {
         Some(l) => (l, true),
         None => {
             let l = generate(mesh, repack, regions, file)?;
             // The cache is an optimisation: failing to write it is not an error.
-            let _ = cache::write_atomic(&path, &encode(&l));
+            let _ = cache::write_entry(&path, &encode(&l));
             (l, false)
         }
     };

@@ -19,7 +19,7 @@ use dermis::gpu::Context;
 use dermis::kernel::taps::SplitMix64;
 use crate::reference::convolution::{convolve, ConvolutionInput};
 use dermis::renderer::{FrameOptions, Renderer, Target};
-use dermis::scene::{KernelKind, Scene};
+use dermis::scene::{KernelKind, Quality, Scene, PRESETS};
 
 /// One setting of the grid.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,6 +53,20 @@ pub struct Measurement {
     pub memory: u64,
     /// On the Pareto front of (mean relative L2, blur time).
     pub pareto: bool,
+}
+
+/// The preset a blur setting is (`fast`, `default`, `high`), or `paper` (the seed's
+/// uniform 16 taps in two passes at 1024²), if any: the sweep's outputs mark these.
+pub fn preset_of(s: &Setting) -> Option<&'static str> {
+    let same = |q: Quality| {
+        (q.light_map, q.blur_taps, q.blur_passes, q.kernel, false) == (s.light_map, s.taps, s.passes, s.kernel, s.fp32)
+    };
+    let base = Quality::default();
+    PRESETS
+        .iter()
+        .copied()
+        .find(|p| base.preset(p).is_some_and(same))
+        .or_else(|| same(Quality::seed_blur()).then_some("paper"))
 }
 
 impl Measurement {
@@ -89,6 +103,16 @@ pub fn default_grid(scene: &Scene, quick: bool) -> Vec<Setting> {
         // fp32 light maps, for the settings the presets and the paper use.
         for (taps, passes, kernel) in [(16, 1, KernelKind::Profile), (16, 2, KernelKind::Uniform)] {
             v.push(Setting { light_map: light_map.max(16), taps, passes, kernel, fp32: true });
+        }
+    }
+    // Every preset and the paper's setting, whatever the scene's light map, so that each
+    // output marks them.
+    let base = Quality::default();
+    let named = PRESETS.iter().filter_map(|p| base.preset(p)).chain([Quality::seed_blur()]);
+    for q in named {
+        let st = Setting { light_map: q.light_map, taps: q.blur_taps, passes: q.blur_passes, kernel: q.kernel, fp32: false };
+        if !v.contains(&st) {
+            v.push(st);
         }
     }
     v
@@ -242,12 +266,12 @@ pub(crate) fn kernel_name(k: KernelKind) -> &'static str {
 
 /// CSV of every measurement.
 pub fn csv(ms: &[Measurement]) -> String {
-    let mut s = String::from("light_map,fp32,taps,passes,kernel,rel_l2_r,rel_l2_g,rel_l2_b,rel_l2_mean,max_err_r,max_err_g,max_err_b,blur_ms,frame_ms,memory_bytes,pareto\n");
+    let mut s = String::from("light_map,fp32,taps,passes,kernel,rel_l2_r,rel_l2_g,rel_l2_b,rel_l2_mean,max_err_r,max_err_g,max_err_b,blur_ms,frame_ms,memory_bytes,pareto,preset\n");
     for m in ms {
         let st = &m.setting;
         writeln!(
             s,
-            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3},{:.3},{},{}",
+            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3},{:.3},{},{},{}",
             st.light_map,
             st.fp32,
             st.taps,
@@ -263,7 +287,8 @@ pub fn csv(ms: &[Measurement]) -> String {
             m.blur_ms,
             m.frame_ms,
             m.memory,
-            m.pareto
+            m.pareto,
+            preset_of(st).unwrap_or("")
         )
         .unwrap();
     }
@@ -277,14 +302,14 @@ pub fn markdown(ms: &[Measurement], machine: &str) -> String {
     let mut s = format!(
         "Machine: {machine}. Error against the float64 reference (d'Eon's profile), per channel; time is GPU time.\n\n"
     );
-    s.push_str("| light map | taps | passes | kernel | rel. L2 (R/G/B) | mean | max err (R) | blur ms | frame ms | MiB | Pareto |\n");
-    s.push_str("|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---|\n");
+    s.push_str("| light map | taps | passes | kernel | rel. L2 (R/G/B) | mean | max err (R) | blur ms | frame ms | MiB | Pareto | preset |\n");
+    s.push_str("|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---|---|\n");
     for m in v {
         let st = &m.setting;
         let b = if m.pareto { "**" } else { "" };
         writeln!(
             s,
-            "| {}{} | {} | {} | {} | {:.3}/{:.3}/{:.3} | {b}{:.4}{b} | {:.3} | {b}{:.1}{b} | {:.1} | {:.0} | {} |",
+            "| {}{} | {} | {} | {} | {:.3}/{:.3}/{:.3} | {b}{:.4}{b} | {:.3} | {b}{:.1}{b} | {:.1} | {:.0} | {} | {} |",
             st.light_map,
             if st.fp32 { " fp32" } else { "" },
             st.taps,
@@ -298,7 +323,8 @@ pub fn markdown(ms: &[Measurement], machine: &str) -> String {
             m.blur_ms,
             m.frame_ms,
             m.memory as f64 / (1 << 20) as f64,
-            if m.pareto { "yes" } else { "" }
+            if m.pareto { "yes" } else { "" },
+            preset_of(st).map_or(String::new(), |p| format!("**{p}**"))
         )
         .unwrap();
     }
@@ -388,6 +414,19 @@ pub fn plot(ms: &[Measurement], path: &Path, title: &str) -> Result<()> {
                 .label(format!("{} kernel", kernel_name(kernel)))
                 .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
         }
+        // The presets and the paper's setting: a ring and the name.
+        let marked: Vec<(f64, f64, &str)> =
+            ms.iter().filter_map(|m| preset_of(&m.setting).map(|p| (m.blur_ms, m.error(), p))).collect();
+        chart
+            .draw_series(marked.iter().map(|&(t, e, _)| Circle::new((t, e), 8, BLACK.stroke_width(2))))
+            .map_err(err)?
+            .label("preset (fast, default, high) or the paper's")
+            .legend(|(x, y)| Circle::new((x, y), 6, BLACK.stroke_width(2)));
+        chart
+            .draw_series(marked.iter().map(|&(t, e, p)| {
+                EmptyElement::at((t, e)) + Text::new(p.to_string(), (10, -20), ("sans-serif", 15).into_font())
+            }))
+            .map_err(err)?;
         let front = ms.iter().filter(|m| m.pareto).map(|m| (m.blur_ms, m.error())).collect();
         finish_plot(&root, &mut chart, front, 15)?;
     }
@@ -488,5 +527,23 @@ pub fn check_finite(what: &'static str, v: &[f32]) -> Result<()> {
     match v.iter().position(|x| !x.is_finite()) {
         Some(i) => Err(Error::invalid(what, format!("value {i} is {} (not finite)", v[i]))),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_grid_holds_and_marks_the_presets() {
+        let scene = Scene::builtin_default().unwrap();
+        for quick in [true, false] {
+            let grid = default_grid(&scene, quick);
+            let mut marked: Vec<&str> = grid.iter().filter_map(preset_of).collect();
+            marked.sort();
+            assert_eq!(marked, ["default", "fast", "high", "paper"], "quick {quick}");
+        }
+        let fp32 = Setting { light_map: 512, taps: 16, passes: 1, kernel: KernelKind::Profile, fp32: true };
+        assert_eq!(preset_of(&fp32), None, "an fp32 light map is no preset");
     }
 }

@@ -110,7 +110,7 @@ fn decode_truth(b: &[u8]) -> Option<Truth> {
 /// The truth of `scene` if the cache holds it (nothing is computed).
 pub fn cached(scene: &Scene, settings: &TruthSettings) -> Option<Truth> {
     let path = cache_dir().join(format!("{:016x}.truth", scene_hash(scene, settings)));
-    std::fs::read(&path).ok().and_then(|b| decode_truth(&b))
+    dermis::cache::read_entry(&path).and_then(|b| decode_truth(&b))
 }
 
 /// The cached truth of `scene`, or a fresh one (then cached). Returns it and whether it
@@ -121,12 +121,12 @@ pub fn render_cached(
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<(Truth, bool)> {
     let path = cache_dir().join(format!("{:016x}.truth", scene_hash(scene, settings)));
-    if let Some(t) = std::fs::read(&path).ok().and_then(|b| decode_truth(&b)) {
+    if let Some(t) = dermis::cache::read_entry(&path).and_then(|b| decode_truth(&b)) {
         return Ok((t, true));
     }
     let t = render(scene, settings, progress)?;
     // The cache is an optimisation: failing to write it is not an error.
-    let _ = dermis::cache::write_atomic(&path, &encode_truth(&t));
+    let _ = dermis::cache::write_entry(&path, &encode_truth(&t));
     Ok((t, false))
 }
 
