@@ -12,6 +12,7 @@ use super::bake::geometry;
 use super::import::mesh::MapRef;
 use super::uv::raster::UvSet;
 use super::import::texture::{TexelFormat, TextureData};
+use super::import::gltf::UriPolicy;
 use super::import::units::{self, MeshUnit, UnitSource};
 use super::format::validate::{self};
 use super::{Material, Mesh, Scene};
@@ -23,6 +24,9 @@ pub struct LoadOptions {
     /// Refuse what is otherwise a warning: a texture the mesh file names that cannot be read
     /// (by default: a note, and the default skin for that map).
     pub strict: bool,
+    /// Let a glTF's URIs name any file, absolute or outside its folder (by default refused:
+    /// [`UriPolicy::InsideFolder`](crate::scene::import::gltf::UriPolicy)).
+    pub any_uri: bool,
 }
 
 impl SceneFile {
@@ -55,7 +59,10 @@ impl SceneFile {
         let mesh_path = if builtin { PathBuf::from("builtin") } else { base.join(&self.mesh) };
         let mut mesh = match &head {
             Some(h) => h.mesh.clone(),
-            None => Mesh::load(&mesh_path)?,
+            None => {
+                let uris = if opts.any_uri { UriPolicy::Any } else { UriPolicy::InsideFolder };
+                Mesh::load_with(&mesh_path, uris)?
+            }
         };
         // The unit, from the file as written (before `scale`, which divides it).
         let (lo, hi) = mesh.bounds();

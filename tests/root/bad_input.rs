@@ -60,6 +60,32 @@ fn obj_loader_errors() {
     assert!(e.contains("/nonexistent/head.obj"), "{e}");
 }
 
+/// A PNG's signature, IHDR chunk for a `w` × `h` RGBA8 image, an empty IDAT and IEND (each
+/// with its CRC): a header that claims the size, and no pixels.
+fn png_header(w: u32, h: u32) -> Vec<u8> {
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut c = 0xffff_ffffu32;
+        for &b in bytes {
+            c ^= b as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 { 0xedb8_8320 ^ (c >> 1) } else { c >> 1 };
+            }
+        }
+        !c
+    }
+    let mut ihdr = b"IHDR".to_vec();
+    ihdr.extend_from_slice(&w.to_be_bytes());
+    ihdr.extend_from_slice(&h.to_be_bytes());
+    ihdr.extend_from_slice(&[8, 6, 0, 0, 0]);
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    for chunk in [ihdr, b"IDAT".to_vec(), b"IEND".to_vec()] {
+        png.extend_from_slice(&(chunk.len() as u32 - 4).to_be_bytes());
+        png.extend_from_slice(&chunk);
+        png.extend_from_slice(&crc32(&chunk).to_be_bytes());
+    }
+    png
+}
+
 #[test]
 fn texture_loader_errors() {
     let e = TextureData::load(Path::new("/nonexistent/albedo.png"), TexelFormat::Srgba8).unwrap_err().to_string();
@@ -74,6 +100,14 @@ fn texture_loader_errors() {
     let e = TextureData::load(&p, TexelFormat::R8).unwrap_err().to_string();
     println!("too_wide.png: {e}");
     assert!(e.contains("too_wide.png") && e.contains("9000"), "{e}");
+    // Headers that claim a size past MAX_TEXTURE_SIDE are refused from the header alone: a
+    // PNG of nothing but its IHDR claiming 60000 × 60000 RGBA (14 GB decoded).
+    let p = tmp("huge_header.png");
+    std::fs::write(&p, png_header(60_000, 60_000)).unwrap();
+    let e = TextureData::load(&p, TexelFormat::Srgba8).unwrap_err().to_string();
+    println!("huge_header.png: {e}");
+    assert!(e.contains("huge_header.png") && e.contains("60000x60000 is outside 1..=8192"), "{e}");
+    assert_eq!(dermis::scene::import::texture::MAX_TEXTURE_SIDE, 8192);
     // 16-bit and grey images are accepted and converted (stated behaviour, not an error).
     let p = tmp("sixteen.png");
     let px: Vec<u16> = (0..16).map(|i| i * 4000).collect();

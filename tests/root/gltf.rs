@@ -150,6 +150,73 @@ fn malformed_gltf_gets_errors() {
         tri(r#", "indices": 1"#, &format!("{pos}, {idx}"), &ok_buffer).as_bytes(),
         "out of range",
     );
+    // Accessors that claim more than their bytes hold: refused before anything is read.
+    gltf_error(
+        "long_accessor.gltf",
+        tri("", &pos.replace(r#""count": 3"#, r#""count": 1000000"#), &ok_buffer).as_bytes(),
+        "accessor 0 claims 1000000 elements of 12 bytes",
+    );
+    gltf_error(
+        "offset_accessor.gltf",
+        tri("", &pos.replace(r#""bufferView": 0,"#, r#""bufferView": 0, "byteOffset": 4,"#), &ok_buffer).as_bytes(),
+        "its buffer view 0 holds 36",
+    );
+    let long_view = tri("", pos, &ok_buffer).replace(r#""byteLength": 36}], "buffers""#, r#""byteLength": 72}], "buffers""#);
+    gltf_error("long_view.gltf", long_view.as_bytes(), "buffer view 0 claims bytes 0..72 of buffer 0, which holds 36");
+}
+
+#[test]
+fn gltf_uris_stay_in_the_model_s_folder() {
+    use dermis::scene::import::gltf::UriPolicy;
+    let d = dir().join("uris");
+    let inner = d.join("model");
+    std::fs::create_dir_all(inner.join("sub")).unwrap();
+    // 36 bytes: a triangle's positions, beside the model, in a subfolder and one level up.
+    let tri_bytes: Vec<u8> = [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0].iter().flat_map(|v| v.to_le_bytes()).collect();
+    for f in [inner.join("tri.bin"), inner.join("sub/tri.bin"), d.join("outside.bin")] {
+        std::fs::write(f, &tri_bytes).unwrap();
+    }
+    let gltf = |uri: &str| {
+        format!(
+            r#"{{"asset": {{"version": "2.0"}}, "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}}}]}}],
+"nodes": [{{"mesh": 0}}], "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}}],
+"bufferViews": [{{"buffer": 0, "byteLength": 36}}], "buffers": [{{"byteLength": 36, "uri": "{uri}"}}]}}"#
+        )
+    };
+    let load = |name: &str, uri: &str, policy: UriPolicy| {
+        let p = inner.join(name);
+        std::fs::write(&p, gltf(uri)).unwrap();
+        Mesh::load_gltf_with(&p, policy)
+    };
+    // Inside the folder: read.
+    for (name, uri) in [("plain.gltf", "tri.bin"), ("sub.gltf", "sub/tri.bin"), ("back_in.gltf", "sub/../tri.bin")] {
+        assert_eq!(load(name, uri, UriPolicy::InsideFolder).unwrap().triangle_count(), 1, "{name}");
+    }
+    let outside = d.join("outside.bin").display().to_string();
+    let refused = [
+        ("up.gltf", "../outside.bin".to_string(), "leaves the glTF's folder"),
+        ("deep_up.gltf", "sub/../../outside.bin".to_string(), "leaves the glTF's folder"),
+        ("escaped.gltf", "sub/%2E%2E/%2E%2E/outside.bin".to_string(), "leaves the glTF's folder"),
+        ("absolute.gltf", outside.clone(), "absolute path"),
+        ("file_uri.gltf", format!("file://{outside}"), "absolute path"),
+    ];
+    for (name, uri, needle) in &refused {
+        let e = load(name, uri, UriPolicy::InsideFolder).expect_err(name).to_string();
+        println!("{name}: {e}");
+        assert!(e.contains(name) && e.contains(needle) && e.contains("--allow-any-uri"), "{name}: {e}");
+        // The override reads it.
+        assert_eq!(load(name, uri, UriPolicy::Any).unwrap().triangle_count(), 1, "{name} with UriPolicy::Any");
+    }
+    // Other schemes: never fetched.
+    let e = load("http.gltf", "http://example.invalid/tri.bin", UriPolicy::Any).unwrap_err().to_string();
+    assert!(e.contains("unsupported URI"), "{e}");
+    // A scene's LoadOptions carry the policy.
+    let scene = d.join("model/scene.toml");
+    std::fs::write(&scene, "mesh = \"up.gltf\"\nmm_per_unit = 1000.0\n").unwrap();
+    let e = dermis::Scene::load_with(&scene, &Default::default()).err().expect("refused by default").to_string();
+    assert!(e.contains("leaves the glTF's folder"), "{e}");
+    let any = dermis::scene::LoadOptions { any_uri: true, ..Default::default() };
+    assert!(dermis::Scene::load_with(&scene, &any).is_ok());
 }
 
 #[test]

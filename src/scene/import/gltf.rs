@@ -12,8 +12,17 @@
 //! glTF's unit is the metre: a scene that leaves `mm_per_unit` out takes a glTF mesh at
 //! 1000 mm per unit ([`crate::scene::import::units`]).
 //!
-//! A malformed file gets an error that names it and what is wrong; a panic inside the
-//! parser (a broken accessor) is caught and reported the same way.
+//! A malformed file gets an error that names it and what is wrong. Before anything is read,
+//! every accessor is checked against its buffer view and every view against its buffer
+//! (an accessor that claims more elements than its bytes hold is refused by name); a panic
+//! inside the parser is still caught and reported the same way, as a last line.
+//!
+//! **URIs.** A buffer or image is a GLB chunk, a `data:` URI, or a file named relative to
+//! the glTF. By default ([`UriPolicy::InsideFolder`]) an absolute path (`/…`, `file:///…`)
+//! and a relative one that leaves the glTF's folder (`../…`, judged lexically on the URI's
+//! decoded components; symbolic links are not followed for this) are refused, as are other
+//! schemes (`http:`, …) always; [`UriPolicy::Any`] (`LoadOptions::any_uri`, the CLI's
+//! `--allow-any-uri`) allows any file path.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -24,15 +33,36 @@ use crate::scene::import::mesh::{read_limited, MapRef, MaterialPaths};
 use crate::scene::{Mesh, Vertex};
 use crate::error::{Error, Result};
 
+/// Which files a glTF's URIs may name (see the module's notes).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum UriPolicy {
+    /// Files inside the glTF's folder only (the default).
+    #[default]
+    InsideFolder,
+    /// Any file path, absolute or outside the folder.
+    Any,
+}
+
 impl Mesh {
-    /// Loads a glTF 2.0 file (`.gltf` or `.glb`); see [`crate::scene`]'s glTF notes in this
-    /// module.
+    /// Loads a glTF 2.0 file (`.gltf` or `.glb`) with the default [`UriPolicy`]; see this
+    /// module's notes.
     pub fn load_gltf(path: &Path) -> Result<Mesh> {
+        Mesh::load_gltf_with(path, UriPolicy::default())
+    }
+
+    /// [`Mesh::load_gltf`] with a [`UriPolicy`].
+    pub fn load_gltf_with(path: &Path, uris: UriPolicy) -> Result<Mesh> {
         let bytes = read_limited(path)?;
+        Mesh::parse_gltf(&bytes, path, uris)
+    }
+
+    /// A glTF or GLB from its bytes; `path` names it in errors, and its folder is where
+    /// relative URIs are read from.
+    pub fn parse_gltf(bytes: &[u8], path: &Path, uris: UriPolicy) -> Result<Mesh> {
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        // The gltf crate indexes buffers with the accessors' offsets; its own checks catch
-        // most bad files, and this catches the rest as an error instead of a crash.
-        let loaded = std::panic::catch_unwind(|| parse(&bytes, &base, path));
+        // The checks in `parse` refuse every bad index and range found so far; should the
+        // gltf crate still stop on one, it is an error naming the file, not a crash.
+        let loaded = std::panic::catch_unwind(|| parse(bytes, &base, path, uris));
         match loaded {
             Ok(r) => r,
             Err(_) => Err(Error::asset(path, "malformed glTF (the parser stopped on a broken accessor or view)")),
@@ -40,7 +70,77 @@ impl Mesh {
     }
 }
 
-fn parse(bytes: &[u8], base: &Path, path: &Path) -> Result<Mesh> {
+/// Every accessor (and sparse part) within its buffer view, every view within its buffer.
+fn check_ranges(doc: &gltf::Document, buffers: &[Vec<u8>], path: &Path) -> Result<()> {
+    let bad = |msg: String| Error::asset(path, msg);
+    for v in doc.views() {
+        let len = buffers.get(v.buffer().index()).map(Vec::len).unwrap_or(0);
+        let end = v.offset().checked_add(v.length());
+        if end.is_none_or(|e| e > len) {
+            return Err(bad(format!(
+                "buffer view {} claims bytes {}..{} of buffer {}, which holds {len}",
+                v.index(),
+                v.offset(),
+                end.map_or("overflow".into(), |e| e.to_string()),
+                v.buffer().index()
+            )));
+        }
+    }
+    // The bytes `count` elements of `size` bytes, `stride` apart from `offset`, reach.
+    let reach = |offset: usize, count: usize, size: usize, stride: usize| -> Option<usize> {
+        if count == 0 {
+            return Some(offset);
+        }
+        (count - 1).checked_mul(stride)?.checked_add(size)?.checked_add(offset)
+    };
+    for a in doc.accessors() {
+        let size = a.size();
+        if let Some(v) = a.view() {
+            let stride = v.stride().unwrap_or(size);
+            if stride < size && v.stride().is_some() {
+                return Err(bad(format!("accessor {}: stride {stride} is less than its {size}-byte element", a.index())));
+            }
+            match reach(a.offset(), a.count(), size, stride) {
+                Some(end) if end <= v.length() => {}
+                end => {
+                    return Err(bad(format!(
+                        "accessor {} claims {} elements of {size} bytes ({} bytes from offset {}), its buffer view {} \
+                         holds {}",
+                        a.index(),
+                        a.count(),
+                        end.map_or("more than addressable".into(), |e| (e - a.offset()).to_string()),
+                        a.offset(),
+                        v.index(),
+                        v.length()
+                    )))
+                }
+            }
+        }
+        if let Some(sp) = a.sparse() {
+            let n = sp.count();
+            let (iv, vv) = (sp.indices().view(), sp.values().view());
+            let isize = match sp.indices().index_type() {
+                gltf::accessor::sparse::IndexType::U8 => 1,
+                gltf::accessor::sparse::IndexType::U16 => 2,
+                gltf::accessor::sparse::IndexType::U32 => 4,
+            };
+            for (what, view, offset, size) in
+                [("indices", iv, sp.indices().offset(), isize), ("values", vv, sp.values().offset(), size)]
+            {
+                if reach(offset, n, size, size).is_none_or(|e| e > view.length()) {
+                    return Err(bad(format!(
+                        "accessor {}: its sparse {what} claim {n} elements, more than buffer view {} holds",
+                        a.index(),
+                        view.index()
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn parse(bytes: &[u8], base: &Path, path: &Path, uris: UriPolicy) -> Result<Mesh> {
     let bad = |msg: String| Error::asset(path, msg);
     // gltf-json 1.4's own validation indexes the accessors with a primitive's attribute
     // indices unchecked (a panic on a bad index), so those are checked first.
@@ -67,7 +167,8 @@ fn parse(bytes: &[u8], base: &Path, path: &Path) -> Result<Mesh> {
     }
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| bad(format!("not a valid glTF file: {e}")))?;
     let doc = &gltf.document;
-    let buffers = load_buffers(doc, gltf.blob.as_deref(), base, path)?;
+    let buffers = load_buffers(doc, gltf.blob.as_deref(), base, path, uris)?;
+    check_ranges(doc, &buffers, path)?;
 
     // The nodes to draw, with their world transforms.
     let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
@@ -192,9 +293,9 @@ fn parse(bytes: &[u8], base: &Path, path: &Path) -> Result<Mesh> {
             albedo: mat
                 .pbr_metallic_roughness()
                 .base_color_texture()
-                .map(|t| image_ref(t.texture(), &buffers, base, path))
+                .map(|t| image_ref(t.texture(), &buffers, base, path, uris))
                 .transpose()?,
-            normal: mat.normal_texture().map(|t| image_ref(t.texture(), &buffers, base, path)).transpose()?,
+            normal: mat.normal_texture().map(|t| image_ref(t.texture(), &buffers, base, path, uris)).transpose()?,
             specular: None,
         };
     }
@@ -236,7 +337,13 @@ fn texture_transform(m: &gltf::Material) -> impl Fn([f32; 2]) -> [f32; 2] {
     }
 }
 
-fn load_buffers(doc: &gltf::Document, blob: Option<&[u8]>, base: &Path, path: &Path) -> Result<Vec<Vec<u8>>> {
+fn load_buffers(
+    doc: &gltf::Document,
+    blob: Option<&[u8]>,
+    base: &Path,
+    path: &Path,
+    uris: UriPolicy,
+) -> Result<Vec<Vec<u8>>> {
     let mut out = vec![];
     for b in doc.buffers() {
         let data = match b.source() {
@@ -245,7 +352,7 @@ fn load_buffers(doc: &gltf::Document, blob: Option<&[u8]>, base: &Path, path: &P
                     Error::asset(path, format!("buffer {} is the GLB's binary chunk, which is missing", b.index()))
                 })?
                 .to_vec(),
-            gltf::buffer::Source::Uri(uri) => read_uri(uri, base, path, &format!("buffer {}", b.index()))?,
+            gltf::buffer::Source::Uri(uri) => read_uri(uri, base, path, &format!("buffer {}", b.index()), uris)?,
         };
         if data.len() < b.length() {
             return Err(Error::asset(
@@ -259,7 +366,7 @@ fn load_buffers(doc: &gltf::Document, blob: Option<&[u8]>, base: &Path, path: &P
 }
 
 /// The bytes a URI names: a base64 `data:` URI, or a file relative to the glTF.
-fn read_uri(uri: &str, base: &Path, path: &Path, what: &str) -> Result<Vec<u8>> {
+fn read_uri(uri: &str, base: &Path, path: &Path, what: &str, uris: UriPolicy) -> Result<Vec<u8>> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (_, b64) = rest
             .split_once(";base64,")
@@ -269,21 +376,39 @@ fn read_uri(uri: &str, base: &Path, path: &Path, what: &str) -> Result<Vec<u8>> 
             .decode(b64)
             .map_err(|e| Error::asset(path, format!("{what}: bad base64 in its data URI: {e}")));
     }
-    let file = external(uri, base).ok_or_else(|| Error::asset(path, format!("{what}: unsupported URI '{uri}'")))?;
+    let file = external(uri, base, uris).map_err(|why| Error::asset(path, format!("{what}: {why}")))?;
     std::fs::read(&file).map_err(|e| Error::asset(path, format!("{what}: cannot read {}: {e}", file.display())))
 }
 
-/// A relative (or `file:`) URI as a path beside the glTF.
-fn external(uri: &str, base: &Path) -> Option<PathBuf> {
+/// A relative (or `file:`) URI as a path beside the glTF, under `uris`; else why not.
+fn external(uri: &str, base: &Path, uris: UriPolicy) -> std::result::Result<PathBuf, String> {
     let rel = uri.strip_prefix("file://").or_else(|| uri.strip_prefix("file:")).unwrap_or(uri);
     if rel.contains(':') && !rel.starts_with('/') && uri == rel {
-        return None; // another scheme (http:, ...)
+        return Err(format!("unsupported URI '{uri}' (only data: URIs and files are read)"));
     }
-    let decoded = urlencoding::decode(rel).ok()?;
-    Some(base.join(decoded.as_ref()))
+    let decoded = urlencoding::decode(rel).map_err(|_| format!("URI '{uri}' is not valid percent-encoded UTF-8"))?;
+    let p = Path::new(decoded.as_ref());
+    if uris == UriPolicy::InsideFolder {
+        let allow = "(a glTF's files must lie in its folder; LoadOptions::any_uri or --allow-any-uri allows it)";
+        if p.is_absolute() || p.has_root() {
+            return Err(format!("URI '{uri}' is an absolute path {allow}"));
+        }
+        let mut depth = 0i32;
+        for c in p.components() {
+            match c {
+                std::path::Component::ParentDir => depth -= 1,
+                std::path::Component::Normal(_) => depth += 1,
+                _ => {}
+            }
+            if depth < 0 {
+                return Err(format!("URI '{uri}' leaves the glTF's folder {allow}"));
+            }
+        }
+    }
+    Ok(base.join(p))
 }
 
-fn image_ref(tex: gltf::Texture, buffers: &[Vec<u8>], base: &Path, path: &Path) -> Result<MapRef> {
+fn image_ref(tex: gltf::Texture, buffers: &[Vec<u8>], base: &Path, path: &Path, uris: UriPolicy) -> Result<MapRef> {
     let img = tex.source();
     let name = format!("{}, image {}", path.display(), img.index());
     match img.source() {
@@ -295,11 +420,11 @@ fn image_ref(tex: gltf::Texture, buffers: &[Vec<u8>], base: &Path, path: &Path) 
             Ok(MapRef::Encoded { name, bytes: Arc::new(bytes.to_vec()) })
         }
         gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => {
-            let bytes = read_uri(uri, base, path, &format!("image {}", img.index()))?;
+            let bytes = read_uri(uri, base, path, &format!("image {}", img.index()), uris)?;
             Ok(MapRef::Encoded { name, bytes: Arc::new(bytes) })
         }
-        gltf::image::Source::Uri { uri, .. } => external(uri, base)
+        gltf::image::Source::Uri { uri, .. } => external(uri, base, uris)
             .map(MapRef::File)
-            .ok_or_else(|| Error::asset(path, format!("image {}: unsupported URI '{uri}'", img.index()))),
+            .map_err(|why| Error::asset(path, format!("image {}: {why}", img.index()))),
     }
 }

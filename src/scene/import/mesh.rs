@@ -123,8 +123,14 @@ impl Mesh {
     /// Loads a mesh file by its extension: `.gltf` and `.glb` through [`Mesh::load_gltf`],
     /// anything else as OBJ.
     pub fn load(path: &Path) -> Result<Mesh> {
+        Mesh::load_with(path, crate::scene::import::gltf::UriPolicy::default())
+    }
+
+    /// [`Mesh::load`], with the [`UriPolicy`](crate::scene::import::gltf::UriPolicy) a glTF's
+    /// URIs are read under.
+    pub fn load_with(path: &Path, uris: crate::scene::import::gltf::UriPolicy) -> Result<Mesh> {
         match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
-            Some("gltf") | Some("glb") => Mesh::load_gltf(path),
+            Some("gltf") | Some("glb") => Mesh::load_gltf_with(path, uris),
             _ => Mesh::load_obj(path),
         }
     }

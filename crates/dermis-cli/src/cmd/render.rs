@@ -23,6 +23,10 @@ pub struct Args {
     /// the default skin for that map).
     #[arg(long)]
     pub strict: bool,
+    /// Let a glTF's URIs name files outside its folder or by absolute path (refused by
+    /// default).
+    #[arg(long)]
+    pub allow_any_uri: bool,
     /// Write every intermediate map as a PNG into this folder.
     #[arg(long)]
     pub dump: Option<PathBuf>,
@@ -60,8 +64,8 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
-    let Args { scene, output, mesh, mm_per_unit, strict, dump, timings, plan, full, view, no_specular, no_rim, no_transmittance, no_blur, culling, diffusion } = args;
-    let opts = LoadOptions { strict };
+    let Args { scene, output, mesh, mm_per_unit, strict, allow_any_uri, dump, timings, plan, full, view, no_specular, no_rim, no_transmittance, no_blur, culling, diffusion } = args;
+    let opts = LoadOptions { strict, any_uri: allow_any_uri };
     let mut scene = match (scene, mesh) {
         (Some(s), _) if mm_per_unit.is_some() => {
             let mut f = dermis::scene::SceneFile::load(&s)?;
