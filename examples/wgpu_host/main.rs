@@ -5,6 +5,7 @@
 //! (default folder: `target/wgpu_host`). It exits non-zero on any validation message.
 
 mod host;
+mod support;
 
 fn main() {
     let out = std::env::args().nth(1).map(std::path::PathBuf::from).unwrap_or_else(|| "target/wgpu_host".into());

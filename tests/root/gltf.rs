@@ -161,6 +161,19 @@ fn malformed_gltf_gets_errors() {
         tri("", &pos.replace(r#""bufferView": 0,"#, r#""bufferView": 0, "byteOffset": 4,"#), &ok_buffer).as_bytes(),
         "its buffer view 0 holds 36",
     );
+    // Component types the spec does not allow for what is read (the fuzzer's first find:
+    // float indices reached an `unreachable!` in the gltf crate's reader).
+    let float_idx = r#"{"bufferView": 0, "componentType": 5126, "count": 3, "type": "SCALAR"}"#;
+    gltf_error(
+        "float_indices.gltf",
+        tri(r#", "indices": 1"#, &format!("{pos}, {float_idx}"), &ok_buffer).as_bytes(),
+        "indices accessor 1 is F32 Scalar, where glTF requires an unsigned SCALAR",
+    );
+    gltf_error(
+        "byte_positions.gltf",
+        tri("", &pos.replace("5126", "5121"), &ok_buffer).as_bytes(),
+        "Positions accessor 0 is U8 Vec3, where glTF requires FLOAT VEC3",
+    );
     let long_view = tri("", pos, &ok_buffer).replace(r#""byteLength": 36}], "buffers""#, r#""byteLength": 72}], "buffers""#);
     gltf_error("long_view.gltf", long_view.as_bytes(), "buffer view 0 claims bytes 0..72 of buffer 0, which holds 36");
 }

@@ -5,6 +5,8 @@
 //! what dermis left; dermis goes before wgpu's device, which draws on.
 
 use crate::common;
+#[path = "../../examples/wgpu_host/support.rs"]
+mod support;
 #[path = "../../examples/wgpu_host/host.rs"]
 mod wgpu_host;
 

@@ -70,6 +70,33 @@ impl Mesh {
     }
 }
 
+/// The component types and shapes the spec allows for what dermis reads of a primitive (the
+/// gltf crate's readers assume them: another type reads past the element or panics).
+fn check_types(prim: &gltf::Primitive, uv_set: u32) -> std::result::Result<(), String> {
+    use gltf::accessor::{DataType as T, Dimensions as D};
+    use gltf::Semantic as S;
+    let want: [(S, &[T], D, &str); 4] = [
+        (S::Positions, &[T::F32], D::Vec3, "FLOAT VEC3"),
+        (S::Normals, &[T::F32], D::Vec3, "FLOAT VEC3"),
+        (S::Tangents, &[T::F32], D::Vec4, "FLOAT VEC4"),
+        (S::TexCoords(uv_set), &[T::F32, T::U8, T::U16], D::Vec2, "FLOAT, UNSIGNED_BYTE or UNSIGNED_SHORT VEC2"),
+    ];
+    let shape = |a: &gltf::Accessor| format!("{:?} {:?}", a.data_type(), a.dimensions());
+    for (semantic, types, dims, spec) in want {
+        if let Some(a) = prim.get(&semantic) {
+            if !types.contains(&a.data_type()) || a.dimensions() != dims {
+                return Err(format!("its {semantic:?} accessor {} is {}, where glTF requires {spec}", a.index(), shape(&a)));
+            }
+        }
+    }
+    if let Some(a) = prim.indices() {
+        if !matches!(a.data_type(), T::U8 | T::U16 | T::U32) || a.dimensions() != D::Scalar {
+            return Err(format!("its indices accessor {} is {}, where glTF requires an unsigned SCALAR", a.index(), shape(&a)));
+        }
+    }
+    Ok(())
+}
+
 /// Every accessor (and sparse part) within its buffer view, every view within its buffer.
 fn check_ranges(doc: &gltf::Document, buffers: &[Vec<u8>], path: &Path) -> Result<()> {
     let bad = |msg: String| Error::asset(path, msg);
@@ -211,14 +238,15 @@ fn parse(bytes: &[u8], base: &Path, path: &Path, uris: UriPolicy) -> Result<Mesh
                     material = Some(pm);
                 }
             }
-            let reader = prim.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
             let where_ = || format!("mesh {} primitive {}", m.index(), prim.index());
+            let set = prim.material().pbr_metallic_roughness().base_color_texture().map_or(0, |t| t.tex_coord());
+            check_types(&prim, set).map_err(|e| bad(format!("{}: {e}", where_())))?;
+            let reader = prim.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
             let positions: Vec<[f32; 3]> =
                 reader.read_positions().ok_or_else(|| bad(format!("{} has no POSITION", where_())))?.collect();
             let n = positions.len();
             let normals: Option<Vec<[f32; 3]>> = reader.read_normals().map(|r| r.collect());
             let tangents: Option<Vec<[f32; 4]>> = reader.read_tangents().map(|r| r.collect());
-            let set = prim.material().pbr_metallic_roughness().base_color_texture().map_or(0, |t| t.tex_coord());
             let uvs: Option<Vec<[f32; 2]>> = reader.read_tex_coords(set).map(|r| r.into_f32().collect());
             let list: Vec<u32> = match reader.read_indices() {
                 Some(r) => r.into_u32().collect(),
