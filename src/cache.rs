@@ -59,7 +59,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// The first bytes of every cache entry.
 const ENTRY_MAGIC: &[u8; 8] = b"dermis\x01C";
 
-/// Writes `payload` as a cache entry at `path`, atomically: [`ENTRY_MAGIC`], the payload's
+/// Writes `payload` as a cache entry at `path`, atomically: eight magic bytes, the payload's
 /// length (u64 LE), its FNV-1a (u64 LE), then the payload.
 pub fn write_entry(path: &Path, payload: &[u8]) -> Result<()> {
     let mut h = Fnv::default();

@@ -15,7 +15,7 @@ pub(super) enum Output<'a> {
     Host(&'a HostTarget),
 }
 
-/// A host's render target for [`Renderer::record`]: its colour and depth images, the uses
+/// A host's render target for [`Renderer::record`](crate::Renderer::record): its colour and depth images, the uses
 /// (layouts, as [`Access`]) they are in before the frame and must be left in after, and
 /// whether dermis clears them. dermis records the transitions; it never creates, owns or
 /// destroys the images.
@@ -145,7 +145,7 @@ impl HostTarget {
     }
 }
 
-/// One frame for [`Renderer::record`].
+/// One frame for [`Renderer::record`](crate::Renderer::record).
 pub struct HostFrame<'a> {
     /// The scene as it is this frame (camera, lights, quality may change every frame).
     pub scene: &'a Scene,

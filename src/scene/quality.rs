@@ -137,7 +137,7 @@ impl Quality {
     }
 
     /// The seed's blur: a uniform Poisson disc of 16 taps in two passes over a 1024² light
-    /// map (the paper's setting, and the default scene's). [`Scene::with_mesh`] uses it.
+    /// map (the paper's setting, and the default scene's). [`Scene::with_mesh`](crate::Scene::with_mesh) uses it.
     pub fn seed_blur() -> Quality {
         Quality { light_map: 1024, blur_taps: 16, blur_passes: 2, kernel: KernelKind::Uniform, ..Quality::default() }
     }

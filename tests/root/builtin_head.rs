@@ -158,7 +158,7 @@ fn hit(m: &Mesh, o: Vec3, d: Vec3) -> Option<Vec3> {
         let r = s.cross(e1);
         let v = d.dot(r) / det;
         let tt = e2.dot(r) / det;
-        if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && tt > 0.0 && best.map_or(true, |b| tt < b) {
+        if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && tt > 0.0 && best.is_none_or(|b| tt < b) {
             best = Some(tt);
         }
     }

@@ -226,7 +226,10 @@ fn gltf_uris_stay_in_the_model_s_folder() {
     // A scene's LoadOptions carry the policy.
     let scene = d.join("model/scene.toml");
     std::fs::write(&scene, "mesh = \"up.gltf\"\nmm_per_unit = 1000.0\n").unwrap();
-    let e = dermis::Scene::load_with(&scene, &Default::default()).err().expect("refused by default").to_string();
+    let e = match dermis::Scene::load_with(&scene, &Default::default()) {
+        Ok(_) => panic!("a URI that leaves the folder was read"),
+        Err(e) => e.to_string(),
+    };
     assert!(e.contains("leaves the glTF's folder"), "{e}");
     let any = dermis::scene::LoadOptions { any_uri: true, ..Default::default() };
     assert!(dermis::Scene::load_with(&scene, &any).is_ok());

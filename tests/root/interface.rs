@@ -105,8 +105,11 @@ impl Module {
     }
 }
 
+/// One member as `shader_interface` lists it: (name, GLSL type, GLSL array length, offset).
+type Member = (&'static str, &'static str, &'static str, usize);
+
 /// Every interface struct: its GLSL type name, its members, and its size.
-fn interfaces() -> Vec<(&'static str, Vec<(&'static str, &'static str, &'static str, usize)>, usize)> {
+fn interfaces() -> Vec<(&'static str, Vec<Member>, usize)> {
     use std::mem::size_of;
     vec![
         ("Light", si::GpuLight::members(), size_of::<si::GpuLight>()),

@@ -8,18 +8,18 @@ use crate::common;
 #[path = "../../examples/wgpu_host/support.rs"]
 mod support;
 #[path = "../../examples/wgpu_host/host.rs"]
-mod wgpu_host;
+mod host;
 
 use dermis::renderer::Target;
 use dermis::{FrameOptions, Renderer, Scene};
-use wgpu_host::{Options, Pixels, Report, UI_COLOR, UI_RECT};
+use host::{Options, Pixels, Report, UI_COLOR, UI_RECT};
 
 const W: u32 = 256;
 const H: u32 = 192;
 
 fn run(frames: usize, scenery: bool, orbit: bool, wrong_after: bool, out: &str) -> Report {
     let dir = common::out_dir(&format!("wgpu_host/{out}"));
-    wgpu_host::run(&Options {
+    host::run(&Options {
         frames,
         save: vec![frames - 1],
         out_dir: Some(dir),

@@ -1,6 +1,6 @@
 //! dermis's lab: what measures the renderer rather than renders with it.
 //!
-//! - [`reference`]: a CPU reference of every GPU stage, which the tests check the GPU against;
+//! - [`reference`](mod@reference): a CPU reference of every GPU stage, which the tests check the GPU against;
 //! - [`truth`]: the float64 ground truth (ray-cast visibility, diffusion integrated over the
 //!   surface) and the GPU image's error against it;
 //! - [`study`]: the sweeps (`dermis sweep`, `--truth`, `--paths`) and the backlit study;

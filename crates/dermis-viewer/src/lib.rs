@@ -276,7 +276,7 @@ impl App {
         }
         // The readback waits for this frame, so it runs only when the culling depth is new
         // (a relit frame with a culled blur), and at most every CULL_READ_EVERY.
-        if plan.lighting && plan.cull_blur() && r.culled.map_or(true, |(at, _)| now - at >= CULL_READ_EVERY) {
+        if plan.lighting && plan.cull_blur() && r.culled.is_none_or(|(at, _)| now - at >= CULL_READ_EVERY) {
             r.culled = Some((now, r.renderer.culled_fraction()?));
         }
         if capture {

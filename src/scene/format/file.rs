@@ -411,7 +411,7 @@ impl SceneFile {
     }
 
     /// Every problem with the values, without touching a file: the checks of
-    /// [`Quality::validate`] and [`Scene::validate`] on the file's values, and those only a
+    /// [`Quality::validate`] and [`Scene::validate`](crate::Scene::validate) on the file's values, and those only a
     /// file has (the preset's name, `scale`, `bake_size`, each light's kind and the keys it
     /// needs). The keys are paths (`quality.light_map`, `light[1].direction`).
     pub fn validate(&self) -> Vec<Problem> {

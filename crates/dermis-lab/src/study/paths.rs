@@ -47,7 +47,7 @@ pub struct PathMeasured {
     /// The image's error against the truth, where the cache holds one.
     pub error: Option<ImageError>,
     /// Relative L2 over the silhouette band alone
-    /// ([`silhouette_mask`](crate::truth::compare::silhouette_mask), [`SILHOUETTE_BAND`]).
+    /// (`truth::compare::silhouette_mask`, [`SILHOUETTE_BAND`]).
     pub silhouette: Option<f64>,
     /// Relative L2 over the region the run names (`--region`), e.g. the backlit ear.
     pub region: Option<f64>,

@@ -166,6 +166,14 @@ pub fn save(t: &Truth, dir: &Path, exposure: f64, bg: [u8; 3]) -> Result<Vec<Str
     Ok(names)
 }
 
+/// Writes linear RGB floats (`w`×`h`, top row first) as an OpenEXR image, atomically.
+pub fn save_exr_atomic(path: &Path, w: u32, h: u32, rgb: &[[f32; 3]]) -> Result<()> {
+    let flat: Vec<f32> = rgb.iter().flatten().copied().collect();
+    let img = image::Rgb32FImage::from_raw(w, h, flat)
+        .ok_or_else(|| Error::invalid("exr", format!("{} pixels for a {w}×{h} image", rgb.len())))?;
+    save_atomic(path, |tmp| img.save_with_format(tmp, image::ImageFormat::OpenExr))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -188,12 +196,4 @@ mod tests {
         assert_eq!((r.diffuse, r.full, r.albedo, r.uv), (t.diffuse, t.full, t.albedo, t.uv));
         assert!(decode_truth(&b[..b.len() - 1]).is_none());
     }
-}
-
-/// Writes linear RGB floats (`w`×`h`, top row first) as an OpenEXR image, atomically.
-pub fn save_exr_atomic(path: &Path, w: u32, h: u32, rgb: &[[f32; 3]]) -> Result<()> {
-    let flat: Vec<f32> = rgb.iter().flatten().copied().collect();
-    let img = image::Rgb32FImage::from_raw(w, h, flat)
-        .ok_or_else(|| Error::invalid("exr", format!("{} pixels for a {w}×{h} image", rgb.len())))?;
-    save_atomic(path, |tmp| img.save_with_format(tmp, image::ImageFormat::OpenExr))
 }
