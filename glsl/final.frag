@@ -9,6 +9,9 @@ layout(constant_id = 0) const bool SPECULAR = true;
 layout(constant_id = 1) const bool RIM = true;
 // 1: write only the specular term (for --dump).
 layout(constant_id = 2) const int OUTPUT_MODE = 0;
+// The scene's light count (`frame.counts.x`), fixed per pipeline: the light loops' trip
+// count known at compile time, as in texlight.frag.
+layout(constant_id = 3) const int LIGHT_COUNT = 1;
 
 layout(set = 0, binding = 1) uniform sampler2D light_map;
 layout(set = 0, binding = 2) uniform sampler2D albedo_map;
@@ -58,12 +61,16 @@ void main() {
     // all outside (under 5 %: a tooth of a chart thinner than a texel, whose texel centres no
     // triangle covers), four more taps a texel off diagonally widen it to 4×4 texels rather
     // than returning black (`reference::final_pass::light_footprint`).
+    // The four wide taps only where the footprint is thin: elsewhere they were fetched and
+    // thrown away (the same values either way).
     vec4 lm = texture(light_map, light_uv);
-    vec2 texel = 1.0 / vec2(textureSize(light_map, 0));
-    vec4 wide = texture(light_map, light_uv + vec2(-texel.x, -texel.y)) + texture(light_map, light_uv + vec2(texel.x, -texel.y))
-        + texture(light_map, light_uv + vec2(-texel.x, texel.y)) + texture(light_map, light_uv + texel);
     bool thin = 1.0 - lm.a < LIGHT_FOOTPRINT_MIN_COVERAGE;
-    vec4 fp = thin ? lm + wide : lm;
+    vec4 fp = lm;
+    if (thin) {
+        vec2 texel = 1.0 / vec2(textureSize(light_map, 0));
+        fp += texture(light_map, light_uv + vec2(-texel.x, -texel.y)) + texture(light_map, light_uv + vec2(texel.x, -texel.y))
+            + texture(light_map, light_uv + vec2(-texel.x, texel.y)) + texture(light_map, light_uv + texel);
+    }
     vec3 E = fp.rgb / max((thin ? 5.0 : 1.0) - fp.a, 1e-3);
     vec3 albedo = texture(albedo_map, uv).rgb;
     vec3 color = albedo * E;
@@ -87,7 +94,7 @@ void main() {
         // light's luminance, relative to the unshadowed irradiance here, so that it is ~1
         // in light and ~0 in shadow whatever the light's intensity.
         vec3 E_open = vec3(0.0);
-        for (int i = 0; i < frame.counts.x; ++i) {
+        for (int i = 0; i < LIGHT_COUNT; ++i) {
             vec3 L;
             float atten;
             light_at(i, v_pos, L, atten);
@@ -95,7 +102,7 @@ void main() {
         }
         float dim = clamp(luminance(E) / max(luminance(E_open), 1e-6), 0.0, 1.0);
 
-        for (int i = 0; i < frame.counts.x; ++i) {
+        for (int i = 0; i < LIGHT_COUNT; ++i) {
             vec3 L;
             float atten;
             light_at(i, v_pos, L, atten);

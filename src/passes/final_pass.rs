@@ -43,34 +43,37 @@ pub struct MaterialImages<'a> {
 /// The final pass.
 pub struct FinalPass {
     ctx: Context,
-    pipelines: PipelineCache<(FinalVariant, vk::Format, vk::Format)>,
+    pipelines: PipelineCache<(FinalVariant, u32, vk::Format, vk::Format)>,
     /// The screen variant (`final_screen.frag`: the G-buffer of the screen-space
     /// diffusion), by depth format.
-    screen_pipelines: PipelineCache<(FinalVariant, vk::Format)>,
+    screen_pipelines: PipelineCache<(FinalVariant, u32, vk::Format)>,
 }
 
 impl FinalPass {
-    /// Creates the pass; variants are built on first use and cached.
-    pub fn new(ctx: &Context) -> Result<Self> {
+    /// Creates the pass, with the full variant for `lights` lights built; other variants are
+    /// built on first use and cached.
+    pub fn new(ctx: &Context, lights: u32) -> Result<Self> {
         let p = FinalPass {
             ctx: ctx.clone(),
             pipelines: PipelineCache::default(),
             screen_pipelines: PipelineCache::default(),
         };
-        p.pipeline(FinalVariant { specular: true, rim: true, specular_only: false }, COLOR_FORMAT, DEPTH_FORMAT)?;
+        p.pipeline(FinalVariant { specular: true, rim: true, specular_only: false }, lights, COLOR_FORMAT, DEPTH_FORMAT)?;
         Ok(p)
     }
 
-    fn pipeline(&self, v: FinalVariant, color: vk::Format, depth: vk::Format) -> Result<Arc<Pipeline>> {
-        self.pipelines.get((v, color, depth), || self.build(v, &[color], depth))
+    fn pipeline(&self, v: FinalVariant, lights: u32, color: vk::Format, depth: vk::Format) -> Result<Arc<Pipeline>> {
+        self.pipelines.get((v, lights, color, depth), || self.build(v, lights, &[color], depth))
     }
 
-    fn screen_pipeline(&self, v: FinalVariant, depth: vk::Format) -> Result<Arc<Pipeline>> {
-        self.screen_pipelines.get((v, depth), || self.build(v, &GBUFFER_FORMATS, depth))
+    fn screen_pipeline(&self, v: FinalVariant, lights: u32, depth: vk::Format) -> Result<Arc<Pipeline>> {
+        self.screen_pipelines.get((v, lights, depth), || self.build(v, lights, &GBUFFER_FORMATS, depth))
     }
 
     /// The plain pipeline (one colour attachment) or the screen variant (the G-buffer).
-    fn build(&self, v: FinalVariant, colors: &[vk::Format], depth: vk::Format) -> Result<Arc<Pipeline>> {
+    /// `lights`: the scene's light count, a specialization constant (the light loops' trip
+    /// count known to the compiler, as in the texture-lighting pass).
+    fn build(&self, v: FinalVariant, lights: u32, colors: &[vk::Format], depth: vk::Format) -> Result<Arc<Pipeline>> {
         {
             let screen = colors.len() > 1;
             let name = format!(
@@ -111,7 +114,12 @@ impl FinalPass {
                     // The screen variant also reads the kernel-size map (binding 7).
                     bindings: &bindings[..if screen { 8 } else { 7 }],
                     push_constant_size: 0,
-                    specialization: &[(0, v.specular as u32), (1, v.rim as u32), (2, v.specular_only as u32)],
+                    specialization: &[
+                        (0, v.specular as u32),
+                        (1, v.rim as u32),
+                        (2, v.specular_only as u32),
+                        (3, lights),
+                    ],
                 },
             )?);
             Ok(p)
@@ -134,9 +142,10 @@ impl FinalPass {
         mesh: &GpuMesh,
         frame: &Buffer,
         variant: FinalVariant,
+        lights: u32,
         draw: bool,
     ) -> Result<()> {
-        let pipeline = self.pipeline(variant, color.format(), depth.format())?;
+        let pipeline = self.pipeline(variant, lights, color.format(), depth.format())?;
         let extent = color.extent();
         cmd.transition(&[
             (light_map, Access::FragmentSampled),
@@ -184,8 +193,9 @@ impl FinalPass {
         mesh: &GpuMesh,
         frame: &Buffer,
         variant: FinalVariant,
+        lights: u32,
     ) -> Result<()> {
-        let pipeline = self.screen_pipeline(variant, depth.format())?;
+        let pipeline = self.screen_pipeline(variant, lights, depth.format())?;
         cmd.transition(&[
             (light_map, Access::FragmentSampled),
             (material.albedo, Access::FragmentSampled),

@@ -280,6 +280,7 @@ impl Renderer {
                 &self.mesh,
                 frame_ubo,
                 plan.final_variant,
+                scene.lights.len() as u32,
             )?;
             mark("final", names);
             let push = screen_push(scene, st.extent());
@@ -317,6 +318,7 @@ impl Renderer {
                 &self.mesh,
                 frame_ubo,
                 plan.final_variant,
+                scene.lights.len() as u32,
                 plan.draw,
             )?;
         }

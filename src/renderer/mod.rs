@@ -216,7 +216,7 @@ impl Renderer {
             shadow: ShadowPass::new(ctx)?,
             lighting: TextureLightingPass::new(ctx)?,
             blur: BlurPass::new(ctx)?,
-            final_pass: FinalPass::new(ctx)?,
+            final_pass: FinalPass::new(ctx, scene.lights.len() as u32)?,
             inspect: InspectPass::new(ctx),
             casters: scene
                 .translucent
