@@ -33,7 +33,8 @@ fn main() {
     println!("cargo:rerun-if-changed=src/shader_interface.rs");
     // `#include "generated/…"`: the blocks written from src/shader_interface.rs, also kept
     // under OUT_DIR for reading.
-    let generated: std::collections::HashMap<&str, String> = shader_interface::generated_includes().into_iter().collect();
+    let generated: std::collections::HashMap<&str, String> =
+        shader_interface::generated_includes().into_iter().collect();
     for (name, text) in &generated {
         let p = out.join(name);
         fs::create_dir_all(p.parent().unwrap()).unwrap();

@@ -10,8 +10,8 @@
 use std::path::PathBuf;
 
 use dermis::scene::{builtin, builtin::shape};
-use dermis_lab::study::backlit;
 use dermis::{Context, ContextDesc, Scene};
+use dermis_lab::study::backlit;
 use glam::Vec3;
 
 fn main() -> dermis::Result<()> {

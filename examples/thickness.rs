@@ -16,8 +16,8 @@ use std::path::PathBuf;
 
 use dermis::kernel::profile::transmittance;
 use dermis::scene::uv::raster::for_each_texel;
-use dermis_lab::truth::surface::{Lighting, Surface};
 use dermis::{Context, ContextDesc, FrameOptions, Renderer, Scene, Target};
+use dermis_lab::truth::surface::{Lighting, Surface};
 
 fn main() -> dermis::Result<()> {
     let path = std::env::args()

@@ -69,8 +69,8 @@
 //! }
 //! ```
 #![warn(missing_docs)]
-// Raw Vulkan stays in `gpu`: elsewhere `unsafe` is refused, but for the one constructor that
-// hands a host's handles through (`renderer::HostTarget::from_raw`). Each `unsafe` block
+// Raw Vulkan stays in `gpu`: elsewhere `unsafe` is refused (the `unsafe` in the examples
+// above is the host's side, in its own crate). Each `unsafe` block
 // says why it is sound, each `unsafe fn` what its caller must uphold.
 #![deny(unsafe_code, clippy::undocumented_unsafe_blocks, clippy::missing_safety_doc)]
 // Loops over a triangle's corners or a texel's channels index several parallel arrays at

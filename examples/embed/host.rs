@@ -445,14 +445,10 @@ unsafe fn run_inner(opts: &Options) -> Report {
                         // SAFETY: the host's images and views, of these formats and this size,
                         // live until after the last fence (destroyed at the end of `run`).
                         target: unsafe {
-                            HostTarget::from_raw(
-                                color.image,
-                                color.view,
-                                color_format,
-                                depth.image,
-                                depth.view,
-                                depth_format,
-                                vk::Extent2D { width: w, height: h },
+                            let extent = vk::Extent2D { width: w, height: h };
+                            HostTarget::new(
+                                dermis::gpu::HostImage::from_raw(color.image, color.view, color_format, extent),
+                                dermis::gpu::HostImage::from_raw(depth.image, depth.view, depth_format, extent),
                             )
                         }
                         .expect("a colour and a depth image of one size")

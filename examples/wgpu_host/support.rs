@@ -122,4 +122,3 @@ pub fn shader(device: &wgpu::Device, label: &str, wgsl: &str) -> wgpu::ShaderMod
         source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(module)),
     })
 }
-

@@ -23,7 +23,9 @@ pub use context::{
     list_devices, required_device_extensions, required_features_13, Context, ContextDesc, DeviceCandidate, HostHandles,
 };
 pub use debug::{validation_requested, ValidationLog};
-pub use pipeline::{BindingKind, Blend, DepthState, Pipeline, PipelineCache, PipelineDesc, VertexAttribute, VertexInput};
+pub use pipeline::{
+    BindingKind, Blend, DepthState, Pipeline, PipelineCache, PipelineDesc, VertexAttribute, VertexInput,
+};
 pub use query::TimestampPool;
 pub use resources::{aspect_of, Attachment, Buffer, Filter, HostImage, Image, ImageKind, Sampler};
 pub use transfer::{f16_to_f32, f32_to_f16, fill, fill_depth, format_info, poison, read_image, upload_texture};

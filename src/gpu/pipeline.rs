@@ -210,7 +210,8 @@ impl Pipeline {
         let vertex_input = match desc.vertex_input {
             VertexInput::None => vk::PipelineVertexInputStateCreateInfo::default(),
             VertexInput::Buffer { stride, attributes, locations } => {
-                vb = [vk::VertexInputBindingDescription { binding: 0, stride, input_rate: vk::VertexInputRate::VERTEX }];
+                vb =
+                    [vk::VertexInputBindingDescription { binding: 0, stride, input_rate: vk::VertexInputRate::VERTEX }];
                 used = attributes
                     .iter()
                     .filter(|a| locations.contains(&a.location))

@@ -8,7 +8,6 @@ pub mod taps;
 
 pub use crate::shader_constants::MAX_TAPS;
 
-
 /// How far the blur gathers light at kernel size 1, in mm: the uniform disc's radius, the
 /// profile-matched table's farthest tap, or the profile's reach for the peer. The culling
 /// margins follow it.
@@ -17,10 +16,9 @@ pub use crate::shader_constants::MAX_TAPS;
 pub fn blur_reach_mm(kernel: KernelKind, taps: u32, max_radius_mm: f32) -> f32 {
     match kernel {
         KernelKind::Uniform => max_radius_mm,
-        KernelKind::Profile => taps::profile_kernel(taps as usize)
-            .iter()
-            .map(|t| t.offset[0].hypot(t.offset[1]))
-            .fold(0.0, f32::max),
+        KernelKind::Profile => {
+            taps::profile_kernel(taps as usize).iter().map(|t| t.offset[0].hypot(t.offset[1])).fold(0.0, f32::max)
+        }
         KernelKind::Sog => profile::reach_mm() as f32,
     }
 }

@@ -58,7 +58,12 @@ impl FinalPass {
             pipelines: PipelineCache::default(),
             screen_pipelines: PipelineCache::default(),
         };
-        p.pipeline(FinalVariant { specular: true, rim: true, specular_only: false }, lights, COLOR_FORMAT, DEPTH_FORMAT)?;
+        p.pipeline(
+            FinalVariant { specular: true, rim: true, specular_only: false },
+            lights,
+            COLOR_FORMAT,
+            DEPTH_FORMAT,
+        )?;
         Ok(p)
     }
 

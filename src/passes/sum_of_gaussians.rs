@@ -98,7 +98,14 @@ impl SumOfGaussiansPass {
                 // num and den: RGB added.
                 accumulate: Pipeline::new(
                     ctx,
-                    &desc("dermis.sog.accumulate", shaders::GAUSS_ACCUMULATE_FRAG, &two, Blend::AdditiveRgb, ONE, std::mem::size_of::<WeightPush>() as u32),
+                    &desc(
+                        "dermis.sog.accumulate",
+                        shaders::GAUSS_ACCUMULATE_FRAG,
+                        &two,
+                        Blend::AdditiveRgb,
+                        ONE,
+                        std::mem::size_of::<WeightPush>() as u32,
+                    ),
                 )?,
                 resolve: Pipeline::new(
                     ctx,

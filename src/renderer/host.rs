@@ -20,8 +20,8 @@ pub(super) enum Output<'a> {
 /// whether dermis clears them. dermis records the transitions; it never creates, owns or
 /// destroys the images.
 ///
-/// The images enter only through the unsafe [`HostTarget::from_raw`] or as [`HostImage`]s
-/// (themselves made by the unsafe [`HostImage::from_raw`]): that is where the host vouches
+/// The images enter only as [`HostImage`]s, made by the unsafe [`HostImage::from_raw`]
+/// (in `gpu`, with the rest of raw Vulkan): that is where the host vouches
 /// for its handles. The uses are statements about them, set safely: a wrong one is a layout
 /// or synchronization error the validation layer reports, as with any barrier.
 #[derive(Clone, Copy, Debug)]
@@ -68,35 +68,6 @@ impl HostTarget {
             depth_after: Access::DepthAttachment,
             clear: None,
         })
-    }
-
-    /// [`HostTarget::new`] on raw handles: each image with a 2-D view of it, its format, and
-    /// the size of both.
-    ///
-    /// # Safety
-    /// For the colour and for the depth triple, the requirements of
-    /// [`HostImage::from_raw`]: valid handles of the device of the [`crate::Context`] the
-    /// target is recorded with, a view of the whole one-level image in `*_format`, of size
-    /// `extent`, usable as an attachment (and in every other use the host states), and not
-    /// destroyed until every command buffer recorded with this target has finished.
-    #[allow(unsafe_code, clippy::too_many_arguments)]
-    pub unsafe fn from_raw(
-        color: vk::Image,
-        color_view: vk::ImageView,
-        color_format: vk::Format,
-        depth: vk::Image,
-        depth_view: vk::ImageView,
-        depth_format: vk::Format,
-        extent: vk::Extent2D,
-    ) -> Result<Self> {
-        // SAFETY: the caller upholds `HostImage::from_raw`'s contract for both (this one's).
-        let (c, d) = unsafe {
-            (
-                HostImage::from_raw(color, color_view, color_format, extent),
-                HostImage::from_raw(depth, depth_view, depth_format, extent),
-            )
-        };
-        Self::new(c, d)
     }
 
     /// The colour image's use before the frame (its layout then), and the use it is left

@@ -3,10 +3,10 @@
 
 #[cfg(feature = "lab")]
 mod dump;
-#[cfg(feature = "lab")]
-mod lab;
 mod frame;
 mod host;
+#[cfg(feature = "lab")]
+mod lab;
 mod map_view;
 pub mod plan;
 mod readback;
@@ -31,10 +31,10 @@ use crate::scene::Scene;
 pub use frame::{blur_settings, screen_push};
 use host::Output;
 pub use host::{HostFrame, HostTarget};
-pub use map_view::MapView;
-pub use plan::{BlurPath, FramePlan, PlanState};
 #[cfg(feature = "lab")]
 pub use lab::CullCounts;
+pub use map_view::MapView;
+pub use plan::{BlurPath, FramePlan, PlanState};
 #[cfg(feature = "lab")]
 pub use readback::Target;
 use targets::{make_targets, sizes_of, upload_geometry, upload_mesh, Blurred, GpuMaterial, OwnTarget, Targets};

@@ -2,10 +2,10 @@
 
 use std::path::Path;
 
+use super::Renderer;
 use crate::error::{Error, Result};
 use crate::gpu;
 use crate::image_io::save_png_atomic;
-use super::Renderer;
 
 /// An intermediate or final image of a frame, for readback and `--dump`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

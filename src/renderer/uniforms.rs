@@ -28,7 +28,9 @@ impl Default for CullTests {
 /// The culling margin in mesh units: `quality.cull_margin` blur reaches. The back-face
 /// test's share of it lives in the vertices' normal cones (`Mesh::normal_cones`).
 pub fn cull_reach(scene: &Scene) -> f32 {
-    scene.quality.cull_margin.max(0.0) * crate::kernel::blur_reach_mm(scene.quality.kernel, scene.quality.blur_taps, scene.material.max_radius_mm) / scene.mm_per_unit.max(1e-12)
+    scene.quality.cull_margin.max(0.0)
+        * crate::kernel::blur_reach_mm(scene.quality.kernel, scene.quality.blur_taps, scene.material.max_radius_mm)
+        / scene.mm_per_unit.max(1e-12)
 }
 
 /// The frustum and distance tests' margins for `scene`: how far they are widened so that
@@ -69,7 +71,12 @@ pub fn shadow_camera(light: &Light, c: Vec3, r: f32, toward_light: f32) -> Shado
             let eye = c + to_light * (2.0 * r + extra);
             let view = stable_look_at(eye, c, Vec3::Y);
             let (near, far) = (r * 0.99, (3.0 * r + extra) * 1.01);
-            ShadowCamera { view_proj: glam::camera::rh::proj::directx::orthographic(-r, r, -r, r, near, far) * view, near, far, ortho: true }
+            ShadowCamera {
+                view_proj: glam::camera::rh::proj::directx::orthographic(-r, r, -r, r, near, far) * view,
+                near,
+                far,
+                ortho: true,
+            }
         }
         LightKind::Spot { position, .. } => {
             let d = (position - c).length();
@@ -80,7 +87,12 @@ pub fn shadow_camera(light: &Light, c: Vec3, r: f32, toward_light: f32) -> Shado
                 // The light is inside the bounding sphere: a wide frustum, near plane close.
                 (150f32.to_radians(), r * 1e-3, d + r * 1.01)
             };
-            ShadowCamera { view_proj: glam::camera::rh::proj::directx::perspective(fov, 1.0, near, far) * view, near, far, ortho: false }
+            ShadowCamera {
+                view_proj: glam::camera::rh::proj::directx::perspective(fov, 1.0, near, far) * view,
+                near,
+                far,
+                ortho: false,
+            }
         }
     }
 }

@@ -16,11 +16,11 @@ pub use format::file::{
     CameraFile, LightFile, MapSource, MaterialFile, OutputFile, Region, SceneFile, TranslucentFile, ValueOrRgb,
     DEFAULT_MM_PER_UNIT, DEFAULT_SCENE, MAX_BAKE_SIZE, MAX_SIZE,
 };
+pub use format::validate::{format_problems, Problem, MAX_BLUR_PASSES, MAX_PCF_GRID};
 pub use import::mesh::{MapRef, MaterialPaths, Mesh, Vertex, MAX_OBJ_BYTES};
+pub use import::texture::{TexelFormat, TextureData};
 pub use quality::{Diffusion, DilateMode, KernelKind, Quality, DEFAULT_SCREEN_TAPS, PRESETS};
 pub use resolve::LoadOptions;
-pub use import::texture::{TexelFormat, TextureData};
-pub use format::validate::{format_problems, Problem, MAX_BLUR_PASSES, MAX_PCF_GRID};
 
 /// A light.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -101,7 +101,12 @@ impl Camera {
         let view = stable_look_at(self.position, self.target, Vec3::Y);
         let near = self.near.max(1e-6);
         let far = self.far.max(near * 1.001);
-        let mut proj = glam::camera::rh::proj::directx::perspective(self.fov_deg.clamp(0.1, 179.0).to_radians(), aspect.max(1e-6), near, far);
+        let mut proj = glam::camera::rh::proj::directx::perspective(
+            self.fov_deg.clamp(0.1, 179.0).to_radians(),
+            aspect.max(1e-6),
+            near,
+            far,
+        );
         proj.y_axis.y = -proj.y_axis.y;
         proj * view
     }

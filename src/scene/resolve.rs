@@ -4,17 +4,19 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 
-use super::uv::atlas::diffusion_uvs;
+use super::bake::geometry;
 use super::bake::{bake, FloatMap};
 use super::builtin;
-use super::format::file::{CameraFile, LightFile, MapSource, MaterialFile, SceneFile, DEFAULT_MM_PER_UNIT, DEFAULT_SCENE};
-use super::bake::geometry;
-use super::import::mesh::MapRef;
-use super::uv::raster::UvSet;
-use super::import::texture::{TexelFormat, TextureData};
-use super::import::gltf::UriPolicy;
-use super::import::units::{self, MeshUnit, UnitSource};
+use super::format::file::{
+    CameraFile, LightFile, MapSource, MaterialFile, SceneFile, DEFAULT_MM_PER_UNIT, DEFAULT_SCENE,
+};
 use super::format::validate::{self};
+use super::import::gltf::UriPolicy;
+use super::import::mesh::MapRef;
+use super::import::texture::{TexelFormat, TextureData};
+use super::import::units::{self, MeshUnit, UnitSource};
+use super::uv::atlas::diffusion_uvs;
+use super::uv::raster::UvSet;
 use super::{Material, Mesh, Scene};
 use crate::error::{Error, Result};
 
@@ -75,8 +77,7 @@ impl SceneFile {
                 u
             }
         };
-        let extent_mm = (hi - lo).max_element() * unit.mm_per_unit;
-        notes.extend(units::size_warnings(extent_mm, quality.light_map, crate::kernel::profile::reach_mm() as f32));
+        notes.extend(units::mesh_size_warnings(lo, hi, unit.mm_per_unit, quality.light_map));
         if self.scale != 1.0 {
             mesh.scale(self.scale);
         }

@@ -132,8 +132,8 @@ fn impulse_response_is_the_profile() {
 mod gpu {
     //! The GPU blur against the reference, on the GPU's own light maps.
     use dermis::scene::{Light, Mesh, Scene, TexelFormat, TextureData, Vertex};
-    use dermis_lab::study::{run, Setting};
     use dermis::{Context, ContextDesc};
+    use dermis_lab::study::{run, Setting};
     use glam::Vec3;
 
     /// A 40 mm plane (1 unit = 1 mm) under a square occluder lit from straight above: a

@@ -13,8 +13,8 @@ use crate::common;
 use std::path::{Path, PathBuf};
 
 use dermis::scene::builtin;
-use dermis::scene::uv::raster::UvSet;
 use dermis::scene::uv::check::{check_uvs, MAX_OVERLAP};
+use dermis::scene::uv::raster::UvSet;
 use dermis::scene::{LoadOptions, Mesh, SceneFile};
 use dermis::Scene;
 
@@ -213,6 +213,7 @@ f -4/-4/-1 -3/-3/-1 -2/-2/-1\nf -3/-3/-1 -1/-1/-1 -2/-2/-1\n";
     println!("{notes:?}");
     assert!(notes.iter().any(|n| n.contains("missing.png") && n.contains("default")), "{notes:?}");
     assert_eq!((s.material.albedo.width, s.material.normal.width), (2, 1));
-    let e = Scene::from_mesh_with(&d.join("tool.obj"), Some(45.0), &LoadOptions { strict: true, ..Default::default() }).unwrap_err();
+    let e = Scene::from_mesh_with(&d.join("tool.obj"), Some(45.0), &LoadOptions { strict: true, ..Default::default() })
+        .unwrap_err();
     assert!(e.to_string().contains("missing.png"), "{e}");
 }

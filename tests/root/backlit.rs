@@ -12,8 +12,8 @@
 
 use crate::common;
 
-use dermis_lab::study::backlit::{self, CREASE_OPENNESS, THICK_MM, THIN_MM};
 use dermis::Scene;
+use dermis_lab::study::backlit::{self, CREASE_OPENNESS, THICK_MM, THIN_MM};
 use glam::Vec3;
 
 #[test]

@@ -12,10 +12,10 @@
 use crate::common;
 
 use dermis::kernel::taps;
-use dermis_lab::reference::blur::{blur_pass, tap_samples, BlurInput};
 use dermis::renderer::blur_settings;
 use dermis::scene::{DilateMode, Light, Scene};
 use dermis::{FrameOptions, Renderer, Target};
+use dermis_lab::reference::blur::{blur_pass, tap_samples, BlurInput};
 use glam::Vec3;
 
 fn head_scene(size: u32, dilate: DilateMode) -> Scene {

@@ -8,8 +8,8 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use dermis::scene::builtin::{self, MM_PER_UNIT};
-use dermis::scene::uv::raster::UvSet;
 use dermis::scene::uv::check::check_uvs;
+use dermis::scene::uv::raster::UvSet;
 use dermis::scene::{builtin::shape, Mesh};
 use glam::Vec3;
 

@@ -97,7 +97,6 @@ fn every_allocation_failure_is_an_error_that_leaks_nothing() {
     walked += walk("set_material", &ctx, ready, |r| r.set_material(&other));
 
     println!("{walked} injected allocation failures walked");
-    drop(ctx);
 }
 
 #[test]

@@ -8,10 +8,10 @@
 
 use crate::common;
 
-use dermis_lab::reference::blur::bilinear;
-use dermis_lab::reference::final_pass::{encode, light_footprint, shade, ShadeInput};
 use dermis::scene::{Camera, Light, LightKind, Mesh, Scene, TexelFormat, TextureData, Vertex};
 use dermis::{FrameOptions, Renderer, Target};
+use dermis_lab::reference::blur::bilinear;
+use dermis_lab::reference::final_pass::{encode, light_footprint, shade, ShadeInput};
 use glam::{DVec3, DVec4, Vec3};
 
 fn srgb_decode(b: u8) -> f64 {

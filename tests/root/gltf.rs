@@ -174,7 +174,8 @@ fn malformed_gltf_gets_errors() {
         tri("", &pos.replace("5126", "5121"), &ok_buffer).as_bytes(),
         "Positions accessor 0 is U8 Vec3, where glTF requires FLOAT VEC3",
     );
-    let long_view = tri("", pos, &ok_buffer).replace(r#""byteLength": 36}], "buffers""#, r#""byteLength": 72}], "buffers""#);
+    let long_view =
+        tri("", pos, &ok_buffer).replace(r#""byteLength": 36}], "buffers""#, r#""byteLength": 72}], "buffers""#);
     gltf_error("long_view.gltf", long_view.as_bytes(), "buffer view 0 claims bytes 0..72 of buffer 0, which holds 36");
 }
 
@@ -185,7 +186,8 @@ fn gltf_uris_stay_in_the_model_s_folder() {
     let inner = d.join("model");
     std::fs::create_dir_all(inner.join("sub")).unwrap();
     // 36 bytes: a triangle's positions, beside the model, in a subfolder and one level up.
-    let tri_bytes: Vec<u8> = [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0].iter().flat_map(|v| v.to_le_bytes()).collect();
+    let tri_bytes: Vec<u8> =
+        [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0].iter().flat_map(|v| v.to_le_bytes()).collect();
     for f in [inner.join("tri.bin"), inner.join("sub/tri.bin"), d.join("outside.bin")] {
         std::fs::write(f, &tri_bytes).unwrap();
     }

@@ -7,9 +7,9 @@
 
 use crate::common;
 
-use dermis_lab::reference::irradiance::light_map;
-use dermis::scene::{builtin, Camera, Light, LightKind, Mesh, Scene, TexelFormat, TextureData, Translucent, Vertex, };
+use dermis::scene::{builtin, Camera, Light, LightKind, Mesh, Scene, TexelFormat, TextureData, Translucent, Vertex};
 use dermis::{FrameOptions, Renderer, Target};
+use dermis_lab::reference::irradiance::light_map;
 use glam::{Vec2, Vec3};
 
 fn head_mesh() -> Mesh {

@@ -133,6 +133,7 @@ const HOST_SHADERS: [&str; 2] = ["host_example.vert", "host_example.frag"];
 fn included_interfaces(source: &str) -> Vec<&'static str> {
     let glsl = crate::common::root().join("glsl");
     let generated = si::generated_includes();
+    let names: Vec<&'static str> = interfaces().into_iter().map(|(n, ..)| n).collect();
     let mut out = vec![];
     let mut todo = vec![source.to_string()];
     let mut seen = vec![];
@@ -149,7 +150,7 @@ fn included_interfaces(source: &str) -> Vec<&'static str> {
             if let Some(inc) = l.trim().strip_prefix("#include \"").and_then(|r| r.strip_suffix('"')) {
                 todo.push(inc.to_string());
             }
-            for (name, ..) in interfaces() {
+            for &name in &names {
                 let declared = l.starts_with(&format!("struct {name} {{")) || l.contains(&format!("uniform {name} {{"));
                 if generated.iter().any(|(n, _)| *n == file) && declared && !out.contains(&name) {
                     out.push(name);
@@ -171,7 +172,14 @@ fn source_of(module: &str) -> &str {
 /// Compares one SPIR-V struct with the Rust struct `name`: the same members, at the same
 /// offsets, arrays at the element's size. The optimizer strips names from release modules,
 /// so members are matched by position.
-fn compare(m: &Module, id: u32, name: &str, module: &str, problems: &mut Vec<String>, seen: &mut BTreeMap<String, usize>) {
+fn compare(
+    m: &Module,
+    id: u32,
+    name: &str,
+    module: &str,
+    problems: &mut Vec<String>,
+    seen: &mut BTreeMap<String, usize>,
+) {
     let rust = interfaces();
     let (_, fields, size) = rust.iter().find(|(n, ..)| *n == name).unwrap();
     let members = &m.structs[&id];
@@ -286,8 +294,7 @@ fn no_module_binds_two_resources_at_one_binding() {
         let m = parse(bytes);
         let mut at: HashMap<(u32, u32), Vec<String>> = HashMap::new();
         for &(_, id, _) in &m.variables {
-            if let (Some(set), Some(binding)) =
-                (m.decoration(id, DECORATION_SET), m.decoration(id, DECORATION_BINDING))
+            if let (Some(set), Some(binding)) = (m.decoration(id, DECORATION_SET), m.decoration(id, DECORATION_BINDING))
             {
                 at.entry((set, binding)).or_default().push(m.names.get(&id).cloned().unwrap_or(format!("%{id}")));
                 checked += 1;

@@ -26,10 +26,10 @@ use crate::common;
 
 use dermis::kernel::profile::marginal_interval;
 use dermis::kernel::taps::separable_kernel;
-use dermis_lab::reference::screen_space::{screen_space, ScreenInput};
 use dermis::renderer::screen_push;
 use dermis::scene::{Camera, Diffusion, Light, Scene, TexelFormat, TextureData, Vertex};
 use dermis::{FrameOptions, Renderer, Target};
+use dermis_lab::reference::screen_space::{screen_space, ScreenInput};
 use glam::Vec3;
 
 const SIZE: u32 = 256;

@@ -22,11 +22,11 @@
 use crate::common;
 
 use dermis::kernel::profile::DEON_GAUSSIANS;
+use dermis::scene::{KernelKind, Light, Mesh, Scene, TexelFormat, TextureData, Vertex};
+use dermis::{FrameOptions, Renderer, Target};
 use dermis_lab::reference::convolution::{convolve, erf, ConvolutionInput};
 use dermis_lab::reference::sum_of_gaussians::{sum_of_gaussians, SogInput};
-use dermis::scene::{KernelKind, Light, Mesh, Scene, TexelFormat, TextureData, Vertex};
 use dermis_lab::study::{run, Setting};
-use dermis::{FrameOptions, Renderer, Target};
 use glam::Vec3;
 
 const SIZE: u32 = 128;

@@ -9,9 +9,9 @@
 
 use crate::common;
 
-use dermis_lab::reference::irradiance::light_map;
 use dermis::scene::{Light, Mesh, Scene};
 use dermis::{FrameOptions, Renderer, Target};
+use dermis_lab::reference::irradiance::light_map;
 use glam::Vec3;
 
 fn check(name: &str, mesh: Mesh, mm: f32, size: u32, lights: Vec<Light>) {

@@ -4,12 +4,12 @@
 use crate::common;
 
 use dermis::kernel::profile::DEON_GAUSSIANS;
-use dermis_lab::reference::convolution::erf;
 use dermis::scene::{Light, Scene, TexelFormat, TextureData, Translucent};
+use dermis::Renderer;
+use dermis_lab::reference::convolution::erf;
 use dermis_lab::truth::diffusion::Diffusion;
 use dermis_lab::truth::surface::{Lighting, Point, Surface};
 use dermis_lab::truth::{self, TruthSettings};
-use dermis::Renderer;
 use glam::{DVec3, Vec2, Vec3};
 
 /// Where the occluder's edge crosses y = 0: off the triangles' edges on purpose.

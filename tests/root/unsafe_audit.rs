@@ -1,6 +1,6 @@
 //! Where `unsafe` may be, and that each use says why. The compiler already refuses `unsafe`
-//! outside `src/gpu` (`#![deny(unsafe_code)]` in lib.rs, allowed on `mod gpu` and on
-//! `HostTarget::from_raw`), and clippy's `undocumented_unsafe_blocks` and
+//! outside `src/gpu` (`#![deny(unsafe_code)]` in lib.rs, allowed on `mod gpu` alone), and
+//! clippy's `undocumented_unsafe_blocks` and
 //! `missing_safety_doc` (denied in lib.rs) check the comments when clippy runs; this test
 //! checks the same on every `cargo test`, private `unsafe fn`s included (clippy's lint sees
 //! only public ones).
@@ -45,7 +45,7 @@ fn unsafe_is_only_in_gpu_and_always_explained() {
         let rel = f.strip_prefix(&root).unwrap().to_string_lossy().replace('\\', "/");
         let text = std::fs::read_to_string(f).unwrap();
         let lines: Vec<&str> = text.lines().collect();
-        let allowed = rel.starts_with("src/gpu/") || rel == "src/renderer/host.rs";
+        let allowed = rel.starts_with("src/gpu/");
         for (n, line) in lines.iter().enumerate() {
             let c = code(line);
             if !has_word(c, "unsafe") {

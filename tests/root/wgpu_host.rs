@@ -5,10 +5,10 @@
 //! what dermis left; dermis goes before wgpu's device, which draws on.
 
 use crate::common;
-#[path = "../../examples/wgpu_host/support.rs"]
-mod support;
 #[path = "../../examples/wgpu_host/host.rs"]
 mod host;
+#[path = "../../examples/wgpu_host/support.rs"]
+mod support;
 
 use dermis::renderer::Target;
 use dermis::{FrameOptions, Renderer, Scene};

@@ -23,6 +23,7 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
+pub use controls::{Action, Effect, ViewState};
 use dermis::error::{Error, Result};
 use dermis::gpu::present::{self, Frame, PresentDesc, Presenter};
 use dermis::gpu::{vk, Access, Attachment, Context, ContextDesc};
@@ -30,7 +31,6 @@ use dermis::passes::overlay::OverlayPass;
 use dermis::passes::DEPTH_FORMAT;
 use dermis::renderer::{save_png_atomic, FrameTimings, HostFrame, HostTarget, Renderer, CLEAR_COLOR};
 use dermis::scene::Scene;
-pub use controls::{Action, Effect, ViewState};
 
 /// Frames in flight.
 const FRAMES: usize = 2;

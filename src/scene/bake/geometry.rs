@@ -24,9 +24,9 @@
 use glam::{DVec3, Vec3};
 
 use crate::scene::bake::bake;
-use crate::scene::uv::raster::UvSet;
 use crate::scene::bake::raycast::Tracer;
 use crate::scene::import::texture::{TexelFormat, TextureData};
+use crate::scene::uv::raster::UvSet;
 use crate::scene::Mesh;
 pub use crate::shader_constants::THICKNESS_MAX_MM;
 
@@ -309,7 +309,6 @@ pub fn auto_kernel_size_at(thickness_mm: f32) -> f32 {
     let s = x * x * (3.0 - 2.0 * x);
     AUTO_KERNEL_BASE + (1.0 - AUTO_KERNEL_BASE) * (1.0 - s)
 }
-
 
 /// The auto kernel-size map ([`auto_kernel_size_at`] of the [`inward_thickness`] at each
 /// vertex, interpolated), laid out in the light map's UVs like every kernel-size map.

@@ -16,11 +16,11 @@ use std::path::Path;
 
 use glam::Vec3;
 
+use crate::error::Result;
 use crate::scene::bake::{bake, FloatMap, SurfacePoint};
 use crate::scene::builtin::shape::{self, Parts};
 use crate::scene::import::mesh::{Mesh, Vertex};
 use crate::scene::uv::raster::UvSet;
-use crate::error::Result;
 
 /// Millimetres per unit of the built-in head.
 pub const MM_PER_UNIT: f32 = crate::scene::DEFAULT_MM_PER_UNIT;
@@ -395,7 +395,8 @@ pub fn build(detail: u32) -> BuiltinHead {
 pub fn try_build(detail: u32) -> Result<BuiltinHead> {
     let surface = mesh_surface(CELL_MM / detail.max(1) as f32);
     let regions = regions(&surface);
-    let (mut mesh, _info) = crate::scene::uv::atlas::with_atlas_in(&surface, false, Some(&regions), Path::new("builtin"))?;
+    let (mut mesh, _info) =
+        crate::scene::uv::atlas::with_atlas_in(&surface, false, Some(&regions), Path::new("builtin"))?;
     mesh.uv_missing = false;
     Ok(BuiltinHead { mesh })
 }

@@ -7,11 +7,11 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use crate::scene::uv::atlas::UvMode;
-use crate::scene::quality::{Quality, PRESETS};
-use crate::scene::format::validate::{self, Problem};
-use crate::scene::{Camera, Light, LightKind};
 use crate::error::{Error, Result};
+use crate::scene::format::validate::{self, Problem};
+use crate::scene::quality::{Quality, PRESETS};
+use crate::scene::uv::atlas::UvMode;
+use crate::scene::{Camera, Light, LightKind};
 
 /// Millimetres per unit of the built-in head (and, near enough, of the Lee Perry-Smith scan,
 /// whose scenes state it). The one place the number is written.
@@ -387,7 +387,8 @@ impl SceneFile {
     /// unknown keys and wrong types to out-of-range values (all of [`SceneFile::validate`]),
     /// comes back in one error, each with its line and column.
     pub fn parse(text: &str, path: &Path) -> Result<Self> {
-        let (file, problems) = crate::scene::format::read::read(text).map_err(|e| Error::asset(path, format!("scene: {e}")))?;
+        let (file, problems) =
+            crate::scene::format::read::read(text).map_err(|e| Error::asset(path, format!("scene: {e}")))?;
         if problems.is_empty() {
             Ok(file)
         } else {

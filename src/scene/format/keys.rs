@@ -7,13 +7,13 @@
 
 use std::sync::OnceLock;
 
-use crate::scene::uv::atlas::UvMode;
 use crate::scene::format::file::{
     CameraFile, LightFile, MapSource, MaterialFile, OutputFile, SceneFile, TranslucentFile, DEFAULT_MM_PER_UNIT,
     MAX_BAKE_SIZE, MAX_SIZE,
 };
-use crate::scene::quality::PRESETS;
 use crate::scene::format::validate::{MAX_BLUR_PASSES, MAX_PCF_GRID};
+use crate::scene::quality::PRESETS;
+use crate::scene::uv::atlas::UvMode;
 use crate::scene::{Diffusion, DilateMode, KernelKind, MAX_LIGHTS};
 use crate::shader_constants::MAX_SCREEN_TAPS;
 

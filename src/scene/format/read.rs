@@ -6,12 +6,12 @@ use std::ops::Range;
 
 use toml_edit::{ImDocument, Item, TableLike, Value};
 
-use crate::scene::uv::atlas::UvMode;
 use crate::scene::format::file::{
     CameraFile, LightFile, MapSource, MaterialFile, OutputFile, Region, SceneFile, TranslucentFile, ValueOrRgb,
 };
 use crate::scene::format::keys::{self, Table};
 use crate::scene::format::validate::Problem;
+use crate::scene::uv::atlas::UvMode;
 use crate::scene::{Diffusion, DilateMode, KernelKind, Quality};
 
 /// The file's values (defaults where a key is left out or wrong) and every problem, in file

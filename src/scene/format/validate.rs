@@ -8,10 +8,10 @@ use std::path::Path;
 
 use glam::Vec3;
 
+use crate::error::Error;
 use crate::scene::format::file::MAX_SIZE;
 use crate::scene::quality::Quality;
 use crate::scene::{Material, Scene, MAX_LIGHTS};
-use crate::error::Error;
 
 /// Most blur passes a scene may ask for.
 pub const MAX_BLUR_PASSES: u32 = 16;

@@ -5,10 +5,10 @@
 
 use std::path::Path;
 
+use crate::error::{Error, Result};
 use crate::scene::builtin;
 use crate::scene::import::texture::{TexelFormat, TextureData};
 use crate::scene::Mesh;
-use crate::error::{Error, Result};
 
 /// A GLB of `mesh`, whose unit is `mm_per_unit` millimetres, in metres as glTF's spec says:
 /// positions (scaled to metres), normals, UVs (made glTF's v-down), tangents and indices,

@@ -29,9 +29,9 @@ use std::sync::Arc;
 
 use glam::{Mat3, Mat4, Vec3, Vec4};
 
+use crate::error::{Error, Result};
 use crate::scene::import::mesh::{read_limited, MapRef, MaterialPaths};
 use crate::scene::{Mesh, Vertex};
-use crate::error::{Error, Result};
 
 /// Which files a glTF's URIs may name (see the module's notes).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -85,13 +85,21 @@ fn check_types(prim: &gltf::Primitive, uv_set: u32) -> std::result::Result<(), S
     for (semantic, types, dims, spec) in want {
         if let Some(a) = prim.get(&semantic) {
             if !types.contains(&a.data_type()) || a.dimensions() != dims {
-                return Err(format!("its {semantic:?} accessor {} is {}, where glTF requires {spec}", a.index(), shape(&a)));
+                return Err(format!(
+                    "its {semantic:?} accessor {} is {}, where glTF requires {spec}",
+                    a.index(),
+                    shape(&a)
+                ));
             }
         }
     }
     if let Some(a) = prim.indices() {
         if !matches!(a.data_type(), T::U8 | T::U16 | T::U32) || a.dimensions() != D::Scalar {
-            return Err(format!("its indices accessor {} is {}, where glTF requires an unsigned SCALAR", a.index(), shape(&a)));
+            return Err(format!(
+                "its indices accessor {} is {}, where glTF requires an unsigned SCALAR",
+                a.index(),
+                shape(&a)
+            ));
         }
     }
     Ok(())
@@ -125,7 +133,10 @@ fn check_ranges(doc: &gltf::Document, buffers: &[Vec<u8>], path: &Path) -> Resul
         if let Some(v) = a.view() {
             let stride = v.stride().unwrap_or(size);
             if stride < size && v.stride().is_some() {
-                return Err(bad(format!("accessor {}: stride {stride} is less than its {size}-byte element", a.index())));
+                return Err(bad(format!(
+                    "accessor {}: stride {stride} is less than its {size}-byte element",
+                    a.index()
+                )));
             }
             match reach(a.offset(), a.count(), size, stride) {
                 Some(end) if end <= v.length() => {}

@@ -95,13 +95,12 @@ impl MeshUnit {
 
 /// The unit of [`UNITS`] that makes `extent` (file units) a head's or a bust's size.
 pub fn infer(extent: f32) -> MeshUnit {
-    let off = |mm: f32| (extent * mm / TYPICAL_HEAD_MM).ln().abs();
-    let inside = |mm: f32| (PLAUSIBLE_MM.0..=PLAUSIBLE_MM.1).contains(&(extent * mm));
-    let nearest = |pool: &mut dyn Iterator<Item = &(&'static str, f32)>| {
-        pool.min_by(|a, b| off(a.1).partial_cmp(&off(b.1)).unwrap_or(std::cmp::Ordering::Equal)).copied()
-    };
-    let plausible = nearest(&mut UNITS.iter().filter(|u| inside(u.1)));
-    let (name, mm) = plausible.or_else(|| nearest(&mut UNITS.iter())).expect("UNITS is not empty");
+    // How far (in log size) a unit puts the mesh from a head's size.
+    let off = |u: &&(&str, f32)| (extent * u.1 / TYPICAL_HEAD_MM).ln().abs();
+    let nearer = |a: &&(&str, f32), b: &&(&str, f32)| off(a).total_cmp(&off(b));
+    let inside = |u: &&(&str, f32)| (PLAUSIBLE_MM.0..=PLAUSIBLE_MM.1).contains(&(extent * u.1));
+    let plausible = UNITS.iter().filter(inside).min_by(nearer);
+    let &(name, mm) = plausible.or_else(|| UNITS.iter().min_by(nearer)).expect("UNITS is not empty");
     MeshUnit { mm_per_unit: mm, name: Some(name), source: UnitSource::Inferred, plausible: plausible.is_some() }
 }
 
@@ -136,6 +135,12 @@ pub fn unit_note(unit: &MeshUnit, lo: Vec3, hi: Vec3) -> String {
         ),
         _ => format!("mesh unit: {unit}, {}: the mesh is {size}; {how}", unit.source.describe()),
     }
+}
+
+/// [`size_warnings`] for a mesh whose bounds are `lo..hi` (mesh units) at `mm_per_unit`, with
+/// d'Eon's profile's reach: what every load and `dermis check` tell the user.
+pub fn mesh_size_warnings(lo: Vec3, hi: Vec3, mm_per_unit: f32, light_map: u32) -> Vec<String> {
+    size_warnings((hi - lo).max_element() * mm_per_unit, light_map, crate::kernel::profile::reach_mm() as f32)
 }
 
 /// The reach of the diffusion against the mesh's largest extent, above which the diffusion

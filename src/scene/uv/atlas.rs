@@ -21,11 +21,11 @@
 use std::path::Path;
 use std::time::Instant;
 
-use crate::scene::uv::raster::UvSet;
-use crate::scene::uv::check::check_uvs;
-use crate::scene::{Mesh, Vertex};
 use crate::cache::{self, Fnv};
 use crate::error::{Error, Result};
+use crate::scene::uv::check::check_uvs;
+use crate::scene::uv::raster::UvSet;
+use crate::scene::{Mesh, Vertex};
 
 /// Side of the atlas page, texels. The light map may be any size; this only sets the padding's
 /// scale.

@@ -253,11 +253,13 @@ pub fn check_mesh_file(path: &std::path::Path, mm_per_unit: Option<f32>, force_a
         load_s,
         units::size_mm(lo, hi, unit.mm_per_unit)
     );
-    let plausible = if unit.source == UnitSource::Inferred && !unit.plausible { ", the nearest: no unit makes it a head's size" } else { "" };
+    let plausible = if unit.source == UnitSource::Inferred && !unit.plausible {
+        ", the nearest: no unit makes it a head's size"
+    } else {
+        ""
+    };
     let _ = writeln!(s, "  unit: {unit}, {}{plausible}", unit.source.describe());
-    let extent_mm = (hi - lo).max_element() * unit.mm_per_unit;
-    let light_map = crate::scene::Quality::default().light_map;
-    for w in units::size_warnings(extent_mm, light_map, crate::kernel::profile::reach_mm() as f32) {
+    for w in units::mesh_size_warnings(lo, hi, unit.mm_per_unit, crate::scene::Quality::default().light_map) {
         let _ = writeln!(s, "  warning: {w}");
     }
     let p = &mesh.material_paths;

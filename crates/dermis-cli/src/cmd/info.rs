@@ -5,11 +5,8 @@ use super::prelude::*;
 /// Runs the command.
 pub fn run() -> Result<()> {
     for d in dermis::gpu::list_devices()? {
-        let status = if d.rejected.is_empty() {
-            "usable".to_string()
-        } else {
-            format!("rejected: {}", d.rejected.join(", "))
-        };
+        let status =
+            if d.rejected.is_empty() { "usable".to_string() } else { format!("rejected: {}", d.rejected.join(", ")) };
         println!("device {}: {} ({:?}) {}", d.index, d.name, d.kind, status);
     }
     let ctx = Context::new(&ContextDesc::default())?;
@@ -29,9 +26,6 @@ pub fn run() -> Result<()> {
     println!("maxUniformBufferRange: {}", l.max_uniform_buffer_range);
     println!("maxColorAttachments: {}", l.max_color_attachments);
     println!("timestampPeriod: {} ns", l.timestamp_period);
-    println!(
-        "validation: {}",
-        if ctx.validation_enabled() { "on" } else { "off (DERMIS_VALIDATION=1 turns it on)" }
-    );
+    println!("validation: {}", if ctx.validation_enabled() { "on" } else { "off (DERMIS_VALIDATION=1 turns it on)" });
     Ok(())
 }

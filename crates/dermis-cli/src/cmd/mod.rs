@@ -25,9 +25,9 @@ pub mod prelude {
     pub use dermis::scene::{LoadOptions, View};
     pub use dermis::{Context, ContextDesc, FrameOptions, Renderer, Result, Scene};
 
-    pub use super::{load_with, parse_region, parse_size, scene_or_default, view_parser, DiffusionArg, OnOff};
     #[cfg(feature = "viewer")]
     pub use super::parse_resize;
+    pub use super::{load_with, parse_region, parse_size, scene_or_default, tell, view_parser, DiffusionArg, OnOff};
 }
 
 /// The scene file given, or the built-in default scene.
@@ -111,15 +111,25 @@ pub fn parse_resize(s: &str) -> Result<(u32, [u32; 2]), String> {
 /// Loads a scene file and tells the user what it left to dermis (no light: the default key
 /// light), whatever RUST_LOG says.
 pub fn load(path: &Path) -> dermis::Result<Scene> {
-    load_with(path, &LoadOptions::default())
+    load_with(path, &LoadOptions::default(), None)
 }
 
-pub fn load_with(path: &Path, opts: &LoadOptions) -> dermis::Result<Scene> {
-    let (scene, notes) = Scene::load_with(path, opts)?;
+/// [`load`] with [`LoadOptions`], and `mm_per_unit` (`--mm-per-unit`) over the scene's.
+pub fn load_with(path: &Path, opts: &LoadOptions, mm_per_unit: Option<f32>) -> dermis::Result<Scene> {
+    let mut file = dermis::scene::SceneFile::load(path)?;
+    if mm_per_unit.is_some() {
+        file.mm_per_unit = mm_per_unit;
+    }
+    let (scene, notes) = file.resolve_with_notes(path.parent().unwrap_or(Path::new(".")), path, opts)?;
+    tell(path, &notes);
+    Ok(scene)
+}
+
+/// Prints what dermis decided while loading `path`, one line a note.
+pub fn tell(path: &Path, notes: &[String]) {
     for n in notes {
         eprintln!("dermis: {}: {n}", path.display());
     }
-    Ok(scene)
 }
 
 /// Minimal stderr logger for RUST_LOG (level names: error, warn, info, debug).

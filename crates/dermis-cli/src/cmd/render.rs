@@ -64,24 +64,31 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
-    let Args { scene, output, mesh, mm_per_unit, strict, allow_any_uri, dump, timings, plan, full, view, no_specular, no_rim, no_transmittance, no_blur, culling, diffusion } = args;
+    let Args {
+        scene,
+        output,
+        mesh,
+        mm_per_unit,
+        strict,
+        allow_any_uri,
+        dump,
+        timings,
+        plan,
+        full,
+        view,
+        no_specular,
+        no_rim,
+        no_transmittance,
+        no_blur,
+        culling,
+        diffusion,
+    } = args;
     let opts = LoadOptions { strict, any_uri: allow_any_uri };
     let mut scene = match (scene, mesh) {
-        (Some(s), _) if mm_per_unit.is_some() => {
-            let mut f = dermis::scene::SceneFile::load(&s)?;
-            f.mm_per_unit = mm_per_unit;
-            let (scene, notes) = f.resolve_with_notes(s.parent().unwrap_or(std::path::Path::new(".")), &s, &opts)?;
-            for n in notes {
-                eprintln!("dermis: {}: {n}", s.display());
-            }
-            scene
-        }
-        (Some(s), _) => load_with(&s, &opts)?,
+        (Some(s), _) => load_with(&s, &opts, mm_per_unit)?,
         (None, Some(m)) => {
             let (scene, notes) = Scene::from_mesh_with(&m, mm_per_unit, &opts)?;
-            for n in notes {
-                eprintln!("dermis: {}: {n}", m.display());
-            }
+            tell(&m, &notes);
             scene
         }
         (None, None) => Scene::builtin_default()?,

@@ -48,15 +48,8 @@ pub fn run(args: Args) -> Result<()> {
     if spin {
         keys.insert(0, "o".into());
     }
-    let opts = dermis_viewer::ViewerOptions {
-        size,
-        vsync,
-        keys,
-        screenshot_after,
-        frames,
-        screenshot: output,
-        resize_after,
-    };
+    let opts =
+        dermis_viewer::ViewerOptions { size, vsync, keys, screenshot_after, frames, screenshot: output, resize_after };
     let report = dermis_viewer::run(scene, opts)?;
     println!(
         "{} frames in {:.2} s: {:.1} fps, GPU {:.2} ms/frame, light map {}^2, {} swapchain build(s), on {}",
@@ -70,8 +63,7 @@ pub fn run(args: Args) -> Result<()> {
     );
     if report.memory.len() > 1 {
         let mb = |b: u64| b as f64 / 1048576.0;
-        let list: Vec<String> =
-            report.memory.iter().map(|(f, b)| format!("frame {f}: {:.1} MB", mb(*b))).collect();
+        let list: Vec<String> = report.memory.iter().map(|(f, b)| format!("frame {f}: {:.1} MB", mb(*b))).collect();
         println!("resident set: {}", list.join(", "));
     }
     if !report.validation.is_empty() {

@@ -12,12 +12,12 @@ use std::path::Path;
 
 use glam::{DMat4, DVec3, DVec4, Vec3};
 
+use crate::truth::surface::Surface;
 use dermis::error::{Error, Result};
 use dermis::gpu::Context;
 use dermis::renderer::{FrameOptions, Renderer};
 use dermis::scene::bake::geometry::{inward_thickness_at, openness_at};
 use dermis::scene::Scene;
-use crate::truth::surface::Surface;
 
 /// Thin parts: the inward thickness below this, mm (ears, nostril wings).
 pub const THIN_MM: f64 = 15.0;

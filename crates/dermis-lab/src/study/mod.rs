@@ -14,10 +14,10 @@ pub mod paths;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use crate::reference::convolution::{convolve, ConvolutionInput};
 use dermis::error::{Error, Result};
 use dermis::gpu::Context;
 use dermis::kernel::taps::SplitMix64;
-use crate::reference::convolution::{convolve, ConvolutionInput};
 use dermis::renderer::{FrameOptions, Renderer, Target};
 use dermis::scene::{KernelKind, Quality, Scene, PRESETS};
 
@@ -110,7 +110,8 @@ pub fn default_grid(scene: &Scene, quick: bool) -> Vec<Setting> {
     let base = Quality::default();
     let named = PRESETS.iter().filter_map(|p| base.preset(p)).chain([Quality::seed_blur()]);
     for q in named {
-        let st = Setting { light_map: q.light_map, taps: q.blur_taps, passes: q.blur_passes, kernel: q.kernel, fp32: false };
+        let st =
+            Setting { light_map: q.light_map, taps: q.blur_taps, passes: q.blur_passes, kernel: q.kernel, fp32: false };
         if !v.contains(&st) {
             v.push(st);
         }

@@ -8,12 +8,12 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::{compare_with_truth, median};
+use crate::truth::compare::{box_mask, heat_map, rel_l2_masked, silhouette_mask, ImageError, SILHOUETTE_BAND};
+use crate::truth::Truth;
 use dermis::error::{Error, Result};
 use dermis::gpu::Context;
 use dermis::renderer::{FrameOptions, Renderer, Target};
 use dermis::scene::{Diffusion, Quality, Scene, View, PRESETS};
-use crate::truth::compare::{box_mask, heat_map, rel_l2_masked, silhouette_mask, ImageError, SILHOUETTE_BAND};
-use crate::truth::Truth;
 
 /// One diffusion path.
 #[derive(Clone, Debug)]

@@ -13,12 +13,12 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::{blur_error, compare_with_truth, kernel_name, median, reference, Reference};
+use crate::truth::compare::ImageError;
+use crate::truth::Truth;
 use dermis::error::{Error, Result};
 use dermis::gpu::Context;
 use dermis::renderer::{FrameOptions, Renderer};
 use dermis::scene::{DilateMode, KernelKind, Quality, Scene, PRESETS};
-use crate::truth::compare::ImageError;
-use crate::truth::Truth;
 
 /// One row of the grid.
 #[derive(Clone, Debug)]

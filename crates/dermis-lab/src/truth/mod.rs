@@ -27,9 +27,9 @@ use std::time::Instant;
 
 use glam::{DMat4, DVec3, DVec4};
 
-use dermis::error::{Error, Result};
 use crate::reference::blur::bilinear;
 use crate::reference::final_pass::{shade, ShadeInput};
+use dermis::error::{Error, Result};
 use dermis::scene::{Scene, TexelFormat, TextureData};
 use diffusion::Diffusion;
 use surface::{Lighting, Surface};

@@ -5,9 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use super::{render, Truth, TruthSettings};
+use crate::reference::final_pass::encode;
 use dermis::error::{Error, Result};
 use dermis::image_io::{save_atomic, save_png_atomic};
-use crate::reference::final_pass::encode;
 use dermis::scene::{Mesh, Scene, TextureData};
 
 /// Bumped whenever the truth's maths changes, so that old cache entries are not reused.

@@ -23,8 +23,8 @@
 
 use glam::{DVec2, DVec3, DVec4};
 
-use dermis::kernel::profile;
 use crate::reference::irradiance::light_at;
+use dermis::kernel::profile;
 use dermis::scene::bake::raycast::Tracer;
 use dermis::scene::{Light, LightKind, Scene};
 

@@ -4,13 +4,7 @@
 use crate::cmd::prelude::*;
 
 /// Runs the truth sweep.
-pub fn run(
-    scene: &Scene,
-    output: &std::path::Path,
-    quick: bool,
-    samples: usize,
-    repeats: usize,
-) -> dermis::Result<()> {
+pub fn run(scene: &Scene, output: &std::path::Path, quick: bool, samples: usize, repeats: usize) -> dermis::Result<()> {
     use dermis_lab::study::truth as st;
     use dermis_lab::truth::{self, output as out};
     truth::check_size(scene)?;
