@@ -12,6 +12,10 @@ layout(constant_id = 2) const int OUTPUT_MODE = 0;
 // The scene's light count (`frame.counts.x`), fixed per pipeline: the light loops' trip
 // count known at compile time, as in texlight.frag.
 layout(constant_id = 3) const int LIGHT_COUNT = 1;
+// What the colour attachment gets (OutputEncoding): 0 tone-mapped and sRGB-encoded (UNORM
+// targets), 1 tone-mapped and linear (an *_SRGB attachment encodes), 2 exposed linear
+// radiance (a host's HDR target, tone-mapped later by the host).
+layout(constant_id = 4) const int ENCODING = 0;
 
 layout(set = 0, binding = 1) uniform sampler2D light_map;
 layout(set = 0, binding = 2) uniform sampler2D albedo_map;
@@ -135,6 +139,11 @@ void main() {
     return;
 #endif
     vec3 outc = OUTPUT_MODE == 1 ? spec_only : color;
-    vec3 mapped = aces_filmic(outc * frame.final_params.x);
-    out_color = vec4(srgb_encode(mapped), 1.0);
+    vec3 exposed = outc * frame.final_params.x;
+    if (ENCODING == 2) {
+        out_color = vec4(exposed, 1.0);
+        return;
+    }
+    vec3 mapped = aces_filmic(exposed);
+    out_color = vec4(ENCODING == 1 ? mapped : srgb_encode(mapped), 1.0);
 }

@@ -61,7 +61,7 @@
 //!     // SAFETY: `host_cmd` is a primary command buffer of `ctx`'s device in the recording
 //!     // state, and the host waited for the fence of the last frame recorded in `slot`.
 //!     let cmd = unsafe { Cmd::from_raw(ctx, host_cmd) };
-//!     let plan = renderer.record(&cmd, &HostFrame { scene, options: FrameOptions::default(), slot, target })?;
+//!     let plan = renderer.record(&cmd, &HostFrame { scene, options: FrameOptions::default(), slot, target, camera: None })?;
 //!     log::debug!("{plan}");
 //!     // The host ends `host_cmd`, submits it with its fence, and after that fence may read
 //!     // `renderer.timings(slot)`.

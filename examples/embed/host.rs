@@ -454,6 +454,7 @@ unsafe fn run_inner(opts: &Options) -> Report {
                         .expect("a colour and a depth image of one size")
                         .color_uses(Access::ColorAttachment, Access::TransferSrc)
                         .depth_uses(Access::DepthAttachment, Access::DepthAttachment),
+                        camera: None,
                     },
                 )
                 .expect("dermis records");

@@ -27,7 +27,9 @@ pub use pipeline::{
     BindingKind, Blend, DepthState, Pipeline, PipelineCache, PipelineDesc, VertexAttribute, VertexInput,
 };
 pub use query::TimestampPool;
-pub use resources::{aspect_of, Attachment, Buffer, Filter, HostImage, Image, ImageKind, Sampler};
+pub use resources::{
+    aspect_of, format_class, Attachment, Buffer, Filter, FormatClass, HostImage, Image, ImageKind, Sampler,
+};
 pub use transfer::{f16_to_f32, f32_to_f16, fill, fill_depth, format_info, poison, read_image, upload_texture};
 
 /// Re-export of the raw bindings, for hosts and for formats in public signatures.

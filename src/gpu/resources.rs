@@ -243,6 +243,43 @@ pub fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
     }
 }
 
+/// How a colour format stores values: sRGB-encoded by the hardware on write (`*_SRGB`),
+/// floating point (`*_SFLOAT`, `*_UFLOAT_*`), or plain normalized/integer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FormatClass {
+    /// The attachment encodes to sRGB on write.
+    Srgb,
+    /// Floating-point channels (unbounded, linear).
+    Float,
+    /// Anything else (UNORM and the like).
+    Plain,
+}
+
+/// The [`FormatClass`] of a colour format.
+pub fn format_class(format: vk::Format) -> FormatClass {
+    use vk::Format as F;
+    match format {
+        F::R8_SRGB
+        | F::R8G8_SRGB
+        | F::R8G8B8_SRGB
+        | F::B8G8R8_SRGB
+        | F::R8G8B8A8_SRGB
+        | F::B8G8R8A8_SRGB
+        | F::A8B8G8R8_SRGB_PACK32 => FormatClass::Srgb,
+        F::R16_SFLOAT
+        | F::R16G16_SFLOAT
+        | F::R16G16B16_SFLOAT
+        | F::R16G16B16A16_SFLOAT
+        | F::R32_SFLOAT
+        | F::R32G32_SFLOAT
+        | F::R32G32B32_SFLOAT
+        | F::R32G32B32A32_SFLOAT
+        | F::B10G11R11_UFLOAT_PACK32
+        | F::E5B9G9R9_UFLOAT_PACK32 => FormatClass::Float,
+        _ => FormatClass::Plain,
+    }
+}
+
 /// An attachment for [`super::Cmd::begin_rendering_views`]: one of dermis's images or a
 /// host's. Both carry the lifetime or the promise that keeps their handles valid.
 #[derive(Clone, Copy)]

@@ -26,6 +26,83 @@ pub struct FinalVariant {
     pub specular_only: bool,
 }
 
+/// What the final pass writes into its colour attachment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum OutputEncoding {
+    /// Exposed, tone-mapped and sRGB-encoded by the shader: display values for a UNORM
+    /// image (dermis's own target, a swapchain image).
+    Display,
+    /// Exposed and tone-mapped, left linear: for an `*_SRGB` image, whose attachment
+    /// encodes on write.
+    ToneMapped,
+    /// Exposed linear radiance, not tone-mapped: for a host that tone-maps later (an HDR
+    /// `*_SFLOAT` target).
+    Linear,
+}
+
+impl OutputEncoding {
+    /// What a colour format calls for: [`OutputEncoding::ToneMapped`] for `*_SRGB`,
+    /// [`OutputEncoding::Linear`] for floating point, [`OutputEncoding::Display`] otherwise.
+    pub fn for_format(format: vk::Format) -> Self {
+        match crate::gpu::format_class(format) {
+            crate::gpu::FormatClass::Srgb => OutputEncoding::ToneMapped,
+            crate::gpu::FormatClass::Float => OutputEncoding::Linear,
+            crate::gpu::FormatClass::Plain => OutputEncoding::Display,
+        }
+    }
+
+    /// The shader's `ENCODING` specialization constant.
+    fn constant(self) -> u32 {
+        match self {
+            OutputEncoding::Display => 0,
+            OutputEncoding::ToneMapped => 1,
+            OutputEncoding::Linear => 2,
+        }
+    }
+}
+
+/// Which way a depth attachment runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum DepthConvention {
+    /// Near is 0, far is 1: cleared to 1, nearer is less (dermis's own).
+    #[default]
+    Standard,
+    /// Reverse-Z: near is 1, far (or infinity) is 0: cleared to 0, nearer is greater
+    /// (Bevy's, and most engines' with a floating-point depth).
+    Reverse,
+}
+
+impl DepthConvention {
+    /// The depth a clear writes: the far plane.
+    pub fn far(self) -> f32 {
+        match self {
+            DepthConvention::Standard => 1.0,
+            DepthConvention::Reverse => 0.0,
+        }
+    }
+    /// The test that keeps the nearer fragment.
+    pub fn compare(self) -> vk::CompareOp {
+        match self {
+            DepthConvention::Standard => vk::CompareOp::LESS,
+            DepthConvention::Reverse => vk::CompareOp::GREATER,
+        }
+    }
+}
+
+/// Where the final pass writes: the attachments' formats, how colour is encoded and which way
+/// depth runs. Part of the pipeline's key.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct FinalOutput {
+    /// Colour format.
+    pub color: vk::Format,
+    /// Depth format.
+    pub depth: vk::Format,
+    /// Colour encoding.
+    pub encoding: OutputEncoding,
+    /// Depth direction.
+    pub depth_convention: DepthConvention,
+}
+
 /// The material maps as bound by the final pass.
 pub struct MaterialImages<'a> {
     /// sRGB albedo.
@@ -43,7 +120,7 @@ pub struct MaterialImages<'a> {
 /// The final pass.
 pub struct FinalPass {
     ctx: Context,
-    pipelines: PipelineCache<(FinalVariant, u32, vk::Format, vk::Format)>,
+    pipelines: PipelineCache<(FinalVariant, u32, FinalOutput)>,
     /// The screen variant (`final_screen.frag`: the G-buffer of the screen-space
     /// diffusion), by depth format.
     screen_pipelines: PipelineCache<(FinalVariant, u32, vk::Format)>,
@@ -61,24 +138,40 @@ impl FinalPass {
         p.pipeline(
             FinalVariant { specular: true, rim: true, specular_only: false },
             lights,
-            COLOR_FORMAT,
-            DEPTH_FORMAT,
+            FinalOutput {
+                color: COLOR_FORMAT,
+                depth: DEPTH_FORMAT,
+                encoding: OutputEncoding::Display,
+                depth_convention: DepthConvention::Standard,
+            },
         )?;
         Ok(p)
     }
 
-    fn pipeline(&self, v: FinalVariant, lights: u32, color: vk::Format, depth: vk::Format) -> Result<Arc<Pipeline>> {
-        self.pipelines.get((v, lights, color, depth), || self.build(v, lights, &[color], depth))
+    fn pipeline(&self, v: FinalVariant, lights: u32, out: FinalOutput) -> Result<Arc<Pipeline>> {
+        self.pipelines.get((v, lights, out), || {
+            self.build(v, lights, &[out.color], out.depth, out.encoding, out.depth_convention)
+        })
     }
 
     fn screen_pipeline(&self, v: FinalVariant, lights: u32, depth: vk::Format) -> Result<Arc<Pipeline>> {
-        self.screen_pipelines.get((v, lights, depth), || self.build(v, lights, &GBUFFER_FORMATS, depth))
+        self.screen_pipelines.get((v, lights, depth), || {
+            self.build(v, lights, &GBUFFER_FORMATS, depth, OutputEncoding::Display, DepthConvention::Standard)
+        })
     }
 
     /// The plain pipeline (one colour attachment) or the screen variant (the G-buffer).
     /// `lights`: the scene's light count, a specialization constant (the light loops' trip
     /// count known to the compiler, as in the texture-lighting pass).
-    fn build(&self, v: FinalVariant, lights: u32, colors: &[vk::Format], depth: vk::Format) -> Result<Arc<Pipeline>> {
+    fn build(
+        &self,
+        v: FinalVariant,
+        lights: u32,
+        colors: &[vk::Format],
+        depth: vk::Format,
+        encoding: OutputEncoding,
+        convention: DepthConvention,
+    ) -> Result<Arc<Pipeline>> {
         {
             let screen = colors.len() > 1;
             let name = format!(
@@ -112,7 +205,7 @@ impl FinalPass {
                         format: depth,
                         test: true,
                         write: true,
-                        compare: vk::CompareOp::LESS,
+                        compare: convention.compare(),
                         dynamic_bias: false,
                     }),
                     cull: vk::CullModeFlags::NONE,
@@ -124,6 +217,7 @@ impl FinalPass {
                         (1, v.rim as u32),
                         (2, v.specular_only as u32),
                         (3, lights),
+                        (4, encoding.constant()),
                     ],
                 },
             )?);
@@ -132,14 +226,17 @@ impl FinalPass {
     }
 
     /// Records the pass into colour and depth attachments already in attachment layouts
-    /// (`COLOR_ATTACHMENT_OPTIMAL`, `DEPTH_ATTACHMENT_OPTIMAL`), of one size. `clear` clears
-    /// them first; `draw` false records only that.
+    /// (`COLOR_ATTACHMENT_OPTIMAL`, `DEPTH_ATTACHMENT_OPTIMAL`), of one size, encoding and
+    /// testing as `encoding` and `convention` say. `clear` clears them first (depth to the
+    /// far plane); `draw` false records only that.
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         cmd: &Cmd<'_>,
         color: Attachment<'_>,
         depth: Attachment<'_>,
+        encoding: OutputEncoding,
+        convention: DepthConvention,
         clear: Option<[f32; 4]>,
         light_map: &Image,
         material: &MaterialImages<'_>,
@@ -150,7 +247,8 @@ impl FinalPass {
         lights: u32,
         draw: bool,
     ) -> Result<()> {
-        let pipeline = self.pipeline(variant, lights, color.format(), depth.format())?;
+        let out = FinalOutput { color: color.format(), depth: depth.format(), encoding, depth_convention: convention };
+        let pipeline = self.pipeline(variant, lights, out)?;
         let extent = color.extent();
         cmd.transition(&[
             (light_map, Access::FragmentSampled),
@@ -162,7 +260,7 @@ impl FinalPass {
         ]);
         cmd.begin_label("final");
         let (cl, dl) = match clear {
-            Some(c) => (Load::Clear(c), Load::ClearDepth(1.0)),
+            Some(c) => (Load::Clear(c), Load::ClearDepth(convention.far())),
             None => (Load::Load, Load::Load),
         };
         cmd.begin_rendering_views(extent, &[(color, cl)], Some((depth, dl, true)));

@@ -2,10 +2,10 @@
 //! what the next frame reuses.
 use ash::vk;
 
-use super::host::Output;
+use super::host::{DepthConvention, HostCamera, Output, OutputEncoding};
 use super::plan::{self, BlurPath, CullDepthKey, FramePlan, PlanState};
 use super::targets::{make_targets, sizes_of, upload_mesh, Blurred};
-use super::uniforms::{cull_reach, FrameUniforms};
+use super::uniforms::{cull_reach, FrameUniforms, View};
 use super::{FrameOptions, Renderer, Retired, CLEAR_COLOR, GUTTER_RADIUS_TEXELS, TIMESTAMPS};
 use crate::error::Result;
 use crate::gpu::{Access, Attachment, Cmd};
@@ -25,9 +25,10 @@ impl Renderer {
         scene: &Scene,
         slot: usize,
         extent: [u32; 2],
+        camera: Option<&HostCamera>,
         opts: &FrameOptions,
     ) -> Result<FramePlan> {
-        let aspect = extent[0] as f32 / extent[1].max(1) as f32;
+        let view = self.view_of(scene, extent, camera);
         // Free what no frame in flight can still use: anything retired at least one full
         // round of slots ago (the host waited for each slot's fence before reusing it).
         let n = self.slots.len() as u64;
@@ -46,7 +47,8 @@ impl Renderer {
             self.sizes = sizes_of(scene);
             self.plan_state = PlanState::default();
         }
-        let (uniforms, cull_key, plan) = self.planned(scene, opts, aspect);
+        let (uniforms, cull_key, plan) = self.planned(scene, opts, &view);
+        self.view = view;
         self.cull_key = plan.cull_depth.then_some(cull_key);
         self.slots[slot].frame.write(0, bytemuck::bytes_of(&uniforms))?;
         // The tap table depends only on (kernel, taps, seed): rebuilt when those change.
@@ -88,7 +90,7 @@ impl Renderer {
         }
         if plan.lighting {
             self.result = in_b;
-            self.plan_state.last = Some((plan::LightMapKey::new(scene, plan.lighting_variant), scene.camera));
+            self.plan_state.last = Some((plan::LightMapKey::new(scene, plan.lighting_variant), self.view));
             self.plan_state.complete = !plan.cull_blur();
             // Only the ping-pong blur writes A again (from its second pass on); the peer
             // reads A once and writes its own images.
@@ -103,13 +105,20 @@ impl Renderer {
 
     /// The plan the next [`Renderer::render`] of `scene` would follow.
     pub fn plan(&self, scene: &Scene, opts: &FrameOptions) -> FramePlan {
-        let aspect = scene.output[0] as f32 / scene.output[1].max(1) as f32;
-        self.planned(scene, opts, aspect).2
+        self.planned(scene, opts, &self.view_of(scene, scene.output, None)).2
     }
 
-    /// The frame's uniforms, the culling depth's key and the plan, for `scene` at `aspect`.
-    fn planned(&self, scene: &Scene, opts: &FrameOptions, aspect: f32) -> (FrameUniforms, CullDepthKey, FramePlan) {
-        let uniforms = FrameUniforms::new(scene, &opts.cull, scene.quality.shadow_map, aspect, self.bound);
+    /// The camera of a frame at `extent`: the host's, or the scene's at the target's aspect.
+    fn view_of(&self, scene: &Scene, extent: [u32; 2], camera: Option<&HostCamera>) -> View {
+        match camera {
+            Some(h) => View::of_host(h, self.bound.0),
+            None => View::of_camera(&scene.camera, extent[0] as f32 / extent[1].max(1) as f32),
+        }
+    }
+
+    /// The frame's uniforms, the culling depth's key and the plan, for `scene` from `view`.
+    fn planned(&self, scene: &Scene, opts: &FrameOptions, view: &View) -> (FrameUniforms, CullDepthKey, FramePlan) {
+        let uniforms = FrameUniforms::new(scene, view, &opts.cull, scene.quality.shadow_map, self.bound);
         let cull_key = CullDepthKey::new(&uniforms, scene.quality.dilate.blurs_gutter());
         let plan = plan::plan(
             scene,
@@ -118,7 +127,7 @@ impl Renderer {
             self.bound,
             self.kernel_nonzero,
             opts.force_full,
-            aspect,
+            view,
             &cull_key,
         );
         (uniforms, cull_key, plan)
@@ -250,16 +259,28 @@ impl Renderer {
         // The renderer's own target is just another target: its images are dermis's, so the
         // tracker moves them (cleared, then left sampled for readback); a host's get the
         // transitions between the uses the host stated.
-        let (color, depth, clear) = match output {
+        let (color, depth, clear, encoding, convention) = match output {
             Output::Host(h) => {
                 cmd.host_image_barrier(h.color(), h.color_states().0, Access::ColorAttachment);
                 cmd.host_image_barrier(h.depth(), h.depth_states().0, Access::DepthAttachment);
-                (Attachment::Host(h.color()), Attachment::Host(h.depth()), h.clear_color())
+                (
+                    Attachment::Host(h.color()),
+                    Attachment::Host(h.depth()),
+                    h.clear_color(),
+                    h.output_encoding(),
+                    h.convention(),
+                )
             }
             Output::Own => {
                 let o = self.own.as_ref().expect("render() makes the own target first");
                 cmd.discard(&[(&o.color, Access::ColorAttachment), (&o.depth, Access::DepthAttachment)]);
-                (Attachment::Image(&o.color), Attachment::Image(&o.depth), Some(CLEAR_COLOR))
+                (
+                    Attachment::Image(&o.color),
+                    Attachment::Image(&o.depth),
+                    Some(CLEAR_COLOR),
+                    OutputEncoding::Display,
+                    DepthConvention::Standard,
+                )
             }
         };
         if plan.screen {
@@ -283,7 +304,7 @@ impl Renderer {
                 scene.lights.len() as u32,
             )?;
             mark("final", names);
-            let push = screen_push(scene, st.extent());
+            let push = screen_push_from(scene, &self.view, st.extent());
             let screen_taps = &self.slots[slot].screen_taps;
             self.screen.record_blur(
                 cmd,
@@ -311,6 +332,8 @@ impl Renderer {
                 cmd,
                 color,
                 depth,
+                encoding,
+                convention,
                 clear,
                 light,
                 &material,
@@ -366,13 +389,19 @@ pub fn blur_settings(scene: &Scene) -> BlurSettings {
     }
 }
 
-/// The screen-space diffusion's horizontal pass for `scene` at an output of `extent`.
+/// The screen-space diffusion's horizontal pass for `scene` at an output of `extent`, from
+/// the scene's camera.
 pub fn screen_push(scene: &Scene, extent: [u32; 2]) -> ScreenPush {
-    let half_fov = (scene.camera.fov_deg.clamp(0.1, 179.0).to_radians() * 0.5).tan();
+    let aspect = extent[0] as f32 / extent[1].max(1) as f32;
+    screen_push_from(scene, &View::of_camera(&scene.camera, aspect), extent)
+}
+
+/// As [`screen_push`], from `view`.
+pub fn screen_push_from(scene: &Scene, view: &View, extent: [u32; 2]) -> ScreenPush {
     ScreenPush {
         dir: [1.0, 0.0],
         inv_size: [1.0 / extent[0].max(1) as f32, 1.0 / extent[1].max(1) as f32],
-        proj_scale: extent[1] as f32 * 0.5 / half_fov,
+        proj_scale: extent[1] as f32 * 0.5 / view.tan_half_fov,
         mm_per_unit: scene.mm_per_unit,
         tap_count: scene.quality.screen_taps.min(crate::shader_constants::MAX_SCREEN_TAPS as u32) as i32,
         follow_surface: if scene.quality.screen_follow_surface { 1.0 } else { 0.0 },

@@ -30,7 +30,7 @@ use crate::passes::{GpuMesh, Samplers};
 use crate::scene::Scene;
 pub use frame::{blur_settings, screen_push};
 use host::Output;
-pub use host::{HostFrame, HostTarget};
+pub use host::{DepthConvention, HostCamera, HostFrame, HostTarget, OutputEncoding};
 #[cfg(feature = "lab")]
 pub use lab::CullCounts;
 pub use map_view::MapView;
@@ -38,7 +38,7 @@ pub use plan::{BlurPath, FramePlan, PlanState};
 #[cfg(feature = "lab")]
 pub use readback::Target;
 use targets::{make_targets, sizes_of, upload_geometry, upload_mesh, Blurred, GpuMaterial, OwnTarget, Targets};
-pub use uniforms::{cull_reach, CullTests, FrameUniforms};
+pub use uniforms::{cull_reach, CullTests, FrameUniforms, View};
 
 /// Background of the final image.
 pub const CLEAR_COLOR: [f32; 4] = [0.02, 0.02, 0.025, 1.0];
@@ -124,6 +124,8 @@ pub struct Renderer {
     /// The packed screen-space kernel and the tap count it was built for.
     screen_tap_cache: Option<(u32, Vec<[f32; 4]>)>,
     plan_state: PlanState,
+    /// The camera of the frame being recorded (or last recorded).
+    view: View,
     /// The culling depth's key of the frame being recorded, when it draws that depth.
     cull_key: Option<plan::CullDepthKey>,
     /// The mesh's bounding sphere.
@@ -246,6 +248,7 @@ impl Renderer {
             screen_tap_cache: None,
             plan_state: PlanState::default(),
             cull_key: None,
+            view: View::of_camera(&scene.camera, scene.output[0] as f32 / scene.output[1].max(1) as f32),
             bound: scene.mesh.bounding_sphere(),
             kernel_nonzero: m.kernel_size_map.bytes.iter().any(|b| *b > 0),
             tap_cache: None,
@@ -264,7 +267,7 @@ impl Renderer {
     pub fn render(&mut self, scene: &Scene, opts: &FrameOptions) -> Result<FrameTimings> {
         validate(scene)?;
         self.own_target(scene.output)?;
-        let plan = self.prepare(scene, 0, scene.output, opts)?;
+        let plan = self.prepare(scene, 0, scene.output, None, opts)?;
         let ctx = self.ctx.clone();
         let in_b = ctx.one_shot(|cmd| self.record_frame(cmd, scene, &plan, 0, Output::Own))?;
         self.finish(scene, &plan, in_b);
@@ -295,7 +298,17 @@ impl Renderer {
         }
         validate(frame.scene)?;
         let e = frame.target.extent();
-        let plan = self.prepare(frame.scene, frame.slot, [e.width, e.height], &frame.options)?;
+        if frame.scene.quality.diffusion == crate::scene::Diffusion::Screen
+            && (frame.target.convention() != DepthConvention::Standard
+                || frame.target.output_encoding() != OutputEncoding::Display)
+        {
+            return Err(Error::invalid(
+                "host target",
+                "the screen-space diffusion writes display values with standard depth; a reverse-Z or \
+                 non-display target needs the texture-space diffusion",
+            ));
+        }
+        let plan = self.prepare(frame.scene, frame.slot, [e.width, e.height], frame.camera.as_ref(), &frame.options)?;
         let in_b = self.record_frame(cmd, frame.scene, &plan, frame.slot, Output::Host(&frame.target))?;
         self.finish(frame.scene, &plan, in_b);
         Ok(plan)

@@ -4,10 +4,10 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
-use super::uniforms::FrameUniforms;
+use super::uniforms::{FrameUniforms, View};
 use crate::passes::final_pass::FinalVariant;
 use crate::passes::texture_lighting::LightingVariant;
-use crate::scene::{Camera, Light, LightKind, Scene};
+use crate::scene::{Light, LightKind, Scene};
 
 /// What one frame runs, and why.
 #[derive(Clone, Debug, PartialEq)]
@@ -158,7 +158,7 @@ impl LightMapKey {
 pub struct PlanState {
     /// The light map's key and the camera of the last frame that rendered it, if its
     /// result is still in the targets.
-    pub last: Option<(LightMapKey, Camera)>,
+    pub last: Option<(LightMapKey, View)>,
     /// Whether that frame blurred the whole light map (no early-Z culling), so that the
     /// blurred map serves any camera.
     pub complete: bool,
@@ -239,7 +239,7 @@ pub fn plan(
     bound: (Vec3, f32),
     kernel_nonzero: bool,
     force_full: bool,
-    aspect: f32,
+    view: &View,
     cull_key: &CullDepthKey,
 ) -> FramePlan {
     let (c, r) = bound;
@@ -271,7 +271,7 @@ pub fn plan(
             reasons: vec!["forced: every pass and variant".into()],
         };
     }
-    let draw = !sphere_outside(scene.camera.view_proj(aspect), c, r);
+    let draw = !sphere_outside(view.view_proj, c, r);
     if !draw {
         reasons.push("the mesh is outside the view frustum (or behind the camera): nothing but the clear".into());
         return FramePlan {
@@ -288,7 +288,7 @@ pub fn plan(
             reasons,
         };
     }
-    let eye = scene.camera.position;
+    let eye = view.eye;
     let backlit = scene.lights.iter().any(|l| !never_backlit(l, eye, c, r));
     let rim = requested.rim && scene.material.rim > 0.0 && backlit;
     if requested.rim && !rim {
@@ -366,8 +366,8 @@ pub fn plan(
     let (mut lighting, mut shadow_run, mut blur, mut cull_blur) = (true, shadow, blur_passes, culling);
     if let Some((last_key, last_cam)) = &state.last {
         if *last_key == key_now {
-            if *last_cam == scene.camera || !culling || state.complete {
-                reasons.push(if *last_cam == scene.camera {
+            if last_cam == view || !culling || state.complete {
+                reasons.push(if last_cam == view {
                     "nothing the light map depends on changed: reuse last frame's blurred light map".into()
                 } else if !culling {
                     "only the camera moved and the blur is not culled: reuse last frame's blurred light map".into()

@@ -2,7 +2,8 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
-use crate::scene::{stable_look_at, Light, LightKind, Scene, MAX_LIGHTS};
+use super::host::HostCamera;
+use crate::scene::{stable_look_at, Camera, Light, LightKind, Scene, MAX_LIGHTS};
 
 pub use crate::shader_interface::{FrameUniforms, GpuLight};
 
@@ -25,6 +26,44 @@ impl Default for CullTests {
     }
 }
 
+/// The camera a frame is drawn from, as the passes and the plan use it: the scene's
+/// [`Camera`] at the target's aspect, or a host's matrices ([`HostCamera`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct View {
+    /// World to clip (Vulkan's: y down, depth 0..1 either way).
+    pub view_proj: Mat4,
+    /// The eye, world space.
+    pub eye: Vec3,
+    /// Where the culling margin is turned into NDC: the scene camera's look-at distance, or
+    /// a host camera's distance to the mesh's centre.
+    pub focus_distance: f32,
+    /// tan(half the vertical field of view): 1 / the projection's vertical scale.
+    pub tan_half_fov: f32,
+}
+
+impl View {
+    /// The scene's camera, for a target of `aspect` (width / height).
+    pub fn of_camera(c: &Camera, aspect: f32) -> View {
+        View {
+            view_proj: c.view_proj(aspect),
+            eye: c.position,
+            focus_distance: (c.position - c.target).length().max(1e-12),
+            tan_half_fov: (c.fov_deg.clamp(0.1, 179.0).to_radians() * 0.5).tan(),
+        }
+    }
+
+    /// A host's camera; `centre` is the mesh's bounding-sphere centre.
+    pub fn of_host(h: &HostCamera, centre: Vec3) -> View {
+        let eye = h.eye();
+        View {
+            view_proj: h.view_proj(),
+            eye,
+            focus_distance: (eye - centre).length().max(1e-12),
+            tan_half_fov: 1.0 / h.projection().y_axis.y.abs().max(1e-12),
+        }
+    }
+}
+
 /// The culling margin in mesh units: `quality.cull_margin` blur reaches. The back-face
 /// test's share of it lives in the vertices' normal cones (`Mesh::normal_cones`).
 pub fn cull_reach(scene: &Scene) -> f32 {
@@ -36,11 +75,9 @@ pub fn cull_reach(scene: &Scene) -> f32 {
 /// The frustum and distance tests' margins for `scene`: how far they are widened so that
 /// texels within the culling margin of the visible set still run the blur. Returns
 /// (frustum margin in NDC, distance margin in mesh units).
-pub fn cull_margins(scene: &Scene) -> (f32, f32) {
+pub fn cull_margins(scene: &Scene, view: &View) -> (f32, f32) {
     let reach = cull_reach(scene);
-    let c = &scene.camera;
-    let dist = (c.position - c.target).length().max(1e-12);
-    let half_h = dist * (c.fov_deg.clamp(0.1, 179.0).to_radians() * 0.5).tan();
+    let half_h = view.focus_distance * view.tan_half_fov;
     ((reach / half_h).min(10.0), reach)
 }
 
@@ -112,10 +149,9 @@ pub fn casters_beyond(scene: &Scene, light: &Light, c: Vec3, r: f32) -> f32 {
 }
 
 impl FrameUniforms {
-    /// Fills the uniforms for `scene`.
-    /// `aspect` is the final target's width / height; `bound` the mesh's bounding sphere
-    /// (the renderer computes it once per mesh).
-    pub fn new(scene: &Scene, cull: &CullTests, shadow_size: u32, aspect: f32, bound: (Vec3, f32)) -> Self {
+    /// Fills the uniforms for `scene` seen from `view`.
+    /// `bound` is the mesh's bounding sphere (the renderer computes it once per mesh).
+    pub fn new(scene: &Scene, view: &View, cull: &CullTests, shadow_size: u32, bound: (Vec3, f32)) -> Self {
         let (c, r) = bound;
         let key = scene.key_light();
         let shadow = key.map(|k| shadow_camera(&scene.lights[k], c, r, casters_beyond(scene, &scene.lights[k], c, r)));
@@ -142,9 +178,9 @@ impl FrameUniforms {
         let b = |v: bool| if v { 1.0 } else { 0.0 };
         let m = &scene.material;
         FrameUniforms {
-            view_proj: scene.camera.view_proj(aspect).to_cols_array_2d(),
+            view_proj: view.view_proj.to_cols_array_2d(),
             shadow_view_proj: shadow_view_proj.to_cols_array_2d(),
-            camera_pos: scene.camera.position.extend(scene.mm_per_unit).into(),
+            camera_pos: view.eye.extend(scene.mm_per_unit).into(),
             shadow_params: [
                 1.0 / shadow_size as f32,
                 scene.quality.shadow_normal_offset * texel_world,
@@ -153,7 +189,7 @@ impl FrameUniforms {
             ],
             cull: [b(cull.backface), b(cull.distance), b(cull.frustum), cull.max_distance],
             cull_margin: {
-                let (frustum, distance) = cull_margins(scene);
+                let (frustum, distance) = cull_margins(scene, view);
                 [frustum, distance, 0.0, 0.0]
             },
             final_params: [scene.exposure, m.specular_scale, m.rim, m.f0],

@@ -237,10 +237,18 @@ impl Scene {
     /// a camera framing it from +Z and the seed's blur ([`Quality::seed_blur`]). For tests
     /// and embedding.
     pub fn with_mesh(mesh: Mesh, mm_per_unit: f32, lights: Vec<Light>) -> Scene {
+        let mut s = Scene::with_mesh_and_material(mesh, mm_per_unit, None);
+        s.lights = lights;
+        s
+    }
+
+    /// As [`Scene::with_mesh`] with no lights and `material`, which must be made for this
+    /// mesh's UVs; `None` is the constant default skin, with the geometry map baked here.
+    pub fn with_mesh_and_material(mesh: Mesh, mm_per_unit: f32, material: Option<Material>) -> Scene {
         let (c, r) = mesh.bounding_sphere();
-        let geometry_map = bake::geometry::geometry_map(&mesh, mm_per_unit, GEOMETRY_MAP_SIZE);
-        Scene {
-            material: Material {
+        let material = material.unwrap_or_else(|| {
+            let geometry_map = bake::geometry::geometry_map(&mesh, mm_per_unit, GEOMETRY_MAP_SIZE);
+            Material {
                 albedo: TextureData::constant(TexelFormat::Srgba8, [0.62, 0.4, 0.32, 1.0]),
                 normal: TextureData::constant(TexelFormat::Rgba8, [0.5, 0.5, 1.0, 1.0]),
                 specular: TextureData::constant(TexelFormat::R8, [0.5; 4]),
@@ -253,11 +261,14 @@ impl Scene {
                 rim: 0.5,
                 f0: 0.028,
                 transmittance: 0.0,
-            },
+            }
+        });
+        Scene {
+            material,
             translucent: vec![],
             mesh,
             mm_per_unit,
-            lights,
+            lights: vec![],
             camera: Camera::framing(c, r, 30.0),
             quality: Quality::seed_blur(),
             output: [256, 256],

@@ -337,9 +337,10 @@ impl Running {
             .clear(Some(CLEAR_COLOR));
         let cmd = self.presenter.cmd(frame);
         let scene = &self.view.scene;
-        let plan = self
-            .renderer
-            .record(&cmd, &HostFrame { scene, options: self.view.options(), slot: frame.slot(), target })?;
+        let plan = self.renderer.record(
+            &cmd,
+            &HostFrame { scene, options: self.view.options(), slot: frame.slot(), target, camera: None },
+        )?;
         self.caption = match self.view.map {
             Some(m) => Some(self.renderer.record_map_view(
                 &cmd,

@@ -258,6 +258,11 @@ impl Mesh {
         Ok(())
     }
 
+    /// Area-weighted vertex normals for every vertex (for meshes that come without normals).
+    pub fn compute_normals(&mut self) {
+        self.compute_normals_range(0);
+    }
+
     /// Area-weighted vertex normals for vertices from `first` on.
     pub(in crate::scene) fn compute_normals_range(&mut self, first: usize) {
         let mut acc = vec![Vec3::ZERO; self.vertices.len()];
