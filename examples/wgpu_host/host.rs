@@ -509,7 +509,7 @@ pub fn run(opts: &Options) -> Report {
         device.poll(wgpu::PollType::Wait { submission_index: Some(index), timeout: None }).expect("poll");
         assert_eq!(mapped.load(Ordering::SeqCst), 3, "readback buffers not mapped after their frame finished");
         let bytes = |b: &wgpu::Buffer| {
-            let v = b.get_mapped_range(..).expect("mapped").to_vec();
+            let v = b.get_mapped_range(..).to_vec();
             b.unmap();
             v
         };
@@ -553,7 +553,13 @@ pub fn run(opts: &Options) -> Report {
                 let cmd = Cmd::from_raw(&ctx, hal.raw_handle());
                 renderer.record(
                     &cmd,
-                    &HostFrame { scene: &scene, options: FrameOptions::default(), slot: i, target: slot.target },
+                    &HostFrame {
+                        scene: &scene,
+                        options: FrameOptions::default(),
+                        slot: i,
+                        target: slot.target,
+                        camera: None,
+                    },
                 )
             })
         }
