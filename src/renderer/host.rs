@@ -169,7 +169,8 @@ impl HostCamera {
             return Err(Error::invalid("host camera", "a matrix has a NaN or an infinite element"));
         }
         let det = view.determinant();
-        if !(det.abs() > 1e-20) {
+        // Written so that a NaN determinant is refused too.
+        if det.abs().partial_cmp(&1e-20) != Some(std::cmp::Ordering::Greater) {
             return Err(Error::invalid("host camera", format!("the view matrix is singular (determinant {det})")));
         }
         if projection.z_axis.w.abs() < 1e-20 && projection.w_axis.w.abs() < 1e-20 {

@@ -31,7 +31,7 @@ impl std::fmt::Display for MeshError {
     }
 }
 
-fn float3<'a>(mesh: &'a Mesh, attr: bevy::mesh::MeshVertexAttribute) -> Option<&'a [[f32; 3]]> {
+fn float3(mesh: &Mesh, attr: bevy::mesh::MeshVertexAttribute) -> Option<&[[f32; 3]]> {
     mesh.try_attribute_option(attr).ok().flatten().and_then(VertexAttributeValues::as_float3)
 }
 
@@ -76,7 +76,7 @@ pub fn dermis_mesh(mesh: &Mesh) -> Result<DMesh, MeshError> {
         Some(Indices::U32(i)) => i.clone(),
         None => (0..pos.len() as u32).collect(),
     };
-    if indices.len() % 3 != 0 || indices.is_empty() {
+    if !indices.len().is_multiple_of(3) || indices.is_empty() {
         return Err(MeshError(format!("{} indices (a positive multiple of 3 is needed)", indices.len())));
     }
     if let Some(&bad) = indices.iter().find(|&&i| i as usize >= pos.len()) {

@@ -166,7 +166,7 @@ pub fn run(opts: &Options) -> Report {
     let _one = one_at_a_time().lock().unwrap_or_else(|e| e.into_inner());
     let _ = log::set_logger(&Capture).map(|()| log::set_max_level(log::LevelFilter::Warn));
     log_lines().lock().unwrap_or_else(|e| e.into_inner()).clear();
-    assert!(opts.size[0] % 64 == 0, "width {} is not a multiple of 64", opts.size[0]);
+    assert!(opts.size[0].is_multiple_of(64), "width {} is not a multiple of 64", opts.size[0]);
     let scene = head_scene();
     let frames: Arc<Mutex<Vec<Vec<u8>>>> = Arc::default();
     let mut app = App::new();

@@ -255,7 +255,7 @@ fn linear(c: Color) -> [f32; 3] {
     [l.red, l.green, l.blue]
 }
 
-#[allow(clippy::type_complexity)]
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
 fn extract(
     mut commands: Commands,
     skins: Extract<Query<(&DermisSkin, &Mesh3d, &GlobalTransform, Option<&InheritedVisibility>)>>,
@@ -332,7 +332,7 @@ fn prepare(world: &mut World) {
             }
         }
     }
-    let scale = Vec3::from(ex.world_from_mesh.to_scale_rotation_translation().0).max_element();
+    let scale = ex.world_from_mesh.to_scale_rotation_translation().0.max_element();
     let mm_per_unit = ex.skin.mm_per_world_unit * scale;
     if let Some(converted) = ex.converted {
         let mesh = match converted {
