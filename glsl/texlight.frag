@@ -29,7 +29,8 @@ layout(set = 0, binding = 2) uniform sampler2D translucent_shadow;
 // The material's geometry map (geometry.glsl), at this texel: the inward thickness.
 layout(set = 0, binding = 3) uniform sampler2D geometry_map;
 // What stretch.frag left: the interpolated position (w = 1 on the mesh, 0 outside) and
-// the interpolated, unnormalized normal, in fp32 (the values the raster gave, bit for bit).
+// the interpolated, unnormalized normal, in fp32 (the values the raster gave, bit for bit),
+// with the texel's side on the surface in w (mesh units).
 layout(set = 0, binding = 4) uniform sampler2D surface_position;
 layout(set = 0, binding = 5) uniform sampler2D surface_normal;
 layout(location = 0) out vec4 out_light;
@@ -38,7 +39,8 @@ void main() {
     ivec2 texel = ivec2(gl_FragCoord.xy);
     vec4 pos_cover = texelFetch(surface_position, texel, 0);
     vec3 v_pos = pos_cover.xyz;
-    vec3 v_normal = texelFetch(surface_normal, texel, 0).xyz;
+    vec4 normal_side = texelFetch(surface_normal, texel, 0);
+    vec3 v_normal = normal_side.xyz;
     vec3 N = safe_normalize(v_normal, vec3(0.0, 0.0, 1.0));
     // The key light's shadow, translucent filter and transmittance are computed once, before
     // the light loop. lavapipe runs the body of a data-dependent `if` for every fragment
@@ -52,7 +54,9 @@ void main() {
         float atten;
         light_at(key, v_pos, L, atten);
         float ndl = max(dot(N, L), 0.0);
-        KeyLookup k = key_lookup(shadow_depth_map, v_pos, N, L, max(PCF_GRID, 1));
+        // The texel's side on the surface (stretch.frag), times quality.shadow_footprint.
+        float footprint = normal_side.w * frame.light_map.w;
+        KeyLookup k = key_lookup(shadow_depth_map, v_pos, N, L, max(PCF_GRID, 1), footprint, float(frame.counts.z));
         key_vis = k.vis;
         vec2 uv = k.s.xy * 0.5 + 0.5;
         if (TRANSLUCENT_SHADOW && ndl > 0.0) {

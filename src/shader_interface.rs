@@ -106,7 +106,8 @@ interface! {
         pub shadow_view_proj: [[f32; 4]; 4] => "mat4",
         /// xyz: eye; w: millimetres per mesh unit.
         pub camera_pos: [f32; 4] => "vec4",
-        /// x: 1/shadow size, y: normal offset (units), z: PCF radius (texels), w: shadows on.
+        /// x: 1/shadow size, y: one shadow texel (units), z: normal offset (shadow texels),
+        /// w: PCF radius (shadow texels).
         pub shadow_params: [f32; 4] => "vec4",
         /// x: back-face test, y: distance test, z: frustum test, w: max distance (units).
         pub cull: [f32; 4] => "vec4",
@@ -116,11 +117,13 @@ interface! {
         pub final_params: [f32; 4] => "vec4",
         /// x: min exponent, y: max exponent.
         pub exponent_range: [f32; 4] => "vec4",
-        /// x: light-map size (texels), y: 1 / size, z: PCF grid side.
+        /// x: light-map size (texels), y: 1 / size, z: PCF grid side, w: the share of a
+        /// light-map texel's footprint the shadow lookup averages over.
         pub light_map: [f32; 4] => "vec4",
         /// x: shadow near, y: far, z: 1 if orthographic, w: transmittance scale.
         pub shadow_depth: [f32; 4] => "vec4",
-        /// x: light count, y: the key (shadowed) light's index or -1.
+        /// x: light count, y: the key (shadowed) light's index or -1, z: receiver-plane depth
+        /// bias on (1) or the grazing-scaled normal offset (0), w: shadows on.
         pub counts: [i32; 4] => "ivec4",
         /// The lights.
         pub lights: [GpuLight; MAX_LIGHTS] => "Light" "[MAX_LIGHTS]",

@@ -183,9 +183,9 @@ impl FrameUniforms {
             camera_pos: view.eye.extend(scene.mm_per_unit).into(),
             shadow_params: [
                 1.0 / shadow_size as f32,
-                scene.quality.shadow_normal_offset * texel_world,
+                texel_world,
+                scene.quality.shadow_normal_offset,
                 scene.quality.pcf_radius,
-                b(key.is_some()),
             ],
             cull: [b(cull.backface), b(cull.distance), b(cull.frustum), cull.max_distance],
             cull_margin: {
@@ -198,13 +198,18 @@ impl FrameUniforms {
                 scene.quality.light_map as f32,
                 1.0 / scene.quality.light_map as f32,
                 scene.quality.pcf_grid.clamp(1, 8) as f32,
-                0.0,
+                scene.quality.shadow_footprint,
             ],
             shadow_depth: match shadow {
                 Some(s) => [s.near, s.far, if s.ortho { 1.0 } else { 0.0 }, m.transmittance],
                 None => [0.0, 1.0, 1.0, 0.0],
             },
-            counts: [scene.lights.len().min(MAX_LIGHTS) as i32, key.map_or(-1, |k| k as i32), 0, 0],
+            counts: [
+                scene.lights.len().min(MAX_LIGHTS) as i32,
+                key.map_or(-1, |k| k as i32),
+                scene.quality.receiver_plane as i32,
+                key.is_some() as i32,
+            ],
             lights,
         }
     }

@@ -87,9 +87,18 @@ pub struct Quality {
     pub kernel: KernelKind,
     /// PCF radius, shadow-map texels.
     pub pcf_radius: f32,
-    /// Normal offset of the shadow lookup against acne, in shadow-map texels (it grows to
-    /// 3 × toward grazing light). Larger values detach shadows from their casters.
+    /// Normal offset of the shadow lookup against acne, in shadow-map texels (without
+    /// `receiver_plane` it grows to 3 × toward grazing light). Larger values detach shadows
+    /// from their casters.
     pub shadow_normal_offset: f32,
+    /// The share of each light-map texel's footprint on the surface whose visibility the
+    /// texel holds, averaged over the PCF grid (1: the whole texel; 0: its centre, point
+    /// sampled). Without it shadows along edges step in light-map texels.
+    pub shadow_footprint: f32,
+    /// Compare each shadow-map texel against the receiver's tangent plane at its centre
+    /// (receiver-plane depth bias), so that a small normal offset holds without acne; off,
+    /// the normal offset grows toward grazing light instead.
+    pub receiver_plane: bool,
     /// PCF taps: an n × n grid of bilinear compares over ± the radius (1..=8; 3 = 9 taps).
     pub pcf_grid: u32,
     /// Early-Z culling of the blur.
@@ -156,7 +165,12 @@ impl Default for Quality {
             dilate: DilateMode::Coverage,
             kernel: KernelKind::Uniform,
             pcf_radius: 1.5,
-            shadow_normal_offset: 1.5,
+            // The receiver plane holds against acne with a quarter texel along the normal
+            // (the truth's shadow rows, bench/RESULTS.md), so shadows stay on their casters;
+            // each texel holds the visibility of its whole footprint.
+            shadow_normal_offset: 0.25,
+            shadow_footprint: 1.0,
+            receiver_plane: true,
             pcf_grid: 3,
             culling: false,
             cull_margin: 1.0,

@@ -1,8 +1,12 @@
-//! The shadow map and its PCF lookup in the lighting pass, against exact visibility on a
-//! small case: a square occluder above a receiver plane, lit from above at an angle.
-//! Away from the penumbra (PCF footprint + normal offset + 2 shadow texels) the light map
-//! must be N·L where the ray to the light is free and 0 where the occluder blocks it,
-//! within 2e-3; no lit texel of the receiver may show acne.
+//! The shadow map and its lookup in the lighting pass, against exact visibility on small
+//! cases.
+//! - A square occluder above a receiver plane, lit from above at an angle: away from the
+//!   penumbra (the PCF's spread, the light-map texel's footprint, the normal offset and 2
+//!   shadow texels) the light map must be N·L where the ray to the light is free and 0 where
+//!   the occluder blocks it, within 2e-3; no lit texel of the receiver may show acne. Both
+//!   lookups: the normal offset point sampled, and the receiver plane with the footprint.
+//! - A straight shadow edge at an angle to the light map's texels: each texel must hold the
+//!   share of its footprint that is lit (the box-filtered edge), not a step.
 
 use crate::common;
 
@@ -25,8 +29,33 @@ fn quad(mesh: &mut Mesh, centre: Vec3, half: f32, uv0: Vec2, uv1: Vec2) {
     mesh.indices.extend_from_slice(&[b, b + 1, b + 2, b, b + 2, b + 3]);
 }
 
+/// Renders `scene` (targets poisoned first) and returns its unblurred light map, checked
+/// finite, with a non-empty shadow map and no validation message; saves it as `name`.
+fn light_map(ctx: &dermis::Context, scene: &Scene, name: &str) -> Vec<f32> {
+    let mut r = Renderer::new(ctx, scene).unwrap();
+    r.poison_targets().unwrap();
+    r.render(scene, &FrameOptions::default()).unwrap();
+    let (size, _, _, gpu) = r.read(Target::LightMapA).unwrap();
+    let (_, _, _, sm) = r.read(Target::ShadowMap).unwrap();
+    common::assert_finite("light map", &gpu);
+    common::assert_finite("shadow map", &sm);
+    assert!(sm.iter().any(|d| *d < 1.0), "the shadow map is empty");
+    common::assert_clean(ctx);
+    let px: Vec<u8> =
+        gpu.chunks_exact(4).flat_map(|t| [t[0], t[1], t[2]].map(|v| (v.clamp(0.0, 1.0) * 255.0) as u8)).collect();
+    image::save_buffer(common::out_dir("shadow").join(name), &px, size, size, image::ColorType::Rgb8).unwrap();
+    gpu
+}
+
 #[test]
 fn occluder_shadow_matches_visibility() {
+    for (footprint, receiver_plane, offset) in [(0.0, false, 1.5), (1.0, true, 0.25), (1.0, true, 0.0)] {
+        occluder_case(footprint, receiver_plane, offset);
+    }
+}
+
+fn occluder_case(footprint: f32, receiver_plane: bool, offset: f32) {
+    println!("shadow_footprint {footprint}, receiver_plane {receiver_plane}, shadow_normal_offset {offset}");
     let mut mesh = Mesh::default();
     quad(&mut mesh, Vec3::ZERO, 1.0, Vec2::new(0.02, 0.02), Vec2::new(0.62, 0.98));
     let (oc, oh) = (Vec3::new(0.1, 0.6, -0.1), 0.3);
@@ -39,30 +68,18 @@ fn occluder_shadow_matches_visibility() {
     scene.quality.light_map = size;
     scene.quality.shadow_map = 512;
     scene.quality.blur_passes = 0;
+    scene.quality.shadow_footprint = footprint;
+    scene.quality.receiver_plane = receiver_plane;
+    scene.quality.shadow_normal_offset = offset;
     scene.output = [64, 64];
-    let mut r = Renderer::new(&ctx, &scene).unwrap();
-    r.poison_targets().unwrap();
-    r.render(&scene, &FrameOptions::default()).unwrap();
-    let (_, _, _, gpu) = r.read(Target::LightMapA).unwrap();
-    let (_, _, _, sm) = r.read(Target::ShadowMap).unwrap();
-    common::assert_finite("light map", &gpu);
-    common::assert_finite("shadow map", &sm);
-    assert!(sm.iter().any(|d| *d < 1.0), "the shadow map is empty");
-    common::assert_clean(&ctx);
-    let px: Vec<u8> =
-        gpu.chunks_exact(4).flat_map(|t| [t[0], t[1], t[2]].map(|v| (v.clamp(0.0, 1.0) * 255.0) as u8)).collect();
-    image::save_buffer(
-        common::out_dir("shadow").join("occluder_light_map.png"),
-        &px,
-        size,
-        size,
-        image::ColorType::Rgb8,
-    )
-    .unwrap();
+    let gpu = light_map(&ctx, &scene, &format!("occluder_light_map_fp{footprint}_rp{receiver_plane}.png"));
 
     let (_, radius) = scene.mesh.bounding_sphere();
     let shadow_texel = 2.0 * radius / 512.0;
-    let margin = (scene.quality.pcf_radius + 1.5 + 2.0) * shadow_texel * 1.5;
+    // The light-map texel's side on the receiver (2 units over 0.6 and 0.96 of the map).
+    let texel_side = 2.0 / (0.6 * size as f32);
+    let grow = if receiver_plane { 1.0 } else { 3.0 };
+    let margin = (scene.quality.pcf_radius + offset * grow + 2.0) * shadow_texel * 1.5 + footprint * texel_side * 0.75;
     let reference = dermis_lab::reference::irradiance::light_map(&scene.mesh, &scene.lights, size, &|_, _, _| 1.0);
     let (mut lit, mut dark, mut bad) = (0, 0, 0);
     for (i, t) in reference.iter().enumerate() {
@@ -96,4 +113,84 @@ fn occluder_shadow_matches_visibility() {
     println!("receiver: {lit} lit and {dark} shadowed texels checked, {bad} wrong");
     assert!(lit > 5000 && dark > 500, "too few texels checked ({lit} lit, {dark} dark)");
     assert_eq!(bad, 0, "{bad} texels disagree with exact visibility");
+}
+
+/// The mean difference, over the texels a straight shadow edge crosses, between the light
+/// map's visibility and the share of each texel's footprint that is lit, and the texels
+/// measured.
+fn edge_error(footprint: f32, receiver_plane: bool) -> (f64, usize) {
+    // A receiver plane whose light-map UVs are turned 25 degrees against the world, so that
+    // the shadow of an occluder's straight (world-aligned) edge crosses the light map's
+    // texels at an angle.
+    let size = 64u32;
+    let turn = 25f32.to_radians();
+    let (c, s) = (turn.cos(), turn.sin());
+    let uv_of = |x: f32, z: f32| Vec2::new(0.5 + 0.4 * (c * x - s * z), 0.5 + 0.4 * (s * x + c * z));
+    let mut mesh = Mesh::default();
+    let b = 0;
+    for (x, z) in [(-1.0, 1.0), (1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)] {
+        mesh.vertices.push(Vertex::new([x, 0.0, z], [0.0, 1.0, 0.0], uv_of(x, z).into()));
+    }
+    mesh.indices.extend_from_slice(&[b, b + 1, b + 2, b, b + 2, b + 3]);
+    // The occluder: x in [-2, 0] at height 0.3, its UVs apart in a corner of the map.
+    quad(&mut mesh, Vec3::new(-1.0, 0.3, 0.0), 1.0, Vec2::new(0.0, 0.0), Vec2::new(0.02, 0.02));
+    mesh.compute_tangents();
+    let l = Vec3::new(0.2, 1.0, 0.0).normalize();
+    let x_edge = -0.3 * l.x / l.y;
+    let ctx = common::ctx();
+    let mut scene = Scene::with_mesh(mesh, 45.0, vec![Light::directional(l, Vec3::ONE, true)]);
+    scene.quality.light_map = size;
+    scene.quality.shadow_map = 2048;
+    scene.quality.blur_passes = 0;
+    scene.quality.shadow_footprint = footprint;
+    scene.quality.receiver_plane = receiver_plane;
+    scene.quality.shadow_normal_offset = if receiver_plane { 0.25 } else { 1.5 };
+    scene.output = [64, 64];
+    let gpu = light_map(&ctx, &scene, &format!("edge_light_map_fp{footprint}_rp{receiver_plane}.png"));
+    // World point of a light-map position (the inverse of uv_of).
+    let world = |u: f32, v: f32| {
+        let (a, b) = ((u - 0.5) / 0.4, (v - 0.5) / 0.4);
+        (c * a + s * b, -s * a + c * b)
+    };
+    let (mut sum, mut n) = (0.0, 0);
+    for j in 0..size {
+        for i in 0..size {
+            // The light map's row 0 is v = 1 (image rows run down, v up).
+            let (u, v) = ((i as f32 + 0.5) / size as f32, 1.0 - (j as f32 + 0.5) / size as f32);
+            let (x, z) = world(u, v);
+            // Inside the receiver, away from its border, within 1.5 texels of the edge.
+            let texel_world = 1.0 / (0.4 * size as f32);
+            if x.abs() > 0.8 || z.abs() > 0.8 || (x - x_edge).abs() > 1.5 * texel_world {
+                continue;
+            }
+            // The share of the texel's square that is lit, from 16 x 16 points.
+            let mut lit = 0;
+            for b in 0..16 {
+                for a in 0..16 {
+                    let (du, dv) = ((a as f32 + 0.5) / 16.0 - 0.5, (b as f32 + 0.5) / 16.0 - 0.5);
+                    let (x, _) = world(u + du / size as f32, v + dv / size as f32);
+                    lit += (x >= x_edge) as u32;
+                }
+            }
+            let want = lit as f64 / 256.0;
+            let got = gpu[((j * size + i) * 4) as usize] as f64 / l.y as f64;
+            sum += (got - want).abs();
+            n += 1;
+        }
+    }
+    (sum / n.max(1) as f64, n)
+}
+
+#[test]
+fn a_straight_shadow_edge_is_not_stepped() {
+    let (point, n) = edge_error(0.0, false);
+    let (fp, _) = edge_error(1.0, true);
+    println!("{n} texels along the edge: mean |visibility - lit share of the footprint| point sampled {point:.3}, footprint averaged {fp:.3}");
+    assert!(n > 60, "only {n} texels along the edge");
+    // The footprint's 3 x 3 taps estimate the lit share by the midpoint rule (steps of about
+    // 1/9 where the edge crosses a texel); measured 0.034 here.
+    assert!(fp < 0.05, "the footprint-averaged edge is {fp:.3} off the box-filtered edge");
+    // The check can fail: the point-sampled lookup steps (a texel is lit or not, softened only
+    // by the shadow map's bilinear compare); measured 0.059.
+    assert!(point > 1.5 * fp, "point sampled {point:.3} is not worse than the footprint average {fp:.3}");
 }

@@ -475,6 +475,8 @@ impl Reader {
         self.choice(t, "dilate", &DilateMode::NAMES, &mut q.dilate);
         self.num(t, "pcf_radius", &mut q.pcf_radius);
         self.num(t, "shadow_normal_offset", &mut q.shadow_normal_offset);
+        self.num(t, "shadow_footprint", &mut q.shadow_footprint);
+        self.flag(t, "receiver_plane", &mut q.receiver_plane);
         self.u32(t, "pcf_grid", &mut q.pcf_grid);
         self.flag(t, "culling", &mut q.culling);
         self.num(t, "cull_margin", &mut q.cull_margin);

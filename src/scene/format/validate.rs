@@ -83,6 +83,13 @@ impl Quality {
         in_range("quality.pcf_grid", self.pcf_grid, 1, MAX_PCF_GRID, &mut p);
         non_negative("quality.pcf_radius", self.pcf_radius, &mut p);
         non_negative("quality.shadow_normal_offset", self.shadow_normal_offset, &mut p);
+        non_negative("quality.shadow_footprint", self.shadow_footprint, &mut p);
+        if self.shadow_footprint > 4.0 {
+            p.push(Problem::new(
+                "quality.shadow_footprint",
+                format!("quality.shadow_footprint = {} is past 4 (four texels' footprints)", self.shadow_footprint),
+            ));
+        }
         non_negative("quality.cull_margin", self.cull_margin, &mut p);
         in_range("quality.screen_taps", self.screen_taps, 3, crate::shader_constants::MAX_SCREEN_TAPS as u32, &mut p);
         if self.screen_taps % 2 == 0 {
