@@ -47,6 +47,11 @@ pub struct Measured {
     pub memory: u64,
     /// On the Pareto front of (image rel. L2, frame time).
     pub pareto: bool,
+    /// Relative L2 of the diffuse image over the shadow-edge band (skin pixels within
+    /// 3 px at 512² of a shadow's edge in the truth, `compare::shadow_edge_mask`).
+    pub shadow_edge: Option<f64>,
+    /// Relative L2 over the silhouette band (`compare::silhouette_mask`).
+    pub silhouette: Option<f64>,
 }
 
 /// The most taps a blur table holds: the converged kernel.
@@ -60,8 +65,7 @@ fn converge_light_map(q: Quality) -> Quality {
     Quality { light_map: 2048, ..q }
 }
 fn converge_shadows(q: Quality) -> Quality {
-    // The offset stays at its default: smaller ones lower the L2 but draw acne (see
-    // the "shadow offset" rows).
+    // The offset and the footprint stay at their defaults (see the "shadow filter" rows).
     Quality { shadow_map: 4096, pcf_grid: 4, pcf_radius: 0.75, ..q }
 }
 fn converge_precision(q: Quality) -> Quality {
@@ -124,6 +128,9 @@ pub fn grid(quick: bool) -> Vec<Row> {
     for shadow_normal_offset in [0.25, 0.5, 1.0, 3.0] {
         add("shadow offset", None, Quality { shadow_normal_offset, ..base });
     }
+    for row in shadow_rows(base) {
+        add("shadow filter", None, row);
+    }
     for pcf_grid in [1, 2, 3, 5] {
         add("pcf", None, Quality { pcf_grid, ..base });
     }
@@ -151,13 +158,61 @@ pub fn grid(quick: bool) -> Vec<Row> {
     rows
 }
 
+/// The shadow lookup's rows around `base`: the normal offset point sampled (the old lookup),
+/// the footprint average alone, the receiver plane alone, and both at several offsets,
+/// footprints and shadow-map sizes.
+pub fn shadow_rows(base: Quality) -> Vec<Quality> {
+    let mut v = vec![];
+    let old = Quality { shadow_footprint: 0.0, receiver_plane: false, shadow_normal_offset: 1.5, ..base };
+    v.push(old);
+    v.push(Quality { shadow_footprint: 1.0, ..old });
+    for off in [0.0, 0.25, 0.5, 1.0] {
+        v.push(Quality { receiver_plane: true, shadow_normal_offset: off, ..old });
+        v.push(Quality { receiver_plane: true, shadow_normal_offset: off, shadow_footprint: 1.0, ..old });
+    }
+    for fp in [0.5, 2.0] {
+        v.push(Quality { receiver_plane: true, shadow_normal_offset: 0.25, shadow_footprint: fp, ..old });
+    }
+    for shadow_map in [1024, 4096] {
+        v.push(Quality { shadow_map, ..old });
+        v.push(Quality { shadow_map, receiver_plane: true, shadow_normal_offset: 0.25, shadow_footprint: 1.0, ..old });
+    }
+    v
+}
+
+/// The shadow study's grid (`dermis sweep --truth --shadows`): the presets and
+/// [`shadow_rows`] around the default one.
+pub fn shadow_grid() -> Vec<Row> {
+    let base = Quality::default();
+    let mut rows: Vec<Row> = PRESETS
+        .iter()
+        .map(|p| Row { groups: vec!["preset"], marks: vec![p.to_string()], quality: base.preset(p).expect("a preset") })
+        .collect();
+    for q in shadow_rows(base) {
+        match rows.iter_mut().find(|r| r.quality == q) {
+            Some(r) => r.groups.push("shadow filter"),
+            None => rows.push(Row { groups: vec!["shadow filter"], marks: vec![], quality: q }),
+        }
+    }
+    rows
+}
+
 /// What the unblurred light map depends on: light map, shadow map, PCF grid, PCF radius and
 /// normal offset (bits), fp32.
-type UnblurredKey = (u32, u32, u32, u32, u32, bool);
+type UnblurredKey = (u32, u32, u32, u32, u32, bool, u32, bool);
 
 /// The key of the unblurred light map a quality produces (the kernel-only reference).
 fn unblurred_key(q: &Quality) -> UnblurredKey {
-    (q.light_map, q.shadow_map, q.pcf_grid, q.pcf_radius.to_bits(), q.shadow_normal_offset.to_bits(), q.fp32_light_map)
+    (
+        q.light_map,
+        q.shadow_map,
+        q.pcf_grid,
+        q.pcf_radius.to_bits(),
+        q.shadow_normal_offset.to_bits(),
+        q.fp32_light_map,
+        q.shadow_footprint.to_bits(),
+        q.receiver_plane,
+    )
 }
 
 /// Runs the grid on `base` (its mesh, material, lights, camera and output) against
@@ -173,6 +228,9 @@ pub fn run(
 ) -> Result<Vec<Measured>> {
     let mut refs: Vec<(UnblurredKey, Reference)> = vec![];
     let mut out = vec![];
+    let band = band_px(truth);
+    let edge_mask = crate::truth::compare::shadow_edge_mask(truth, band);
+    let silhouette_mask = crate::truth::compare::silhouette_mask(truth, band);
     for (i, row) in rows.iter().enumerate() {
         let mut scene = base.clone();
         scene.quality = row.quality;
@@ -206,6 +264,8 @@ pub fn run(
             frame_ms: median(frame),
             memory,
             pareto: false,
+            shadow_edge: crate::truth::compare::rel_l2_masked(truth, &c.diffuse, &edge_mask),
+            silhouette: crate::truth::compare::rel_l2_masked(truth, &c.diffuse, &silhouette_mask),
         };
         progress(i, &m);
         out.push(m);
@@ -217,30 +277,40 @@ pub fn run(
     Ok(out)
 }
 
+/// The bands' half-width in pixels: 3 at 512² (`compare::SILHOUETTE_BAND`).
+pub fn band_px(t: &Truth) -> u32 {
+    (crate::truth::compare::SILHOUETTE_BAND * t.width as f64).round().max(1.0) as u32
+}
+
+/// The shadow lookup's settings in a few words.
+fn shadow_words(q: &Quality) -> String {
+    format!("off {}{} fp {}", q.shadow_normal_offset, if q.receiver_plane { " rpdb" } else { "" }, q.shadow_footprint)
+}
+
 /// A row's settings in a few words.
 pub fn describe(q: &Quality) -> String {
     if q.diffusion == dermis::scene::Diffusion::Screen {
         return format!(
-            "screen {} taps{} lm {}{} sm {} off {} pcf {}/{}",
+            "screen {} taps{} lm {}{} sm {} {} pcf {}/{}",
             q.screen_taps,
             if q.screen_follow_surface { "" } else { " flat" },
             q.light_map,
             if q.fp32_light_map { " fp32" } else { "" },
             q.shadow_map,
-            q.shadow_normal_offset,
+            shadow_words(q),
             q.pcf_grid,
             q.pcf_radius
         );
     }
     format!(
-        "lm {}{} {} {}x{} sm {} off {} pcf {}/{} {} {}",
+        "lm {}{} {} {}x{} sm {} {} pcf {}/{} {} {}",
         q.light_map,
         if q.fp32_light_map { " fp32" } else { "" },
         kernel_name(q.kernel),
         q.blur_taps,
         q.blur_passes,
         q.shadow_map,
-        q.shadow_normal_offset,
+        shadow_words(q),
         q.pcf_grid,
         q.pcf_radius,
         q.dilate.name(),
@@ -253,14 +323,14 @@ pub fn csv(ms: &[Measured]) -> String {
     let mut s = String::from(
         "groups,marks,light_map,fp32,kernel,taps,passes,shadow_map,shadow_normal_offset,pcf_grid,pcf_radius,dilate,culling,cull_margin,\
          image_rel_l2,image_rel_l2_r,image_rel_l2_g,image_rel_l2_b,image_p99,image_flip,kernel_rel_l2,frame_ms,memory_bytes,pareto,\
-         diffusion,screen_taps,screen_follow_surface\n",
+         diffusion,screen_taps,screen_follow_surface,shadow_footprint,receiver_plane,image_shadow_edge,image_silhouette\n",
     );
     for m in ms {
         let q = &m.row.quality;
         let e = &m.image;
         writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.6},{:.3},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.6},{:.3},{},{},{},{},{},{},{},{:.6},{:.6}",
             m.row.groups.join(";"),
             m.row.marks.join(";"),
             q.light_map,
@@ -287,7 +357,11 @@ pub fn csv(ms: &[Measured]) -> String {
             m.pareto,
             q.diffusion.name(),
             q.screen_taps,
-            q.screen_follow_surface
+            q.screen_follow_surface,
+            q.shadow_footprint,
+            q.receiver_plane,
+            m.shadow_edge.unwrap_or(f64::NAN),
+            m.silhouette.unwrap_or(f64::NAN)
         )
         .expect("writing to a String");
     }
@@ -334,6 +408,8 @@ pub fn from_csv(text: &str) -> Result<Vec<Measured>> {
         let bad = |what: &str| Error::invalid("sweep csv", format!("line {}: bad {what}", n + 2));
         let get = |k: usize| f.get(idx[k]).copied().ok_or_else(|| bad(names[k]));
         let num = |k: usize| get(k)?.parse::<f64>().map_err(|_| bad(names[k]));
+        let opt = |name: &str| head.iter().position(|h| *h == name).and_then(|i| f.get(i)).copied();
+        let opt_num = |name: &str| opt(name).and_then(|v| v.parse::<f64>().ok()).filter(|v| !v.is_nan());
         let group = |g: &str| -> &'static str {
             [
                 "preset",
@@ -342,6 +418,7 @@ pub fn from_csv(text: &str) -> Result<Vec<Measured>> {
                 "floor",
                 "shadow map",
                 "shadow offset",
+                "shadow filter",
                 "pcf",
                 "dilation",
                 "culling",
@@ -388,6 +465,10 @@ pub fn from_csv(text: &str) -> Result<Vec<Measured>> {
                 head.iter().position(|h| *h == "screen_follow_surface").and_then(|i| f.get(i)),
                 Some(&"false")
             ),
+            // Columns added with the footprint-averaged shadow lookup; older CSVs lack them
+            // (and ran the normal offset, point sampled).
+            shadow_footprint: opt("shadow_footprint").and_then(|v| v.parse().ok()).unwrap_or(0.0),
+            receiver_plane: opt("receiver_plane") == Some("true"),
             ..Quality::default()
         };
         let flip = num(19)?;
@@ -408,6 +489,8 @@ pub fn from_csv(text: &str) -> Result<Vec<Measured>> {
             frame_ms: num(21)?,
             memory: num(22)? as u64,
             pareto: get(23)? == "true",
+            shadow_edge: opt_num("image_shadow_edge"),
+            silhouette: opt_num("image_silhouette"),
         });
     }
     Ok(out)
@@ -422,16 +505,20 @@ pub fn markdown(ms: &[Measured], machine: &str, truth_seconds: f64) -> String {
          on the CPU), over the skin pixels; kernel-only error against the light map's own convolution; time is \
          the frame's GPU time with every pass run.\n\n"
     );
-    s.push_str("| settings | marks | image rel. L2 | p99 | ꟻLIP | kernel-only | frame ms | MiB | Pareto |\n");
-    s.push_str("|---|---|---:|---:|---:|---:|---:|---:|---|\n");
+    s.push_str(
+        "| settings | marks | image rel. L2 | shadow edges | silhouette | p99 | ꟻLIP | kernel-only | frame ms | MiB | Pareto |\n",
+    );
+    s.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
     for m in v {
         let b = if m.pareto { "**" } else { "" };
         writeln!(
             s,
-            "| {} | {} | {b}{:.4}{b} | {:.3} | {:.4} | {:.4} | {b}{:.1}{b} | {:.0} | {} |",
+            "| {} | {} | {b}{:.4}{b} | {:.4} | {:.4} | {:.3} | {:.4} | {:.4} | {b}{:.1}{b} | {:.0} | {} |",
             describe(&m.row.quality),
             m.row.marks.join(", "),
             m.image.rel_l2_all,
+            m.shadow_edge.unwrap_or(f64::NAN),
+            m.silhouette.unwrap_or(f64::NAN),
             m.image.p99,
             m.image.flip.unwrap_or(f64::NAN),
             m.kernel_l2,
@@ -504,9 +591,10 @@ pub fn plot(ms: &[Measured], path: &Path, title: &str) -> Result<()> {
             .label_style(("sans-serif", 15))
             .draw()
             .map_err(err)?;
-        let groups: [(&str, RGBColor); 11] = [
+        let groups: [(&str, RGBColor); 12] = [
             ("screen", RGBColor(200, 0, 120)),
             ("shadow offset", RGBColor(0, 100, 0)),
+            ("shadow filter", RGBColor(120, 60, 200)),
             ("kernel", BLUE),
             ("light map", RED),
             ("floor", BLACK),
@@ -541,6 +629,22 @@ pub fn plot(ms: &[Measured], path: &Path, title: &str) -> Result<()> {
                 .draw_series([
                     Cross::new(at, 7, BLACK.stroke_width(2)).into_dyn(),
                     Text::new(name.join("/"), at, ("sans-serif", 15)).into_dyn(),
+                ])
+                .map_err(err)?;
+        }
+        // The lookup before the receiver plane and the footprint, at the default preset.
+        for m in ms.iter().filter(|m| {
+            let q = &m.row.quality;
+            m.row.groups.contains(&"shadow filter")
+                && !q.receiver_plane
+                && q.shadow_footprint == 0.0
+                && q.shadow_map == 2048
+        }) {
+            let at = (m.frame_ms, m.image.rel_l2_all.log10());
+            chart
+                .draw_series([
+                    Cross::new(at, 7, RGBColor(120, 60, 200).stroke_width(2)).into_dyn(),
+                    Text::new("default, old lookup", at, ("sans-serif", 15)).into_dyn(),
                 ])
                 .map_err(err)?;
         }

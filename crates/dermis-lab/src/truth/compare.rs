@@ -162,6 +162,50 @@ pub fn silhouette_mask(t: &Truth, band: u32) -> Vec<bool> {
     out
 }
 
+/// The shadow-edge band: skin pixels within `band` pixels (Chebyshev distance) of a pixel
+/// where the truth's key light is occluded next to one where it is lit (both facing it):
+/// where a shadow's edge falls, and where the lookup's bias and its footprint show.
+pub fn shadow_edge_mask(t: &Truth, band: u32) -> Vec<bool> {
+    let (w, h, b) = (t.width as usize, t.height as usize, band as isize);
+    let lit = |x: usize, y: usize| t.key_lit[y * w + x];
+    let mut edge = vec![false; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let here = lit(x, y);
+            if here == 0 {
+                continue;
+            }
+            let right = x + 1 < w && lit(x + 1, y) != 0 && lit(x + 1, y) != here;
+            let down = y + 1 < h && lit(x, y + 1) != 0 && lit(x, y + 1) != here;
+            if right {
+                edge[y * w + x] = true;
+                edge[y * w + x + 1] = true;
+            }
+            if down {
+                edge[y * w + x] = true;
+                edge[(y + 1) * w + x] = true;
+            }
+        }
+    }
+    let mut out = vec![false; w * h];
+    for y in 0..h as isize {
+        for x in 0..w as isize {
+            if !t.skin[y as usize * w + x as usize] {
+                continue;
+            }
+            'near: for yy in (y - b).max(0)..=(y + b).min(h as isize - 1) {
+                for xx in (x - b).max(0)..=(x + b).min(w as isize - 1) {
+                    if edge[yy as usize * w + xx as usize] {
+                        out[y as usize * w + x as usize] = true;
+                        break 'near;
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
 /// A box of the image in fractions of its width and height, [x0, y0, x1, y1] (y down).
 pub fn box_mask(t: &Truth, region: [f64; 4]) -> Vec<bool> {
     let (w, h) = (t.width as usize, t.height as usize);
@@ -222,6 +266,7 @@ mod tests {
             })
             .collect();
         Truth {
+            key_lit: vec![0; (w * h) as usize],
             width: w,
             height: h,
             skin,

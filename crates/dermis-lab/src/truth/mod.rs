@@ -75,6 +75,10 @@ pub struct Truth {
     /// Light-map UV (`Vertex::light_uv`) of the pixel's surface point (OBJ convention, v
     /// up): where the comparison reads the GPU's light map.
     pub uv: Vec<[f32; 2]>,
+    /// The key light at the pixel's surface point: 0 where it is behind the surface (N·L ≤ 0)
+    /// or there is none, 1 where it is occluded (visibility below one half), 2 where it is lit.
+    /// Where 1 meets 2 is a shadow's edge (`compare::shadow_edge_mask`).
+    pub key_lit: Vec<u8>,
     /// Seconds it took (0 when read from the cache).
     pub seconds: f64,
 }
@@ -216,6 +220,7 @@ pub fn render(scene: &Scene, settings: &TruthSettings, progress: &(dyn Fn(u64, u
         full: vec![[0.0; 3]; n],
         albedo: vec![[0.0; 3]; n],
         uv: vec![[0.0; 2]; n],
+        key_lit: vec![0; n],
         seconds: 0.0,
     });
     let next = AtomicUsize::new(0);
@@ -289,14 +294,25 @@ pub fn render(scene: &Scene, settings: &TruthSettings, progress: &(dyn Fn(u64, u
                             openness: dermis::scene::bake::geometry::openness_at(&surface.tracer, p.pos, p.normal),
                         });
                         let f = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
-                        row.push(Some((f(diffuse), f(full), f(albedo), [luv.x as f32, luv.y as f32])));
+                        let key_lit = scene.key_light().map_or(0, |k| {
+                            let (l, _) = lighting.light_dir(k, p.pos);
+                            if p.normal.dot(l) <= 0.0 {
+                                0
+                            } else if (vis[k].x + vis[k].y + vis[k].z) / 3.0 < 0.5 {
+                                1
+                            } else {
+                                2
+                            }
+                        });
+                        row.push(Some((f(diffuse), f(full), f(albedo), [luv.x as f32, luv.y as f32], key_lit)));
                     }
                     {
                         let mut o = out.lock().expect("poisoned");
                         for (x, px) in row.iter().enumerate() {
                             let i = y * w as usize + x;
-                            if let Some((d, f, a, uv)) = px {
+                            if let Some((d, f, a, uv, k)) = px {
                                 o.skin[i] = true;
+                                o.key_lit[i] = *k;
                                 o.diffuse[i] = *d;
                                 o.full[i] = *f;
                                 o.albedo[i] = *a;

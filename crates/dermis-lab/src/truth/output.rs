@@ -11,7 +11,7 @@ use dermis::image_io::{save_atomic, save_png_atomic};
 use dermis::scene::{Mesh, Scene, TextureData};
 
 /// Bumped whenever the truth's maths changes, so that old cache entries are not reused.
-const TRUTH_VERSION: u64 = 3;
+const TRUTH_VERSION: u64 = 4;
 
 /// The truth's key: the shared hash with the scene's parts fed in.
 struct Fnv(dermis::cache::Fnv);
@@ -69,7 +69,7 @@ pub fn cache_dir() -> PathBuf {
     dermis::cache::dir("truth")
 }
 
-const MAGIC: &[u8; 8] = b"DRMTRTH1";
+const MAGIC: &[u8; 8] = b"DRMTRTH2";
 
 fn encode_truth(t: &Truth) -> Vec<u8> {
     let mut b = Vec::with_capacity(16 + t.skin.len() * 45);
@@ -82,6 +82,7 @@ fn encode_truth(t: &Truth) -> Vec<u8> {
         b.extend_from_slice(bytemuck::cast_slice(v));
     }
     b.extend_from_slice(bytemuck::cast_slice(&t.uv));
+    b.extend_from_slice(&t.key_lit);
     b
 }
 
@@ -92,7 +93,7 @@ fn decode_truth(b: &[u8]) -> Option<Truth> {
     let seconds = f64::from_le_bytes(rest.get(8..16)?.try_into().ok()?);
     let n = (w as usize).checked_mul(h as usize)?;
     let body = &rest[16..];
-    if body.len() != n * (1 + 36 + 8) {
+    if body.len() != n * (1 + 36 + 8 + 1) {
         return None;
     }
     let skin = body[..n].iter().map(|v| *v != 0).collect();
@@ -104,7 +105,8 @@ fn decode_truth(b: &[u8]) -> Option<Truth> {
     };
     let (diffuse, full, albedo) = (rgb(), rgb(), rgb());
     let uv: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&body[at..at + n * 8]);
-    Some(Truth { width: w, height: h, skin, diffuse, full, albedo, uv, seconds })
+    let key_lit = body[at + n * 8..].to_vec();
+    Some(Truth { width: w, height: h, skin, diffuse, full, albedo, uv, key_lit, seconds })
 }
 
 /// The truth of `scene` if the cache holds it (nothing is computed).
@@ -188,12 +190,13 @@ mod tests {
             full: vec![[4.0, 5.0, 6.0], [0.0; 3]],
             albedo: vec![[0.5; 3], [0.0; 3]],
             uv: vec![[0.25, 0.75], [0.0; 2]],
+            key_lit: vec![2, 0],
             seconds: 1.5,
         };
         let b = encode_truth(&t);
         let r = decode_truth(&b).expect("decodes");
         assert_eq!((r.width, r.height, r.skin.clone(), r.seconds), (2, 1, vec![true, false], 1.5));
-        assert_eq!((r.diffuse, r.full, r.albedo, r.uv), (t.diffuse, t.full, t.albedo, t.uv));
+        assert_eq!((r.diffuse, r.full, r.albedo, r.uv, r.key_lit), (t.diffuse, t.full, t.albedo, t.uv, t.key_lit));
         assert!(decode_truth(&b[..b.len() - 1]).is_none());
     }
 }

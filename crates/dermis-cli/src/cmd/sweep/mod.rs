@@ -30,6 +30,11 @@ pub struct Args {
     /// sweep_truth.png and the default preset's heat maps.
     #[arg(long)]
     pub truth: bool,
+    /// With --truth: only the shadow lookup's rows (the presets; the normal offset point
+    /// sampled against the receiver-plane bias and the footprint average, offsets,
+    /// footprints, shadow maps), each with its error over the shadow-edge band.
+    #[arg(long, requires = "truth")]
+    pub shadows: bool,
     /// With --truth: the image size, WIDTHxHEIGHT.
     #[arg(long, value_parser = parse_size, default_value = "512x512")]
     pub size: [u32; 2],
@@ -57,7 +62,8 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
-    let Args { scene, output, quick, samples, repeats, truth, size, replot, paths, sizes, views, region } = args;
+    let Args { scene, output, quick, shadows, samples, repeats, truth, size, replot, paths, sizes, views, region } =
+        args;
     if paths {
         let scene = scene_or_default(scene.as_deref())?;
         return paths::run(&scene, &output, &views, &sizes, repeats, region, replot);
@@ -74,7 +80,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut scene = scene_or_default(scene.as_deref())?;
     if truth {
         scene.output = size;
-        return truth::run(&scene, &output, quick, samples, repeats);
+        return truth::run(&scene, &output, quick, shadows, samples, repeats);
     }
     let ctx = Context::new(&ContextDesc::default())?;
     let grid = dermis_lab::study::default_grid(&scene, quick);

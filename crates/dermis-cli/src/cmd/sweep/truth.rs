@@ -4,7 +4,14 @@
 use crate::cmd::prelude::*;
 
 /// Runs the truth sweep.
-pub fn run(scene: &Scene, output: &std::path::Path, quick: bool, samples: usize, repeats: usize) -> dermis::Result<()> {
+pub fn run(
+    scene: &Scene,
+    output: &std::path::Path,
+    quick: bool,
+    shadows: bool,
+    samples: usize,
+    repeats: usize,
+) -> dermis::Result<()> {
     use dermis_lab::study::truth as st;
     use dermis_lab::truth::{self, output as out};
     truth::check_size(scene)?;
@@ -22,7 +29,7 @@ pub fn run(scene: &Scene, output: &std::path::Path, quick: bool, samples: usize,
     std::fs::create_dir_all(output).map_err(|e| dermis::Error::Io { path: output.to_path_buf(), source: e })?;
     out::save(&t, output, scene.exposure as f64, dermis_lab::study::background_rgb8())?;
     let ctx = Context::new(&ContextDesc::default())?;
-    let rows = st::grid(quick);
+    let rows = if shadows { st::shadow_grid() } else { st::grid(quick) };
     let bar = indicatif::ProgressBar::new(rows.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
