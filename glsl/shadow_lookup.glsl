@@ -81,9 +81,14 @@ KeyLookup key_lookup(sampler2D depth_map, vec3 p, vec3 N, vec3 L, int n, float f
     for (int y = 0; y < n; ++y) {
         for (int x = 0; x < n; ++x) {
             // The PCF's spread reaches +-r; the footprint's taps are its n x n cells'
-            // centres (the midpoint rule for the share of the texel that is lit).
+            // centres (the midpoint rule for the share of the texel that is lit), the grid
+            // turned by atan(1/n) (a rotated grid, as in RGSS antialiasing), so that an edge
+            // along either tangent crosses the n^2 taps one at a time: the lit share moves
+            // in steps of 1/n^2, not 1/n.
             vec2 o = n > 1 ? (vec2(x, y) / float(n - 1) * 2.0 - 1.0) : vec2(0.0);
-            vec2 m = (vec2(x, y) + 0.5) / float(n) * 2.0 - 1.0;
+            vec2 m0 = (vec2(x, y) + 0.5) / float(n) * 2.0 - 1.0;
+            float ca = float(n) * inversesqrt(float(n * n + 1)), sa = inversesqrt(float(n * n + 1));
+            vec2 m = vec2(ca * m0.x - sa * m0.y, sa * m0.x + ca * m0.y);
             vec2 t = uv + (m.x * d1.xy + m.y * d2.xy) * half_fp + o * pcf_uv;
             // (i0, j1), (i1, j1), (i1, j0), (i0, j0) of the bilinear footprint.
             vec4 d = textureGather(depth_map, t, 0);

@@ -187,10 +187,10 @@ fn a_straight_shadow_edge_is_not_stepped() {
     let (fp, _) = edge_error(1.0, true);
     println!("{n} texels along the edge: mean |visibility - lit share of the footprint| point sampled {point:.3}, footprint averaged {fp:.3}");
     assert!(n > 60, "only {n} texels along the edge");
-    // The footprint's 3 x 3 taps estimate the lit share by the midpoint rule (steps of about
-    // 1/9 where the edge crosses a texel); measured 0.034 here.
-    assert!(fp < 0.05, "the footprint-averaged edge is {fp:.3} off the box-filtered edge");
+    // The footprint's 3 x 3 taps, on a rotated grid, estimate the lit share in steps of 1/9;
+    // measured 0.016 here (0.034 with the grid unrotated).
+    assert!(fp < 0.03, "the footprint-averaged edge is {fp:.3} off the box-filtered edge");
     // The check can fail: the point-sampled lookup steps (a texel is lit or not, softened only
     // by the shadow map's bilinear compare); measured 0.059.
-    assert!(point > 1.5 * fp, "point sampled {point:.3} is not worse than the footprint average {fp:.3}");
+    assert!(point > 2.0 * fp, "point sampled {point:.3} is not worse than the footprint average {fp:.3}");
 }
