@@ -2,6 +2,7 @@
 //! turns on its own, a Bevy floor and two cubes around the head.
 //!
 //! `cargo run --release -p bevy_dermis --features window --example window`
+//! (`DERMIS_SCREENSHOT=shot.png`: save the window after 90 frames as a PNG, and exit).
 use bevy::input::mouse::AccumulatedMouseMotion;
 use bevy::prelude::*;
 use bevy_dermis::headless::{head_scene, HEAD_SCALE};
@@ -21,8 +22,30 @@ fn main() {
         .add_plugins(DefaultPlugins)
         .insert_resource(GlobalAmbientLight::NONE)
         .add_systems(Startup, setup)
-        .add_systems(Update, (orbit, turn_light))
+        .add_systems(Update, (orbit, turn_light, screenshot))
         .run();
+}
+
+/// With `DERMIS_SCREENSHOT` set: the window's 90th frame into that PNG, then exit.
+fn screenshot(mut commands: Commands, mut frame: Local<u32>, mut exit: MessageWriter<AppExit>) {
+    let Ok(path) = std::env::var("DERMIS_SCREENSHOT") else { return };
+    *frame += 1;
+    if *frame == 90 {
+        commands.spawn(bevy::render::view::screenshot::Screenshot::primary_window()).observe(
+            move |ev: On<bevy::render::view::screenshot::ScreenshotCaptured>| {
+                let img = &ev.image;
+                let (w, h) = (img.width(), img.height());
+                let rgba: Vec<u8> = img.clone().try_into_dynamic().map(|d| d.to_rgba8().into_raw()).unwrap_or_default();
+                match image::save_buffer(&path, &rgba, w, h, image::ExtendedColorType::Rgba8) {
+                    Ok(()) => println!("wrote {path}"),
+                    Err(e) => eprintln!("screenshot: {e}"),
+                }
+            },
+        );
+    }
+    if *frame == 120 {
+        exit.write(AppExit::Success);
+    }
 }
 
 fn setup(mut commands: Commands, mut meshes: ResMut<Assets<Mesh>>, mut materials: ResMut<Assets<StandardMaterial>>) {

@@ -217,3 +217,14 @@ fn a_plugin_added_too_late_stands_aside_and_the_app_runs_on() {
     assert!(r.frames.len() >= 2, "the app stopped rendering");
     assert!(r.messages.iter().all(|m| m.contains("bevy_dermis")), "{:#?}", r.messages);
 }
+
+#[test]
+fn without_validation_the_plugin_draws_all_the_same() {
+    // A release app's instance has no VK_EXT_debug_utils: dermis must not try to install its
+    // messenger there (it did, and panicked, in the window example).
+    let r = run(&Options { validation: false, ..opts() });
+    clean(&r);
+    let (want, mask) = reference(&r);
+    let (worst, mean, _) = diff(r.frames.last().unwrap(), &want, &mask, 2);
+    assert!(mean < 0.5, "mean difference {mean}/255 (largest {worst})");
+}

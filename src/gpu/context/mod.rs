@@ -276,7 +276,9 @@ impl Context {
     /// its own allocator when `host.allocator` is `None`).
     ///
     /// Validation messages are recorded only if the host enabled `VK_EXT_debug_utils`;
-    /// dermis then installs a messenger of its own on the host's instance.
+    /// dermis then installs a messenger of its own on the host's instance (with
+    /// `enable_debug_utils_messenger`; without the extension, it installs none and says so in
+    /// the log).
     ///
     /// # Safety
     /// - All handles in `host` must be valid and belong together: `device` created from
@@ -295,7 +297,17 @@ impl Context {
             return Err(Error::Unsupported(missing.rejected.join(", ")));
         }
         let log = Arc::new(ValidationLog::default());
-        let (debug_instance, messenger) = if enable_debug_utils_messenger {
+        // The messenger needs VK_EXT_debug_utils on the host's instance; where the host did not
+        // enable it (a release build of a wgpu or Bevy app), there is nothing to install, and
+        // loading the entry point would fail.
+        // SAFETY: the instance is valid (contract); the name is a NUL-terminated literal.
+        let has_debug_utils = unsafe {
+            entry.get_instance_proc_addr(instance.handle(), c"vkCreateDebugUtilsMessengerEXT".as_ptr()).is_some()
+        };
+        if enable_debug_utils_messenger && !has_debug_utils {
+            log::info!("the host's instance has no VK_EXT_debug_utils: dermis installs no validation messenger");
+        }
+        let (debug_instance, messenger) = if enable_debug_utils_messenger && has_debug_utils {
             let di = ash::ext::debug_utils::Instance::new(&entry, &instance);
             // SAFETY: the host's instance is valid (contract); the log outlives the messenger,
             // which `Drop` destroys first.
