@@ -63,6 +63,9 @@ fn slit_scene() -> Scene {
     s.quality.light_map = SIZE;
     s.quality.shadow_map = 1024;
     s.quality.pcf_radius = 0.0;
+    // The slit must stay one texel wide (its neighbours dark), as pcf_radius = 0 keeps it:
+    // point-sampled shadows, not each texel's footprint, which would grey the neighbours.
+    s.quality.shadow_footprint = 0.0;
     s.quality.kernel = KernelKind::Sog;
     s.quality.culling = false;
     s.output = [32, 32];
