@@ -150,7 +150,7 @@ pub struct Status {
     /// dermis's live GPU allocations after the plugin let go of its renderer (`Some` once the
     /// render world is dropped; empty when everything was freed).
     pub leaked_after_drop: Option<Vec<String>>,
-    /// dermis's live GPU allocations while drawing.
+    /// dermis's live GPU allocations once the renderer was made.
     pub live_allocations: usize,
 }
 
@@ -224,6 +224,9 @@ struct Live {
     renderer: Renderer,
     scene: Scene,
     world_from_mesh: Mat4,
+    /// The mesh's bounding-sphere centre (mesh space), where spot lights' falloff is taken;
+    /// found once, not per frame.
+    centre: glam::Vec3,
     /// Per slot: whether the last frame recorded in it has finished on the GPU.
     done: Vec<Arc<AtomicBool>>,
     next: usize,
@@ -350,7 +353,10 @@ fn prepare(world: &mut World) {
         match Renderer::with_slots(ctx, &scene, render.slots) {
             Ok(renderer) => {
                 let slots = render.slots;
+                let live_allocations = ctx.live_allocations().len();
+                render.status.update(|s| s.live_allocations = live_allocations);
                 render.live = Some(Live {
+                    centre: scene.mesh.bounding_sphere().0,
                     renderer,
                     scene,
                     world_from_mesh: ex.world_from_mesh,
@@ -370,8 +376,7 @@ fn prepare(world: &mut World) {
     let Some(live) = render.live.as_mut() else { return };
     live.world_from_mesh = ex.world_from_mesh;
     let mesh_from_world = convert::mat4(&ex.world_from_mesh.inverse());
-    let (centre, _) = live.scene.mesh.bounding_sphere();
-    live.scene.lights = convert::dermis_lights(&lights, mesh_from_world, centre);
+    live.scene.lights = convert::dermis_lights(&lights, mesh_from_world, live.centre);
     live.scene.quality = ex.skin.quality;
     live.scene.mm_per_unit = mm_per_unit;
     live.options = ex.skin.options;
@@ -473,7 +478,6 @@ fn draw(
     encoder.on_submitted_work_done(move || done.store(true, Ordering::Release));
     rc.add_command_buffer(encoder.finish());
     let validation = ctx.validation_log().take();
-    let live_allocations = ctx.live_allocations().len();
     render.status.update(|s| {
         s.frames += 1;
         s.plan = Some(plan);
@@ -481,6 +485,5 @@ fn draw(
             s.timings = timings;
         }
         s.validation.extend(validation);
-        s.live_allocations = live_allocations;
     });
 }
