@@ -50,8 +50,13 @@ fn main() {
     }
 
     // Variants: a source compiled a second time under another name with a macro defined
-    // (the final pass's screen-space outputs, kept in final.frag behind an #ifdef).
-    let variants: &[(&str, &str, &str)] = &[("final.frag", "final_screen.frag", "DERMIS_SCREEN_OUTPUTS")];
+    // (the final pass's screen-space outputs, kept in final.frag behind an #ifdef; the final
+    // pass's vertex shaders with `invariant gl_Position`, for drivers that honour it).
+    let variants: &[(&str, &str, &str)] = &[
+        ("final.frag", "final_screen.frag", "DERMIS_SCREEN_OUTPUTS"),
+        ("final.vert", "final_invariant.vert", "DERMIS_INVARIANT"),
+        ("final_depth.vert", "final_depth_invariant.vert", "DERMIS_INVARIANT"),
+    ];
     let mut jobs: Vec<(PathBuf, String, Option<&str>)> = vec![];
     for path in &sources {
         let file_name = path.file_name().unwrap().to_str().unwrap().to_string();

@@ -11,6 +11,14 @@ layout(location = 1) out vec3 v_normal;
 layout(location = 2) out vec2 v_uv;
 layout(location = 3) out vec4 v_tangent;
 layout(location = 4) out vec2 v_light_uv;
+// The depth pre-pass (final_depth.vert) and this shader compute gl_Position by the same
+// expression: the shading draw's EQUAL test needs the same depth bit for bit. Declared
+// invariant (build.rs compiles *_invariant.vert with DERMIS_INVARIANT) wherever the driver
+// honours it; Mesa before 24 drops the decoration glslang puts on gl_PerVertex's member
+// with a warning (gpu::Context::honours_invariant_position), and gets the plain module.
+#ifdef DERMIS_INVARIANT
+invariant gl_Position;
+#endif
 void main() {
     v_pos = in_pos;
     v_normal = in_normal;

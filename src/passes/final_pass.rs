@@ -101,6 +101,28 @@ pub struct FinalOutput {
     pub encoding: OutputEncoding,
     /// Depth direction.
     pub depth_convention: DepthConvention,
+    /// Shade under a depth pre-pass: the depth test is EQUAL against the depth the
+    /// pre-pass wrote, and writes nothing.
+    pub prepass: bool,
+}
+
+/// What the final pass's shader is specialized for about the scene's lights.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct SceneLights {
+    /// The number of lights (0..=`MAX_LIGHTS`).
+    pub count: u32,
+    /// Any light is a spot (false: the spot cone is compiled out).
+    pub spots: bool,
+}
+
+impl SceneLights {
+    /// Those of `scene`.
+    pub fn of(scene: &crate::scene::Scene) -> Self {
+        SceneLights {
+            count: scene.lights.len() as u32,
+            spots: scene.lights.iter().any(|l| matches!(l.kind, crate::scene::LightKind::Spot { .. })),
+        }
+    }
 }
 
 /// The material maps as bound by the final pass.
@@ -120,20 +142,29 @@ pub struct MaterialImages<'a> {
 /// The final pass.
 pub struct FinalPass {
     ctx: Context,
-    pipelines: PipelineCache<(FinalVariant, u32, FinalOutput)>,
+    pipelines: PipelineCache<(FinalVariant, SceneLights, FinalOutput)>,
     /// The screen variant (`final_screen.frag`: the G-buffer of the screen-space
     /// diffusion), by depth format.
-    screen_pipelines: PipelineCache<(FinalVariant, u32, vk::Format)>,
+    screen_pipelines: PipelineCache<(FinalVariant, SceneLights, vk::Format)>,
+    /// The depth pre-pass (depth only), by colour and depth format and depth direction.
+    prepass: PipelineCache<(vk::Format, vk::Format, DepthConvention)>,
+    /// The vertex shaders, `invariant gl_Position` where the driver honours it.
+    vertex: &'static [u8],
+    depth_vertex: &'static [u8],
 }
 
 impl FinalPass {
     /// Creates the pass, with the full variant for `lights` lights built; other variants are
     /// built on first use and cached.
-    pub fn new(ctx: &Context, lights: u32) -> Result<Self> {
+    pub fn new(ctx: &Context, lights: SceneLights) -> Result<Self> {
+        let invariant = ctx.honours_invariant_position();
         let p = FinalPass {
             ctx: ctx.clone(),
             pipelines: PipelineCache::default(),
             screen_pipelines: PipelineCache::default(),
+            prepass: PipelineCache::default(),
+            vertex: if invariant { shaders::FINAL_INVARIANT_VERT } else { shaders::FINAL_VERT },
+            depth_vertex: if invariant { shaders::FINAL_DEPTH_INVARIANT_VERT } else { shaders::FINAL_DEPTH_VERT },
         };
         p.pipeline(
             FinalVariant { specular: true, rim: true, specular_only: false },
@@ -143,43 +174,88 @@ impl FinalPass {
                 depth: DEPTH_FORMAT,
                 encoding: OutputEncoding::Display,
                 depth_convention: DepthConvention::Standard,
+                prepass: true,
             },
         )?;
         Ok(p)
     }
 
-    fn pipeline(&self, v: FinalVariant, lights: u32, out: FinalOutput) -> Result<Arc<Pipeline>> {
-        self.pipelines.get((v, lights, out), || {
-            self.build(v, lights, &[out.color], out.depth, out.encoding, out.depth_convention)
+    fn pipeline(&self, v: FinalVariant, lights: SceneLights, out: FinalOutput) -> Result<Arc<Pipeline>> {
+        self.pipelines.get((v, lights, out), || self.build(v, lights, &[out.color], out))
+    }
+
+    /// The depth pre-pass: the mesh's positions alone (`final_depth.vert`, whose
+    /// `invariant gl_Position` is computed as `final.vert` computes it, so the shading
+    /// pass's EQUAL test meets the depths bit for bit), no fragment shader, colour writes
+    /// off.
+    fn prepass_pipeline(
+        &self,
+        color: vk::Format,
+        depth: vk::Format,
+        convention: DepthConvention,
+    ) -> Result<Arc<Pipeline>> {
+        self.prepass.get((color, depth, convention), || {
+            Ok(Arc::new(Pipeline::new(
+                &self.ctx,
+                &PipelineDesc {
+                    name: "dermis.final.depth_prepass",
+                    vertex: self.depth_vertex,
+                    fragment: None,
+                    vertex_input: super::mesh_input(&[0]),
+                    color_formats: &[color],
+                    color_write_masks: &[vk::ColorComponentFlags::empty()],
+                    blend: Blend::None,
+                    depth: Some(DepthState {
+                        format: depth,
+                        test: true,
+                        write: true,
+                        compare: convention.compare(),
+                        dynamic_bias: false,
+                    }),
+                    cull: vk::CullModeFlags::NONE,
+                    bindings: &[BindingKind::Uniform],
+                    push_constant_size: 0,
+                    specialization: &[],
+                },
+            )?))
         })
     }
 
-    fn screen_pipeline(&self, v: FinalVariant, lights: u32, depth: vk::Format) -> Result<Arc<Pipeline>> {
+    fn screen_pipeline(&self, v: FinalVariant, lights: SceneLights, depth: vk::Format) -> Result<Arc<Pipeline>> {
         self.screen_pipelines.get((v, lights, depth), || {
-            self.build(v, lights, &GBUFFER_FORMATS, depth, OutputEncoding::Display, DepthConvention::Standard)
+            let out = FinalOutput {
+                color: GBUFFER_FORMATS[0],
+                depth,
+                encoding: OutputEncoding::Display,
+                depth_convention: DepthConvention::Standard,
+                prepass: false,
+            };
+            self.build(v, lights, &GBUFFER_FORMATS, out)
         })
     }
 
-    /// The plain pipeline (one colour attachment) or the screen variant (the G-buffer).
-    /// `lights`: the scene's light count, a specialization constant (the light loops' trip
-    /// count known to the compiler, as in the texture-lighting pass).
+    /// The plain pipeline (one colour attachment) or the screen variant (the G-buffer):
+    /// `colors` are its attachments' formats, `out` the rest of what it writes.
+    /// `lights`: the scene's light count and whether any is a spot, specialization constants
+    /// (the light loops' trip count known to the compiler and the spot cone compiled out
+    /// where no light has one, as in the texture-lighting pass).
     fn build(
         &self,
         v: FinalVariant,
-        lights: u32,
+        lights: SceneLights,
         colors: &[vk::Format],
-        depth: vk::Format,
-        encoding: OutputEncoding,
-        convention: DepthConvention,
+        out: FinalOutput,
     ) -> Result<Arc<Pipeline>> {
+        let FinalOutput { depth, encoding, depth_convention: convention, prepass, .. } = out;
         {
             let screen = colors.len() > 1;
             let name = format!(
-                "dermis.final{}.s{}r{}o{}",
+                "dermis.final{}.s{}r{}o{}{}",
                 if screen { ".screen" } else { "" },
                 v.specular as u8,
                 v.rim as u8,
-                v.specular_only as u8
+                v.specular_only as u8,
+                if prepass { ".equal" } else { "" }
             );
             let bindings: &[BindingKind] = &[
                 BindingKind::Uniform,
@@ -195,17 +271,20 @@ impl FinalPass {
                 &self.ctx,
                 &PipelineDesc {
                     name: &name,
-                    vertex: shaders::FINAL_VERT,
+                    vertex: self.vertex,
                     fragment: Some(if screen { shaders::FINAL_SCREEN_FRAG } else { shaders::FINAL_FRAG }),
                     vertex_input: super::mesh_input(&[0, 1, 2, 3, 6]),
                     color_formats: colors,
                     color_write_masks: &[],
                     blend: Blend::None,
+                    // Under a pre-pass only the fragment whose depth it kept passes, once per
+                    // pixel (lavapipe tests depth before the shader: final.frag neither writes
+                    // depth nor discards).
                     depth: Some(DepthState {
                         format: depth,
                         test: true,
-                        write: true,
-                        compare: convention.compare(),
+                        write: !prepass,
+                        compare: if prepass { vk::CompareOp::EQUAL } else { convention.compare() },
                         dynamic_bias: false,
                     }),
                     cull: vk::CullModeFlags::NONE,
@@ -216,7 +295,8 @@ impl FinalPass {
                         (0, v.specular as u32),
                         (1, v.rim as u32),
                         (2, v.specular_only as u32),
-                        (3, lights),
+                        (3, lights.count),
+                        (15, lights.spots as u32),
                         (4, encoding.constant()),
                     ],
                 },
@@ -244,10 +324,17 @@ impl FinalPass {
         mesh: &GpuMesh,
         frame: &Buffer,
         variant: FinalVariant,
-        lights: u32,
+        lights: SceneLights,
         draw: bool,
+        prepass: bool,
     ) -> Result<()> {
-        let out = FinalOutput { color: color.format(), depth: depth.format(), encoding, depth_convention: convention };
+        let out = FinalOutput {
+            color: color.format(),
+            depth: depth.format(),
+            encoding,
+            depth_convention: convention,
+            prepass,
+        };
         let pipeline = self.pipeline(variant, lights, out)?;
         let extent = color.extent();
         cmd.transition(&[
@@ -269,9 +356,17 @@ impl FinalPass {
             cmd.end_label();
             return Ok(());
         }
+        cmd.bind_mesh(&mesh.vertices, &mesh.indices);
+        if prepass {
+            // Depth first, in the same rendering: the shading draw's EQUAL test reads what
+            // this draw wrote in rasterization order, with no barrier between them.
+            let depth_only = self.prepass_pipeline(color.format(), depth.format(), convention)?;
+            cmd.bind_pipeline(&depth_only);
+            cmd.push_bindings(&depth_only, &[Bind::Uniform(frame)]);
+            cmd.draw_indexed(mesh.index_count);
+        }
         cmd.bind_pipeline(&pipeline);
         cmd.push_bindings(&pipeline, &shading_bindings(frame, light_map, material, samplers));
-        cmd.bind_mesh(&mesh.vertices, &mesh.indices);
         cmd.draw_indexed(mesh.index_count);
         cmd.end_rendering();
         cmd.end_label();
@@ -296,7 +391,7 @@ impl FinalPass {
         mesh: &GpuMesh,
         frame: &Buffer,
         variant: FinalVariant,
-        lights: u32,
+        lights: SceneLights,
     ) -> Result<()> {
         let pipeline = self.screen_pipeline(variant, lights, depth.format())?;
         cmd.transition(&[

@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::gpu::{Access, Attachment, Cmd};
 use crate::kernel::{taps, MAX_TAPS};
 use crate::passes::blur::{BlurPush, BlurSettings};
-use crate::passes::final_pass::MaterialImages;
+use crate::passes::final_pass::{MaterialImages, SceneLights};
 use crate::passes::screen_space::{FinalDepth, ScreenPush, ScreenTargets};
 use crate::passes::shadow::TranslucentCaster;
 use crate::passes::sum_of_gaussians::SogTargets;
@@ -120,16 +120,7 @@ impl Renderer {
     fn planned(&self, scene: &Scene, opts: &FrameOptions, view: &View) -> (FrameUniforms, CullDepthKey, FramePlan) {
         let uniforms = FrameUniforms::new(scene, view, &opts.cull, scene.quality.shadow_map, self.bound);
         let cull_key = CullDepthKey::new(&uniforms, scene.quality.dilate.blurs_gutter());
-        let plan = plan::plan(
-            scene,
-            &self.plan_state,
-            opts.variant,
-            self.bound,
-            self.kernel_nonzero,
-            opts.force_full,
-            view,
-            &cull_key,
-        );
+        let plan = plan::plan(scene, &self.plan_state, opts, self.bound, self.kernel_nonzero, view, &cull_key);
         (uniforms, cull_key, plan)
     }
 
@@ -301,7 +292,7 @@ impl Renderer {
                 &self.mesh,
                 frame_ubo,
                 plan.final_variant,
-                scene.lights.len() as u32,
+                SceneLights::of(scene),
             )?;
             mark("final", names);
             let push = screen_push_from(scene, &self.view, st.extent());
@@ -341,8 +332,9 @@ impl Renderer {
                 &self.mesh,
                 frame_ubo,
                 plan.final_variant,
-                scene.lights.len() as u32,
+                SceneLights::of(scene),
                 plan.draw,
+                plan.depth_prepass,
             )?;
         }
         match output {

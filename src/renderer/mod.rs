@@ -56,6 +56,10 @@ pub struct FrameOptions {
     pub variant: FinalVariant,
     /// Run every pass and variant, whatever the plan would skip (for comparisons).
     pub force_full: bool,
+    /// Draw the mesh's depth first and shade it with an EQUAL test, so that the final
+    /// pass shades each covered pixel once (default). False shades every fragment that
+    /// passes the depth test when it is drawn, as a single pass does: for comparisons.
+    pub depth_prepass: bool,
 }
 
 impl Default for FrameOptions {
@@ -64,6 +68,7 @@ impl Default for FrameOptions {
             cull: CullTests::default(),
             variant: FinalVariant { specular: true, rim: true, specular_only: false },
             force_full: false,
+            depth_prepass: true,
         }
     }
 }
@@ -218,7 +223,7 @@ impl Renderer {
             shadow: ShadowPass::new(ctx)?,
             lighting: TextureLightingPass::new(ctx)?,
             blur: BlurPass::new(ctx)?,
-            final_pass: FinalPass::new(ctx, scene.lights.len() as u32)?,
+            final_pass: FinalPass::new(ctx, crate::passes::final_pass::SceneLights::of(scene))?,
             inspect: InspectPass::new(ctx),
             casters: scene
                 .translucent

@@ -34,6 +34,10 @@ pub struct FramePlan {
     pub screen: bool,
     /// Draw the mesh in the final pass (false: the mesh is out of view; only the clear).
     pub draw: bool,
+    /// Draw the mesh's depth before the final pass shades it, and shade with an EQUAL
+    /// test: each covered pixel is shaded once, however many of the mesh's triangles
+    /// cover it ([`crate::FrameOptions::depth_prepass`]; not the screen-space G-buffer).
+    pub depth_prepass: bool,
     /// Lighting-pass shader variant.
     pub lighting_variant: LightingVariant,
     /// Final-pass shader variant.
@@ -111,7 +115,15 @@ impl std::fmt::Display for FramePlan {
         if self.screen {
             writeln!(f, "screen-space diffusion:  G-buffer, 2 separable passes on the skin's pixels, composite")?;
         }
-        writeln!(f, "final pass:              {}", if self.draw { "draw" } else { "clear only" })?;
+        writeln!(
+            f,
+            "final pass:              {}",
+            match (self.draw, self.depth_prepass) {
+                (false, _) => "clear only",
+                (true, true) => "draw (depth pre-pass, each pixel shaded once)",
+                (true, false) => "draw",
+            }
+        )?;
         writeln!(
             f,
             "variants:                lighting(translucent_shadow={}, transmittance={}) final(specular={}, rim={})",
@@ -235,13 +247,13 @@ pub fn caster_between(l: &Light, ct: Vec3, rt: f32, c: Vec3, r: f32) -> bool {
 pub fn plan(
     scene: &Scene,
     state: &PlanState,
-    requested: FinalVariant,
+    opts: &crate::FrameOptions,
     bound: (Vec3, f32),
     kernel_nonzero: bool,
-    force_full: bool,
     view: &View,
     cull_key: &CullDepthKey,
 ) -> FramePlan {
+    let (requested, force_full) = (opts.variant, opts.force_full);
     let (c, r) = bound;
     let key = scene.key_light();
     let mut reasons = vec![];
@@ -260,6 +272,7 @@ pub fn plan(
             },
             screen: screen_mode && scene.quality.blur_passes > 0,
             draw: true,
+            depth_prepass: opts.depth_prepass && !(screen_mode && scene.quality.blur_passes > 0),
             lighting_variant: LightingVariant {
                 translucent_shadow: !scene.translucent.is_empty(),
                 transmittance: true,
@@ -283,6 +296,7 @@ pub fn plan(
             blur: BlurPath::None,
             screen: false,
             draw: false,
+            depth_prepass: false,
             lighting_variant: LightingVariant::default(),
             final_variant: requested,
             reasons,
@@ -409,6 +423,7 @@ pub fn plan(
         blur: BlurPath::new(scene, blur, cull_blur),
         screen,
         draw: true,
+        depth_prepass: opts.depth_prepass && !screen,
         lighting_variant,
         final_variant: FinalVariant { rim, ..requested },
         reasons,

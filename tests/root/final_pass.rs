@@ -183,3 +183,40 @@ fn check_plane(name: &str, eye: Vec3, back: Vec3, margin_scale: f64, spot_scale:
     assert_eq!(bad, 0, "{bad} channel values over tolerance (worst {:.2}/255)", worst * 255.0);
     Checked { checked, red_span: hi - lo, rim_span: rim_hi - rim_lo }
 }
+
+/// The depth pre-pass (shade each pixel once, under an EQUAL test) changes no pixel: both
+/// heads, front-lit and backlit, rendered with it and without it on poisoned targets, are
+/// equal byte for byte. Were the pre-pass's depth not bit-identical to the shading draw's
+/// (`invariant gl_Position` in both vertex shaders), the EQUAL test would drop fragments
+/// and leave holes of the clear colour on the skin; the images must also show the head.
+#[test]
+fn depth_prepass_changes_no_pixel() {
+    let mut scenes = vec![
+        ("builtin", Scene::builtin_default().unwrap()),
+        ("builtin_backlit", Scene::load(&common::root().join("assets/default-backlit.toml")).unwrap()),
+    ];
+    if common::real_head().is_some() {
+        scenes.push(("real", Scene::load(&common::root().join("assets/lee-perry-smith.toml")).unwrap()));
+    }
+    let ctx = common::ctx();
+    for (name, mut s) in scenes {
+        s.output = [256, 256];
+        s.quality.light_map = 256;
+        s.quality.shadow_map = 512;
+        let mut r = Renderer::new(&ctx, &s).unwrap();
+        let mut image = |prepass: bool| {
+            r.poison_targets().unwrap();
+            let t = r.render(&s, &FrameOptions { depth_prepass: prepass, ..FrameOptions::default() }).unwrap();
+            assert_eq!(t.plan.depth_prepass, prepass);
+            r.read_final_rgba8().unwrap().2
+        };
+        let (with, without) = (image(true), image(false));
+        let background = with.chunks_exact(4).next().unwrap().to_vec();
+        let skin = with.chunks_exact(4).filter(|p| *p != background.as_slice()).count();
+        let differ = with.chunks_exact(4).zip(without.chunks_exact(4)).filter(|(a, b)| a != b).count();
+        println!("{name}: {skin} pixels not the corner's colour, {differ} differ with and without the pre-pass");
+        assert!(skin > 256 * 256 / 10, "{name}: the head covers only {skin} pixels");
+        assert_eq!(differ, 0, "{name}: the pre-pass changes {differ} pixels");
+    }
+    common::assert_clean(&ctx);
+}

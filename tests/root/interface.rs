@@ -165,6 +165,8 @@ fn included_interfaces(source: &str) -> Vec<&'static str> {
 fn source_of(module: &str) -> &str {
     match module {
         "final_screen.frag" => "final.frag",
+        "final_invariant.vert" => "final.vert",
+        "final_depth_invariant.vert" => "final_depth.vert",
         m => m,
     }
 }

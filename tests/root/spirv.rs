@@ -85,3 +85,36 @@ fn no_vertex_shader_branches() {
     let (_, frag_branches) = models_and_branches(frag.expect("the texture-lighting fragment shader").1);
     assert!(frag_branches > 0, "the scan found no branch in texlight.frag's loop");
 }
+
+/// Whether a module decorates anything `Invariant` (OpDecorate or OpMemberDecorate).
+fn decorates_invariant(bytes: &[u8]) -> bool {
+    const OP_DECORATE: u32 = 71;
+    const OP_MEMBER_DECORATE: u32 = 72;
+    const INVARIANT: u32 = 18;
+    let words: Vec<u32> = bytes.chunks_exact(4).map(|w| u32::from_le_bytes(w.try_into().unwrap())).collect();
+    let mut i = 5;
+    let mut found = false;
+    while i < words.len() {
+        let (count, op) = ((words[i] >> 16) as usize, words[i] & 0xffff);
+        assert!(count > 0, "malformed instruction at word {i}");
+        found |=
+            (op == OP_DECORATE && words[i + 2] == INVARIANT) || (op == OP_MEMBER_DECORATE && words[i + 3] == INVARIANT);
+        i += count;
+    }
+    found
+}
+
+/// The final pass's two vertex shaders (shading and depth pre-pass) come in pairs: the
+/// `*_invariant.vert` modules declare gl_Position invariant, the plain ones (for Mesa
+/// before 24, which drops the decoration with a warning) do not. Whichever pair a driver
+/// gets, both of its members agree, so the pre-pass's EQUAL test compares like with like.
+#[test]
+fn final_pass_vertex_shaders_pair_up_on_invariance() {
+    let module = |n: &str| dermis::shaders::ALL.iter().find(|(m, _)| *m == n).unwrap_or_else(|| panic!("{n}")).1;
+    for n in ["final_invariant.vert", "final_depth_invariant.vert"] {
+        assert!(decorates_invariant(module(n)), "{n} must declare gl_Position invariant");
+    }
+    for n in ["final.vert", "final_depth.vert"] {
+        assert!(!decorates_invariant(module(n)), "{n} must not");
+    }
+}

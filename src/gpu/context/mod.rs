@@ -434,6 +434,19 @@ impl Context {
         (cstr_name(&driver.driver_name), cstr_name(&driver.driver_info))
     }
 
+    /// Whether the driver honours `invariant gl_Position` as glslang writes it (a decoration
+    /// on a member of the `gl_PerVertex` block). Mesa's SPIR-V front end before 24 drops it
+    /// with a warning ("Decoration not allowed on struct members: SpvDecorationInvariant",
+    /// seen on lavapipe 22.3.6); those drivers get the plain module, whose position they
+    /// compute as the invariant one would be (tests/root/final_pass.rs compares the images).
+    pub fn honours_invariant_position(&self) -> bool {
+        let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+        // SAFETY: valid physical device; the chain lives on the stack for the call.
+        unsafe { self.0.instance.get_physical_device_properties2(self.0.physical, &mut p2) };
+        invariant_position_honoured(driver.driver_id, self.0.properties.driver_version)
+    }
+
     /// True when the validation layer is on.
     pub fn validation_enabled(&self) -> bool {
         self.0.validation
@@ -510,6 +523,23 @@ unsafe fn pick_device(
     }
 }
 
+/// [`Context::honours_invariant_position`] for a driver and its `driverVersion` (Mesa's
+/// drivers encode their Mesa release there, as `VK_MAKE_VERSION`).
+pub(crate) fn invariant_position_honoured(driver: vk::DriverId, driver_version: u32) -> bool {
+    const MESA: [vk::DriverId; 9] = [
+        vk::DriverId::MESA_LLVMPIPE,
+        vk::DriverId::MESA_RADV,
+        vk::DriverId::INTEL_OPEN_SOURCE_MESA,
+        vk::DriverId::MESA_TURNIP,
+        vk::DriverId::MESA_V3DV,
+        vk::DriverId::MESA_PANVK,
+        vk::DriverId::MESA_VENUS,
+        vk::DriverId::MESA_DOZEN,
+        vk::DriverId::MESA_NVK,
+    ];
+    !(MESA.contains(&driver) && vk::api_version_major(driver_version) < 24)
+}
+
 impl Drop for Shared {
     fn drop(&mut self) {
         // SAFETY: this is the last reference; every dermis object holding a Context is gone.
@@ -550,5 +580,19 @@ impl Drop for Shared {
                 self.instance.destroy_instance(None);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn invariance_is_trusted_outside_old_mesa() {
+        let mesa = |major: u32| vk::make_api_version(0, major, 0, 0);
+        assert!(!invariant_position_honoured(vk::DriverId::MESA_LLVMPIPE, vk::make_api_version(0, 22, 3, 6)));
+        assert!(!invariant_position_honoured(vk::DriverId::MESA_RADV, mesa(23)));
+        assert!(invariant_position_honoured(vk::DriverId::MESA_RADV, mesa(24)));
+        assert!(invariant_position_honoured(vk::DriverId::NVIDIA_PROPRIETARY, vk::make_api_version(0, 1, 0, 0)));
     }
 }
