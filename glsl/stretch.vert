@@ -15,5 +15,7 @@ void main() {
     v_pos = in_pos;
     v_normal = in_normal;
     // OBJ v = 0 is the bottom image row; Vulkan NDC y = -1 is the top row.
-    gl_Position = vec4(in_light_uv.x * 2.0 - 1.0, 1.0 - 2.0 * in_light_uv.y, 0.5, 1.0);
+    // z = 0: the coverage depth, below CULL_TEST_Z on every covered texel (the clear, 1.0,
+    // marks the gutter).
+    gl_Position = vec4(in_light_uv.x * 2.0 - 1.0, 1.0 - 2.0 * in_light_uv.y, 0.0, 1.0);
 }

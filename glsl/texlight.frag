@@ -8,6 +8,9 @@
 // 4 x 4 blocks, about 3.5 lanes per texel at 512^2 on lavapipe; a full-screen pass runs
 // one. When the blur is culled the pass copies this output into the other ping-pong target
 // (src/passes/texture_lighting.rs).
+// Texels the skip depth fails (culled, or the gutter) are not lit: no discard, so the depth
+// test runs before the shader (src/passes/texture_lighting.rs).
+layout(early_fragment_tests) in;
 #include "frame.glsl"
 #include "shadow_lookup.glsl"
 #include "profile.glsl"

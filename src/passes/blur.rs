@@ -47,6 +47,11 @@ pub struct BlurTargets<'a> {
     pub kernel_size_map: &'a Image,
     /// Texture-space culling depth (tested, read-only, when culling).
     pub depth: &'a Image,
+    /// The mesh's coverage depth ([`super::texture_lighting::SurfaceTargets::coverage`]):
+    /// an unculled blur tests it so that it skips the gutter, which coverage-weighted
+    /// dilation leaves as it is; `None` where the dilation blurs the gutter (the slides'
+    /// rule), so an unculled blur shades every texel.
+    pub coverage: Option<&'a Image>,
     /// The tap table (uniform buffer).
     pub taps: &'a Buffer,
 }
@@ -65,10 +70,12 @@ impl BlurPass {
         Ok(p)
     }
 
-    fn pipeline(&self, dilate: DilateMode, culled: bool, format: vk::Format) -> Result<std::sync::Arc<Pipeline>> {
-        let key = (dilate.shader_value(), culled, format);
+    /// The blur for a dilation rule; `tested`: early-Z tested against a depth (the culling
+    /// depth or the coverage), so that the texels it fails are skipped.
+    fn pipeline(&self, dilate: DilateMode, tested: bool, format: vk::Format) -> Result<std::sync::Arc<Pipeline>> {
+        let key = (dilate.shader_value(), tested, format);
         self.pipelines.get(key, || {
-            let name = format!("dermis.blur.dilate{}{}.{:?}", key.0, if culled { ".culled" } else { "" }, format);
+            let name = format!("dermis.blur.dilate{}{}.{:?}", key.0, if tested { ".tested" } else { "" }, format);
             let p = std::sync::Arc::new(Pipeline::new(
                 &self.ctx,
                 &PipelineDesc {
@@ -79,7 +86,7 @@ impl BlurPass {
                     color_formats: &[format],
                     color_write_masks: &[],
                     blend: Blend::None,
-                    depth: culled.then_some(DepthState {
+                    depth: tested.then_some(DepthState {
                         format: DEPTH_FORMAT,
                         test: true,
                         write: false,
@@ -113,18 +120,20 @@ impl BlurPass {
         s: &BlurSettings,
         mut on_pass: impl FnMut(u32),
     ) -> Result<bool> {
-        let pipeline = self.pipeline(s.dilate, s.culling, t.light_a.format)?;
         let maps = [t.light_a, t.light_b];
         cmd.transition(&[(t.stretch, Access::FragmentSampled), (t.kernel_size_map, Access::FragmentSampled)]);
-        if s.culling {
-            cmd.transition(&[(t.depth, Access::DepthTestReadOnly)]);
+        // The depth that skips texels: the culling depth, or the coverage (the gutter alone).
+        let tested = if s.culling { Some(t.depth) } else { t.coverage };
+        let pipeline = self.pipeline(s.dilate, tested.is_some(), t.light_a.format)?;
+        if let Some(d) = tested {
+            cmd.transition(&[(d, Access::DepthTestReadOnly)]);
         }
         for pass in 0..s.passes {
             let (src, dst) = ((pass % 2) as usize, ((pass + 1) % 2) as usize);
             cmd.begin_label(&format!("blur pass {pass}"));
             // Never discarded: culled texels must keep what they hold.
             cmd.transition(&[(maps[src], Access::FragmentSampled), (maps[dst], Access::ColorAttachment)]);
-            let depth = s.culling.then_some((t.depth, Load::Load, false));
+            let depth = tested.map(|d| (d, Load::Load, false));
             cmd.begin_rendering(&[(maps[dst], Load::Load)], depth);
             cmd.bind_pipeline(&pipeline);
             cmd.push_bindings(

@@ -64,7 +64,7 @@ impl Default for LightingVariant {
 /// culling depth's draw, and the UV-stretch pass.
 pub struct TextureLightingPass {
     ctx: Context,
-    pipelines: PipelineCache<(LightingVariant, vk::Format)>,
+    pipelines: PipelineCache<(LightingVariant, vk::Format, bool)>,
     cull_depth: Pipeline,
     stretch: Pipeline,
 }
@@ -77,6 +77,9 @@ pub struct SurfaceTargets<'a> {
     pub position: &'a Image,
     /// The interpolated normal, unnormalized ([`SURFACE_FORMAT`]).
     pub normal: &'a Image,
+    /// The mesh's coverage as a depth: below [`CULL_TEST_Z`] on covered texels, the clear
+    /// (1.0) in the gutter, so that the passes that do not cull skip the gutter.
+    pub coverage: &'a Image,
 }
 
 /// The images this pass writes.
@@ -87,10 +90,15 @@ pub struct LightMapTargets<'a> {
     pub light_b: &'a Image,
     /// Texture-space culling depth.
     pub depth: &'a Image,
-    /// Copy the light map into B: a culled blur needs the texels it skips to hold the
-    /// unblurred map in both targets; without a blur, or with the peer, B stays the same
-    /// map as A. Only an unculled blur, which writes every texel of B, goes without.
+    /// Copy the light map into B: a blur that skips texels needs them to hold the
+    /// same map in both targets; without a blur, or with the peer, B stays the same
+    /// map as A. Only a blur that writes every texel of B goes without.
     pub copy_to_b: bool,
+    /// The depth that skips texels, tested as the blur tests it: the culling depth (the
+    /// texels no blur pass or final pixel reaches are not lit) or the coverage (the gutter
+    /// alone); `None`: every texel (the slides' dilation, unculled). Skipped texels hold
+    /// [`OUTSIDE`], as the gutter does, so that what reads them treats them as off the mesh.
+    pub skip: Option<&'a Image>,
 }
 
 impl TextureLightingPass {
@@ -106,7 +114,14 @@ impl TextureLightingPass {
                 color_formats: &[STRETCH_FORMAT, SURFACE_FORMAT, SURFACE_FORMAT],
                 color_write_masks: &[],
                 blend: Blend::None,
-                depth: None,
+                // The coverage depth: stretch.vert's z (0) on every covered texel.
+                depth: Some(DepthState {
+                    format: DEPTH_FORMAT,
+                    test: true,
+                    write: true,
+                    compare: vk::CompareOp::ALWAYS,
+                    dynamic_bias: false,
+                }),
                 cull: vk::CullModeFlags::NONE,
                 bindings: &[BindingKind::Uniform],
                 push_constant_size: 0,
@@ -137,15 +152,23 @@ impl TextureLightingPass {
             },
         )?;
         let p = TextureLightingPass { ctx: ctx.clone(), pipelines: Default::default(), cull_depth, stretch };
-        p.pipeline(LightingVariant::default(), LIGHT_MAP_FORMAT)?;
+        p.pipeline(LightingVariant::default(), LIGHT_MAP_FORMAT, true)?;
         Ok(p)
     }
 
-    fn pipeline(&self, v: LightingVariant, format: vk::Format) -> Result<std::sync::Arc<Pipeline>> {
-        self.pipelines.get((v, format), || {
+    /// The lighting for variant `v`; `tested`: early-Z tested against a depth (GREATER at
+    /// [`CULL_TEST_Z`], as the blur), so that the texels it fails are not lit.
+    fn pipeline(&self, v: LightingVariant, format: vk::Format, tested: bool) -> Result<std::sync::Arc<Pipeline>> {
+        self.pipelines.get((v, format, tested), || {
             let name = format!(
-                "dermis.texture_lighting.t{}x{}p{}s{}l{}.{:?}",
-                v.translucent_shadow as u8, v.transmittance as u8, v.pcf_grid, v.spot_lights as u8, v.lights, format
+                "dermis.texture_lighting.t{}x{}p{}s{}l{}{}.{:?}",
+                v.translucent_shadow as u8,
+                v.transmittance as u8,
+                v.pcf_grid,
+                v.spot_lights as u8,
+                v.lights,
+                if tested { ".tested" } else { "" },
+                format
             );
             let p = std::sync::Arc::new(Pipeline::new(
                 &self.ctx,
@@ -157,7 +180,13 @@ impl TextureLightingPass {
                     color_formats: &[format],
                     color_write_masks: &[],
                     blend: Blend::None,
-                    depth: None,
+                    depth: tested.then_some(DepthState {
+                        format: DEPTH_FORMAT,
+                        test: true,
+                        write: false,
+                        compare: vk::CompareOp::GREATER,
+                        dynamic_bias: false,
+                    }),
                     cull: vk::CullModeFlags::NONE,
                     bindings: &[
                         BindingKind::Uniform,
@@ -183,19 +212,23 @@ impl TextureLightingPass {
 
     /// Records the UV-stretch pass: mesh units per light-map texel into `stretch` (0 outside
     /// the mesh), and the surface maps the lighting pass reads; all left in
-    /// [`Access::FragmentSampled`]. They depend only on the mesh and the light-map size
+    /// [`Access::FragmentSampled`]; and the coverage depth, left in
+    /// [`Access::DepthTestReadOnly`]. They depend only on the mesh and the light-map size
     /// (`frame.light_map`), so it runs once for them.
     pub fn record_stretch(&self, cmd: &Cmd<'_>, t: &SurfaceTargets<'_>, mesh: &GpuMesh, frame: &Buffer) {
         cmd.begin_label("uv_stretch");
         let all = [t.stretch, t.position, t.normal];
         cmd.discard(&all.map(|i| (i, Access::ColorAttachment)));
-        cmd.begin_rendering(&all.map(|i| (i, Load::Clear([0.0; 4]))), None);
+        cmd.discard(&[(t.coverage, Access::DepthAttachment)]);
+        // The gutter keeps the clear, 1.0: it fails the passes' GREATER test at CULL_TEST_Z.
+        cmd.begin_rendering(&all.map(|i| (i, Load::Clear([0.0; 4]))), Some((t.coverage, Load::ClearDepth(1.0), true)));
         cmd.bind_pipeline(&self.stretch);
         cmd.push_bindings(&self.stretch, &[Bind::Uniform(frame)]);
         cmd.bind_mesh(&mesh.vertices, &mesh.indices);
         cmd.draw_indexed(mesh.index_count);
         cmd.end_rendering();
         cmd.transition(&all.map(|i| (i, Access::FragmentSampled)));
+        cmd.transition(&[(t.coverage, Access::DepthTestReadOnly)]);
         cmd.end_label();
     }
 
@@ -226,7 +259,7 @@ impl TextureLightingPass {
         draw_cull_depth: bool,
         variant: LightingVariant,
     ) -> Result<()> {
-        let pipeline = self.pipeline(variant, t.light_a.format)?;
+        let pipeline = self.pipeline(variant, t.light_a.format, t.skip.is_some())?;
         cmd.begin_label("texture_lighting");
         cmd.transition(&[
             (shadow_map, Access::FragmentSampled),
@@ -249,9 +282,16 @@ impl TextureLightingPass {
             cmd.draw_indexed(mesh.index_count);
             cmd.end_rendering();
         }
-        // The lighting, every texel (those outside the mesh get `OUTSIDE`).
+        // The lighting: every texel the skip depth passes (or all of them; those outside the
+        // mesh get `OUTSIDE`); the texels it fails keep the clear, `OUTSIDE` too.
         cmd.discard(&[(t.light_a, Access::ColorAttachment)]);
-        cmd.begin_rendering(&[(t.light_a, Load::Load)], None);
+        match t.skip {
+            Some(d) => {
+                cmd.transition(&[(d, Access::DepthTestReadOnly)]);
+                cmd.begin_rendering(&[(t.light_a, Load::Clear(OUTSIDE))], Some((d, Load::Load, false)));
+            }
+            None => cmd.begin_rendering(&[(t.light_a, Load::Load)], None),
+        }
         cmd.bind_pipeline(&pipeline);
         cmd.push_bindings(
             &pipeline,

@@ -180,15 +180,21 @@ impl Renderer {
             mark("uv_stretch", names);
         }
         if plan.lighting {
+            let gutter_runs_blur = scene.quality.dilate.blurs_gutter();
+            // What the lighting skips: what a culled blur skips, or else the gutter (unless
+            // the slides' dilation blurs it).
+            let skip =
+                if plan.cull_blur() { Some(&t.cull_depth) } else { (!gutter_runs_blur).then_some(&t.coverage_depth) };
             self.lighting.record(
                 cmd,
                 &LightMapTargets {
                     light_a: &t.light_a,
                     light_b: &t.light_b,
                     depth: &t.cull_depth,
-                    // An unculled ping-pong blur overwrites all of B; every other path leaves B
-                    // as the unblurred map, as A is.
-                    copy_to_b: !matches!(plan.blur, BlurPath::Poisson { culled: false, .. }),
+                    // A ping-pong blur that shades every texel overwrites all of B; every other
+                    // path leaves B as the unblurred map, as A is.
+                    copy_to_b: !(matches!(plan.blur, BlurPath::Poisson { culled: false, .. }) && skip.is_none()),
+                    skip,
                 },
                 &t.shadow,
                 &t.translucent_shadow,
@@ -197,7 +203,7 @@ impl Renderer {
                 &self.samplers,
                 &self.mesh,
                 frame_ubo,
-                scene.quality.dilate.blurs_gutter(),
+                gutter_runs_blur,
                 plan.cull_depth,
                 plan.lighting_variant,
             )?;
@@ -206,7 +212,7 @@ impl Renderer {
                 // The lighting pass left the unblurred light map in A.
                 BlurPath::None => Blurred::A,
                 BlurPath::Poisson { passes, culled } => {
-                    let targets = self.blur_targets(taps_ubo);
+                    let targets = self.blur_targets(taps_ubo, gutter_runs_blur);
                     let settings = BlurSettings { passes, culling: culled, ..blur_settings(scene) };
                     let b = self
                         .blur

@@ -55,7 +55,7 @@ impl Renderer {
         let in_b = self.ctx.one_shot(|cmd| {
             cmd.reset_queries(ts, 0, 2);
             cmd.timestamp(ts, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
-            let targets = self.blur_targets(taps_ubo);
+            let targets = self.blur_targets(taps_ubo, settings.dilate.blurs_gutter());
             let r = self.blur.record(cmd, &targets, &self.samplers, settings, |_| {})?;
             cmd.timestamp(ts, 1, vk::PipelineStageFlags2::ALL_COMMANDS);
             Ok(r)

@@ -36,6 +36,10 @@ pub(super) struct Targets {
     /// The mesh's interpolated normal at each light-map texel, drawn with the stretch.
     pub(super) surface_normal: Image,
     pub(super) cull_depth: Image,
+    /// The mesh's coverage of the light map as a depth ([`crate::shader_constants::CULL_TEST_Z`]
+    /// tests pass on covered texels, fail in the gutter), drawn with the stretch: the
+    /// texture-space passes that do not cull skip the gutter against it.
+    pub(super) coverage_depth: Image,
 }
 
 /// The renderer's own final colour and depth images, for [`Renderer::render`]. Made on the
@@ -126,7 +130,12 @@ impl Renderer {
     /// What the UV-stretch pass writes and the lighting pass reads.
     pub(super) fn surface_targets(&self) -> SurfaceTargets<'_> {
         let t = &self.targets;
-        SurfaceTargets { stretch: &t.stretch, position: &t.surface_position, normal: &t.surface_normal }
+        SurfaceTargets {
+            stretch: &t.stretch,
+            position: &t.surface_position,
+            normal: &t.surface_normal,
+            coverage: &t.coverage_depth,
+        }
     }
 
     pub(super) fn blurred_image(&self, b: Blurred) -> &Image {
@@ -175,12 +184,14 @@ pub(super) fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
         surface_position: Image::new(ctx, "dermis.surface_position", ImageKind::ColorTarget, SURFACE_FORMAT, l, l)?,
         surface_normal: Image::new(ctx, "dermis.surface_normal", ImageKind::ColorTarget, SURFACE_FORMAT, l, l)?,
         cull_depth: Image::new(ctx, "dermis.cull_depth", ImageKind::Depth, DEPTH_FORMAT, l, l)?,
+        coverage_depth: Image::new(ctx, "dermis.coverage_depth", ImageKind::Depth, DEPTH_FORMAT, l, l)?,
     })
 }
 
 impl Renderer {
-    /// What the blur reads and writes, with the tap table in `taps`.
-    pub(super) fn blur_targets<'a>(&'a self, taps: &'a Buffer) -> BlurTargets<'a> {
+    /// What the blur reads and writes, with the tap table in `taps`; `gutter_runs_blur`: the
+    /// dilation needs the gutter blurred (an unculled blur then shades every texel).
+    pub(super) fn blur_targets<'a>(&'a self, taps: &'a Buffer, gutter_runs_blur: bool) -> BlurTargets<'a> {
         let t = &self.targets;
         BlurTargets {
             light_a: &t.light_a,
@@ -188,6 +199,7 @@ impl Renderer {
             stretch: &t.stretch,
             kernel_size_map: &self.material.kernel_size_map,
             depth: &t.cull_depth,
+            coverage: (!gutter_runs_blur).then_some(&t.coverage_depth),
             taps,
         }
     }

@@ -64,11 +64,16 @@ impl View {
     }
 }
 
-/// The culling margin in mesh units: `quality.cull_margin` blur reaches. The back-face
-/// test's share of it lives in the vertices' normal cones (`Mesh::normal_cones`).
+/// The culling margin in mesh units: `quality.cull_margin` reaches of the whole blur. Each
+/// of the P passes reaches the kernel's reach / √P (`blur_settings`), so all of them
+/// together reach √P times it: a visible texel's blurred value reads lit texels that far
+/// away, and the lighting, culled with the blur, must light them. The back-face test's
+/// share of it lives in the vertices' normal cones (`Mesh::normal_cones`).
 pub fn cull_reach(scene: &Scene) -> f32 {
+    let passes = scene.quality.blur_passes.max(1) as f32;
     scene.quality.cull_margin.max(0.0)
         * crate::kernel::blur_reach_mm(scene.quality.kernel, scene.quality.blur_taps, scene.material.max_radius_mm)
+        * passes.sqrt()
         / scene.mm_per_unit.max(1e-12)
 }
 

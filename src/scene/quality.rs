@@ -29,9 +29,12 @@ impl DilateMode {
         Self::NAMES.iter().find(|(_, m)| *m == self).map_or("coverage", |(n, _)| n)
     }
 
-    /// Whether texels outside the mesh must run the blur (to be dilated into).
+    /// Whether texels outside the mesh must run the blur: the slides' rule dilates into
+    /// them, and beside a seam the final pass's bilinear taps read a plain blur's gutter.
+    /// Only the coverage-weighted blur leaves the gutter as it is, so only it lets the
+    /// texture-space passes skip it.
     pub fn blurs_gutter(self) -> bool {
-        self == DilateMode::Slides
+        self != DilateMode::Coverage
     }
 
     /// The specialization constant value of the blur shader.
@@ -103,9 +106,11 @@ pub struct Quality {
     pub pcf_grid: u32,
     /// Early-Z culling of the blur.
     pub culling: bool,
-    /// Culling margin, in blur reaches (the disc radius, or the profile kernel's farthest
-    /// tap): the early-Z tests are widened so that texels up to this many reaches outside
-    /// the visible set still run the blur (0: none).
+    /// Culling margin, in reaches of the whole blur (the disc radius, or the profile
+    /// kernel's farthest tap, times √`blur_passes`: the passes' radii add up so): the
+    /// early-Z tests are widened so that texels up to this many reaches outside the visible
+    /// set are still lit and blurred (0: none). At 1, the default, every texel a visible
+    /// texel's blur reads is lit.
     pub cull_margin: f32,
     /// Seed of the Poisson tap table.
     pub seed: u64,

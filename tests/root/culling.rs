@@ -1,10 +1,11 @@
-//! Early-Z culling of the blur.
+//! Early-Z culling of the texture-space lighting and the blur.
 //!
 //! - The mask (texture-space depth) is right for synthetic cases with a known answer.
 //! - The culled final image matches the unculled one over the bench's views: with the
-//!   default margin (one blur radius) the largest pixel difference is at most 2/255 and
-//!   the RMS difference at most 0.25/255 — below 8-bit visibility. That is the stated
-//!   "indistinguishable" threshold; without the margin the difference is larger.
+//!   default margin (one reach of the whole blur) the largest pixel difference is at most
+//!   2/255 and the RMS difference at most 0.25/255 — below 8-bit visibility. That is the
+//!   stated "indistinguishable" threshold; without the margin the difference is larger.
+//! - The lighting pass lights exactly the texels the culling depth keeps.
 //! - Validation (core and synchronization) is clean with the depth image shared by the
 //!   lighting pass and every blur pass.
 
@@ -209,4 +210,49 @@ fn culled_image_matches_unculled_real_head() {
     }
     let p = common::root().join("assets/lee-perry-smith.toml");
     check_views("real", Scene::load(&p).unwrap());
+}
+
+/// The texture-lighting pass is culled with the blur: on a poisoned renderer at the
+/// close-up (most of the map culled), every texel the culling depth fails holds `OUTSIDE`
+/// (black, alpha 1: it was not lit), every texel it passes on the mesh is lit (alpha 0,
+/// finite), and the same texels of an unculled frame are lit too, so the culled ones are
+/// texels the lighting would have lit. The default preset blurs in one pass, so A holds
+/// the lighting pass's output.
+#[test]
+fn lighting_is_culled_with_the_blur() {
+    let ctx = common::ctx();
+    let mut s = Scene::builtin_default().unwrap();
+    s.quality.light_map = 256;
+    s.quality.shadow_map = 512;
+    s.quality.culling = true;
+    s.output = [128, 128];
+    s.set_view(View::Close);
+    assert_eq!(s.quality.blur_passes, 1);
+    let mut r = Renderer::new(&ctx, &s).unwrap();
+    r.poison_targets().unwrap();
+    r.render(&s, &FrameOptions::default()).unwrap();
+    let (_, _, _, lit) = r.read(Target::LightMapA).unwrap();
+    let (_, _, _, z) = r.read(Target::CullDepth).unwrap();
+    let mut unculled = s.clone();
+    unculled.quality.culling = false;
+    r.poison_targets().unwrap();
+    r.render(&unculled, &FrameOptions::default()).unwrap();
+    let (_, _, _, full) = r.read(Target::LightMapA).unwrap();
+    common::assert_clean(&ctx);
+    common::assert_finite("culled light map", &lit);
+    let test = dermis::passes::texture_lighting::CULL_TEST_Z;
+    let (mut culled, mut kept) = (0, 0);
+    for (i, &d) in z.iter().enumerate() {
+        let (px, pf) = (&lit[4 * i..4 * i + 4], &full[4 * i..4 * i + 4]);
+        if d > 0.0 && d < 1.0 && d >= test {
+            culled += 1;
+            assert_eq!(px, [0.0, 0.0, 0.0, 1.0], "culled texel {i} was written");
+            assert_eq!(pf[3], 0.0, "texel {i}: culled, but not a texel the unculled lighting lights");
+        } else if d < test {
+            kept += 1;
+            assert_eq!(px, pf, "kept texel {i} differs from the unculled lighting");
+        }
+    }
+    println!("{culled} texels culled, {kept} lit, of {}", z.len());
+    assert!(culled > z.len() / 4 && kept > z.len() / 20, "{culled} culled, {kept} kept");
 }
