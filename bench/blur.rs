@@ -7,11 +7,13 @@
 //! is printed and written to `target/bench/RESULTS.md`, with per view:
 //! the culled fraction of covered texels, unculled and culled blur time, their ratio, and
 //! the culling efficiency (unculled − culled) / (unculled × culled fraction): 1.0 when the
-//! time saved is exactly proportional to the texels culled. The culled blur also skips the
-//! gutter outside the mesh, which the unculled blur shades, so a second fraction counts
-//! every texel skipped over every texel the unculled blur shades (the whole map), with the
-//! efficiency computed on it: the honest figure. Last, a whole frame at the default
-//! settings with its per-pass breakdown.
+//! time saved is exactly proportional to the texels culled. Both blurs skip the gutter
+//! outside the mesh (the coverage-weighted dilation leaves it alone), so the unculled blur
+//! shades the covered texels and the efficiency is counted on them; the gutter's share of
+//! the map is its own column. Then relit frames (the light moving, so every texture-space
+//! pass runs), culled against unculled, per head and view; last, a whole frame at the
+//! paper's settings with its per-pass breakdown, and the frame plan against a forced full
+//! pipeline.
 //!
 //! Times are medians over repeats measured in this one run; compare ratios, not absolute
 //! times, across machines. `DERMIS_BENCH_QUICK=1` shortens everything (fewer repeats).
@@ -24,7 +26,7 @@ use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
 use dermis::passes::blur::BlurSettings;
 use dermis::renderer::{blur_settings, CullCounts};
 use dermis::scene::View;
-use dermis::{Context, ContextDesc, FrameOptions, Renderer, Scene};
+use dermis::{Context, ContextDesc, FrameOptions, FrameTimings, Renderer, Scene};
 
 struct Case {
     head: &'static str,
@@ -86,6 +88,44 @@ fn prepare(ctx: &Context, base: &Scene, view: View) -> Prepared {
     }
 }
 
+/// The texture-space passes of a frame: the lighting and the blur.
+fn texture_space(t: &FrameTimings) -> f64 {
+    t.sum("texture_lighting") + t.sum("blur")
+}
+
+/// `repeats` relit frames of `base` at `view`, unculled and culled, interleaved (one
+/// renderer each, so that each keeps its culling depth): the key light's intensity is
+/// nudged every frame, so the plan relights and blurs under a still camera.
+fn relit(ctx: &Context, base: &Scene, view: View, repeats: usize) -> (Vec<FrameTimings>, Vec<FrameTimings>) {
+    let mut scenes = [base.clone(), base.clone()];
+    for (s, culling) in scenes.iter_mut().zip([false, true]) {
+        s.set_view(view);
+        s.quality.culling = culling;
+    }
+    let mut rs: Vec<Renderer> = scenes.iter().map(|s| Renderer::new(ctx, s).expect("renderer")).collect();
+    let light = base.lights[0].radiance;
+    let (mut un, mut cu) = (vec![], vec![]);
+    for i in 0..=repeats {
+        for (k, (s, r)) in scenes.iter_mut().zip(rs.iter_mut()).enumerate() {
+            s.lights[0].radiance = light * if i % 2 == 0 { 1.0 } else { 1.0 + 1e-6 };
+            let t = r.render(s, &FrameOptions::default()).expect("frame");
+            assert!(
+                t.plan.lighting && t.plan.cull_blur() == (k == 1),
+                "a relit frame, culled only in the culled scene"
+            );
+            // The first frame draws the UV stretch and warms the pipelines.
+            if i > 0 {
+                if k == 0 {
+                    un.push(t)
+                } else {
+                    cu.push(t)
+                }
+            }
+        }
+    }
+    (un, cu)
+}
+
 #[derive(Clone, Copy)]
 enum Variant {
     Unculled,
@@ -120,8 +160,8 @@ fn bench(c: &mut Criterion) {
         builtin_paper().quality.blur_passes
     )
     .unwrap();
-    writeln!(table, "| head | view | culled fraction (covered) | skipped fraction (all shaded) | unculled ms | culled ms | culled/unculled | efficiency (covered) | efficiency (all shaded) | 1-tap ms | (unculled − 1-tap)/unculled |").unwrap();
-    writeln!(table, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|").unwrap();
+    writeln!(table, "| head | view | culled fraction (covered) | gutter (of the map) | unculled ms | culled ms | culled/unculled | efficiency (covered) | 1-tap ms | (unculled − 1-tap)/unculled |").unwrap();
+    writeln!(table, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|").unwrap();
 
     for case in cases() {
         let mut group = c.benchmark_group(format!("blur/{}", case.head));
@@ -149,26 +189,64 @@ fn bench(c: &mut Criterion) {
                 one.push(time(&mut p, Variant::OneTap));
             }
             let (un, cu, one) = (median(un), median(cu), median(one));
-            let (f, all) = (p.cull.culled_fraction(), p.cull.skipped_fraction());
-            let eff = |f: f64| if f > 0.0 { (un - cu) / (un * f) } else { f64::NAN };
+            let f = p.cull.culled_blur_fraction();
+            let gutter = 1.0 - p.cull.covered as f64 / p.cull.texels.max(1) as f64;
+            let eff = if f > 0.0 { (un - cu) / (un * f) } else { f64::NAN };
             writeln!(
                 table,
-                "| {} | {} | {:.3} | {:.3} | {:.2} | {:.2} | {:.3} | {:.2} | {:.2} | {:.2} | {:.3} |",
+                "| {} | {} | {:.3} | {:.3} | {:.2} | {:.2} | {:.3} | {:.2} | {:.2} | {:.3} |",
                 case.head,
                 view.name(),
                 f,
-                all,
+                gutter,
                 un,
                 cu,
                 cu / un,
-                eff(f),
-                eff(all),
+                eff,
                 one,
                 (un - one) / un
             )
             .unwrap();
         }
         group.finish();
+    }
+
+    // Relit frames: the light moves every frame, so every texture-space pass runs; culled
+    // against unculled, per head and view, in one run (interleaved).
+    writeln!(
+        table,
+        "\nRelit frames (the key light nudged every frame, the camera still): culled against unculled, medians of \
+         {repeats}. Texture-space passes: the lighting and the blur (the shadow map is the light's, the same either \
+         way).\n"
+    )
+    .unwrap();
+    writeln!(table, "| head | view | texture-space unculled ms | texture-space culled ms | texture-space culled/unculled | frame unculled ms | frame culled ms | frame culled/unculled | largest pass of the culled frame |").unwrap();
+    writeln!(table, "|---|---|---:|---:|---:|---:|---:|---:|---|").unwrap();
+    for case in cases() {
+        for view in View::ALL {
+            let (un, cu) = relit(&ctx, &case.scene, view, repeats);
+            let (tu, tc) =
+                (median(un.iter().map(texture_space).collect()), median(cu.iter().map(texture_space).collect()));
+            let (fu, fc) =
+                (median(un.iter().map(|t| t.total_ms()).collect()), median(cu.iter().map(|t| t.total_ms()).collect()));
+            let largest = cu[0]
+                .passes
+                .iter()
+                .enumerate()
+                .map(|(i, (name, _))| (name.clone(), median(cu.iter().map(|t| t.passes[i].1).collect())))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(n, ms)| format!("{n} ({:.0} %)", 100.0 * ms / fc))
+                .unwrap_or_default();
+            writeln!(
+                table,
+                "| {} | {} | {tu:.1} | {tc:.1} | {:.3} | {fu:.1} | {fc:.1} | {:.3} | {largest} |",
+                case.head,
+                view.name(),
+                tc / tu,
+                fc / fu
+            )
+            .unwrap();
+        }
     }
 
     // A whole frame at the paper's settings, per pass.

@@ -7,7 +7,12 @@
 layout(location = 0) in vec3 in_pos;
 layout(location = 1) in vec3 in_normal;
 layout(location = 6) in vec2 in_light_uv;  // the light map's UVs (Vertex::light_uv)
-layout(location = 5) in float in_cone;
+// The normal cones grown by the lighting's culling reach (x) and by the blur's (y).
+layout(location = 5) in vec2 in_cone;
+// Which culling depth this draw writes: false the lighting's (cones x, margins xy), true the
+// blur's (cones y, margins zw). The blur's margin is narrower: a pass reads the pass before
+// within its radius, while the lighting must light all that every pass reads.
+layout(constant_id = 0) const bool BLUR_MARGIN = false;
 
 void main() {
     // Visibility score, > 0 where visible; the minimum over the enabled tests.
@@ -20,10 +25,11 @@ void main() {
     float dist = length(to_eye);
     vec3 n = safe_normalize(in_normal, vec3(0.0));
     // The normal cone makes the test conservative for the faces around this vertex.
-    float facing = dot(n, to_eye / max(dist, 1e-20)) + in_cone;
-    float near_enough = (frame.cull.w + frame.cull_margin.y - dist) / max(frame.cull.w, 1e-20);
+    vec2 margin = mix(frame.cull_margin.xy, frame.cull_margin.zw, bvec2(BLUR_MARGIN));
+    float facing = dot(n, to_eye / max(dist, 1e-20)) + mix(in_cone.x, in_cone.y, BLUR_MARGIN);
+    float near_enough = (frame.cull.w + margin.y - dist) / max(frame.cull.w, 1e-20);
     vec4 c = frame.view_proj * vec4(in_pos, 1.0);
-    float m = 1.0 + frame.cull_margin.x;
+    float m = 1.0 + margin.x;
     // Behind the camera counts as outside.
     float in_frustum = mix(-1.0, (m * c.w - max(abs(c.x), abs(c.y))) / c.w, c.w > 1e-20);
     float score = 1.0;

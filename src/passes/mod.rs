@@ -40,7 +40,7 @@ pub const MESH_ATTRIBUTES: [VertexAttribute; 7] = {
         a(2, vk::Format::R32G32_SFLOAT, offset_of!(Vertex, uv)),
         a(3, vk::Format::R32G32B32A32_SFLOAT, offset_of!(Vertex, tangent)),
         a(4, vk::Format::R32_SFLOAT, offset_of!(Vertex, stretch)),
-        a(5, vk::Format::R32_SFLOAT, offset_of!(Vertex, cone)),
+        a(5, vk::Format::R32G32_SFLOAT, offset_of!(Vertex, cone)),
         a(6, vk::Format::R32G32_SFLOAT, offset_of!(Vertex, light_uv)),
     ]
 };
@@ -58,8 +58,8 @@ pub struct GpuMesh {
     pub indices: Buffer,
     /// Number of indices.
     pub index_count: u32,
-    /// The blur reach (mesh units) the vertices' normal cones were grown by.
-    pub reach: f32,
+    /// The culling reaches (mesh units) the vertices' normal cones were grown by.
+    pub reach: crate::renderer::CullReach,
 }
 
 /// Light-map format: RGBA16F (fp16 overflows at 65504; the irradiance is clamped there).

@@ -65,7 +65,8 @@ impl Default for LightingVariant {
 pub struct TextureLightingPass {
     ctx: Context,
     pipelines: PipelineCache<(LightingVariant, vk::Format, bool)>,
-    cull_depth: Pipeline,
+    /// The culling depths' draws: the lighting's margin, then the blur's.
+    cull_depth: [Pipeline; 2],
     stretch: Pipeline,
 }
 
@@ -88,8 +89,8 @@ pub struct LightMapTargets<'a> {
     pub light_a: &'a Image,
     /// Ping-pong light map B: a copy of A when `copy_to_b`, else untouched.
     pub light_b: &'a Image,
-    /// Texture-space culling depth.
-    pub depth: &'a Image,
+    /// Texture-space culling depths: the lighting's, then the blur's (narrower margin).
+    pub depth: [&'a Image; 2],
     /// Copy the light map into B: a blur that skips texels needs them to hold the
     /// same map in both targets; without a blur, or with the peer, B stays the same
     /// map as A. Only a blur that writes every texel of B goes without.
@@ -128,29 +129,35 @@ impl TextureLightingPass {
                 specialization: &[],
             },
         )?;
-        let cull_depth = Pipeline::new(
-            ctx,
-            &PipelineDesc {
-                name: "dermis.texture_lighting.cull_depth",
-                vertex: shaders::TEXLIGHT_VERT,
-                fragment: None,
-                vertex_input: super::mesh_input(&[0, 1, 5, 6]),
-                color_formats: &[],
-                color_write_masks: &[],
-                blend: Blend::None,
-                depth: Some(DepthState {
-                    format: DEPTH_FORMAT,
-                    test: true,
-                    write: true,
-                    compare: vk::CompareOp::ALWAYS,
-                    dynamic_bias: false,
-                }),
-                cull: vk::CullModeFlags::NONE,
-                bindings: &[BindingKind::Uniform],
-                push_constant_size: 0,
-                specialization: &[],
-            },
-        )?;
+        let cull_depth = |name: &str, blur: bool| {
+            Pipeline::new(
+                ctx,
+                &PipelineDesc {
+                    name,
+                    vertex: shaders::TEXLIGHT_VERT,
+                    fragment: None,
+                    vertex_input: super::mesh_input(&[0, 1, 5, 6]),
+                    color_formats: &[],
+                    color_write_masks: &[],
+                    blend: Blend::None,
+                    depth: Some(DepthState {
+                        format: DEPTH_FORMAT,
+                        test: true,
+                        write: true,
+                        compare: vk::CompareOp::ALWAYS,
+                        dynamic_bias: false,
+                    }),
+                    cull: vk::CullModeFlags::NONE,
+                    bindings: &[BindingKind::Uniform],
+                    push_constant_size: 0,
+                    specialization: &[(0, blur as u32)],
+                },
+            )
+        };
+        let cull_depth = [
+            cull_depth("dermis.texture_lighting.cull_depth", false)?,
+            cull_depth("dermis.texture_lighting.cull_depth.blur", true)?,
+        ];
         let p = TextureLightingPass { ctx: ctx.clone(), pipelines: Default::default(), cull_depth, stretch };
         p.pipeline(LightingVariant::default(), LIGHT_MAP_FORMAT, true)?;
         Ok(p)
@@ -269,18 +276,20 @@ impl TextureLightingPass {
             (surface.normal, Access::FragmentSampled),
         ]);
         if draw_cull_depth {
-            // The culling depth, depth only.
-            cmd.discard(&[(t.depth, Access::DepthAttachment)]);
-            cmd.begin_rendering(
-                &[],
-                // Texels no triangle covers keep the clear: 0 passes the blur's test, 1 fails it.
-                Some((t.depth, Load::ClearDepth(if gutter_runs_blur { 0.0 } else { 1.0 }), true)),
-            );
-            cmd.bind_pipeline(&self.cull_depth);
-            cmd.push_bindings(&self.cull_depth, &[Bind::Uniform(frame)]);
-            cmd.bind_mesh(&mesh.vertices, &mesh.indices);
-            cmd.draw_indexed(mesh.index_count);
-            cmd.end_rendering();
+            // The culling depths, depth only: the lighting's margin, then the blur's.
+            for (depth, pipeline) in t.depth.iter().zip(&self.cull_depth) {
+                cmd.discard(&[(*depth, Access::DepthAttachment)]);
+                cmd.begin_rendering(
+                    &[],
+                    // Texels no triangle covers keep the clear: 0 passes the test, 1 fails it.
+                    Some((*depth, Load::ClearDepth(if gutter_runs_blur { 0.0 } else { 1.0 }), true)),
+                );
+                cmd.bind_pipeline(pipeline);
+                cmd.push_bindings(pipeline, &[Bind::Uniform(frame)]);
+                cmd.bind_mesh(&mesh.vertices, &mesh.indices);
+                cmd.draw_indexed(mesh.index_count);
+                cmd.end_rendering();
+            }
         }
         // The lighting: every texel the skip depth passes (or all of them; those outside the
         // mesh get `OUTSIDE`); the texels it fails keep the clear, `OUTSIDE` too.
@@ -311,7 +320,11 @@ impl TextureLightingPass {
             cmd.discard(&[(t.light_b, Access::TransferDst)]);
             cmd.copy_image(t.light_a, t.light_b);
         }
-        cmd.transition(&[(t.light_a, Access::FragmentSampled), (t.depth, Access::DepthTestReadOnly)]);
+        cmd.transition(&[
+            (t.light_a, Access::FragmentSampled),
+            (t.depth[0], Access::DepthTestReadOnly),
+            (t.depth[1], Access::DepthTestReadOnly),
+        ]);
         cmd.end_label();
         Ok(())
     }

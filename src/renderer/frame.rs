@@ -3,7 +3,7 @@
 use ash::vk;
 
 use super::host::{DepthConvention, HostCamera, Output, OutputEncoding};
-use super::plan::{self, BlurPath, CullDepthKey, FramePlan, PlanState};
+use super::plan::{self, BlurPath, CullDepthKey, FramePlan, PlanState, TextureSkip};
 use super::targets::{make_targets, sizes_of, upload_mesh, Blurred};
 use super::uniforms::{cull_reach, FrameUniforms, View};
 use super::{FrameOptions, Renderer, Retired, CLEAR_COLOR, GUTTER_RADIUS_TEXELS, TIMESTAMPS};
@@ -182,15 +182,18 @@ impl Renderer {
         if plan.lighting {
             let gutter_runs_blur = scene.quality.dilate.blurs_gutter();
             // What the lighting skips: what a culled blur skips, or else the gutter (unless
-            // the slides' dilation blurs it).
-            let skip =
-                if plan.cull_blur() { Some(&t.cull_depth) } else { (!gutter_runs_blur).then_some(&t.coverage_depth) };
+            // the dilation blurs it).
+            let skip = match plan.texture_skip {
+                TextureSkip::Culled => Some(&t.cull_depth),
+                TextureSkip::Gutter => Some(&t.coverage_depth),
+                TextureSkip::Nothing => None,
+            };
             self.lighting.record(
                 cmd,
                 &LightMapTargets {
                     light_a: &t.light_a,
                     light_b: &t.light_b,
-                    depth: &t.cull_depth,
+                    depth: [&t.cull_depth, &t.cull_depth_blur],
                     // A ping-pong blur that shades every texel overwrites all of B; every other
                     // path leaves B as the unblurred map, as A is.
                     copy_to_b: !(matches!(plan.blur, BlurPath::Poisson { culled: false, .. }) && skip.is_none()),

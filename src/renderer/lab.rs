@@ -14,25 +14,33 @@ use crate::passes::blur::BlurSettings;
 /// Texel counts of a frame's early-Z culling depth ([`Renderer::cull_counts`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct CullCounts {
-    /// Every texel of the light map: what an unculled blur pass shades.
+    /// Every texel of the light map (an unculled pass shades the covered ones, and the
+    /// gutter too where the dilation blurs it).
     pub texels: usize,
     /// Texels the mesh covers.
     pub covered: usize,
-    /// Covered texels the culled blur skips.
+    /// Covered texels the culled lighting skips.
     pub culled: usize,
+    /// Covered texels each culled blur pass skips (a narrower margin: at least `culled`).
+    pub culled_blur: usize,
     /// Every texel the culled blur skips: the culled covered ones and the gutter outside the
     /// mesh (unless the dilation needs the gutter blurred).
     pub skipped: usize,
 }
 
 impl CullCounts {
-    /// Culled share of the covered texels.
+    /// Culled share of the covered texels, by the lighting.
     pub fn culled_fraction(&self) -> f64 {
         self.culled as f64 / self.covered.max(1) as f64
     }
 
-    /// Skipped share of every texel the unculled blur shades: what the time saved should
-    /// follow.
+    /// Culled share of the covered texels, by each blur pass.
+    pub fn culled_blur_fraction(&self) -> f64 {
+        self.culled_blur as f64 / self.covered.max(1) as f64
+    }
+
+    /// Skipped share of every texel of the map (culled texels and, unless the dilation
+    /// blurs it, the gutter).
     pub fn skipped_fraction(&self) -> f64 {
         self.skipped as f64 / self.texels.max(1) as f64
     }
@@ -68,23 +76,25 @@ impl Renderer {
         Ok(s[1].saturating_sub(s[0]) as f64 * self.timestamps.period_ns * 1e-6)
     }
 
-    /// Of the texels the mesh covers, the fraction the blur culls in the last frame.
+    /// Of the texels the mesh covers, the fraction each blur pass culls in the last frame.
     pub fn culled_fraction(&self) -> Result<f64> {
-        self.cull_counts().map(|c| c.culled_fraction())
+        self.cull_counts().map(|c| c.culled_blur_fraction())
     }
 
     /// What the last frame's early-Z culling depth says about every light-map texel.
     pub fn cull_counts(&self) -> Result<CullCounts> {
         let (_, _, _, depth) = self.read(Target::CullDepth)?;
+        let (_, _, _, blur) = self.read(Target::CullDepthBlur)?;
         let test = crate::passes::texture_lighting::CULL_TEST_Z;
         let mut c = CullCounts { texels: depth.len(), ..CullCounts::default() };
-        // The lighting pass writes z in [0.01, 0.99] on covered texels; the clear is 0 (the
+        // The culling depths hold z in [0.01, 0.99] on covered texels; the clear is 0 (the
         // gutter runs the blur: slides' dilation) or 1 (it does not).
-        for &z in &depth {
+        for (&z, &zb) in depth.iter().zip(&blur) {
             let skipped = z >= test;
             if z > 0.0 && z < 1.0 {
                 c.covered += 1;
                 c.culled += skipped as usize;
+                c.culled_blur += (zb >= test) as usize;
             }
             c.skipped += skipped as usize;
         }

@@ -34,11 +34,11 @@ pub use host::{DepthConvention, HostCamera, HostFrame, HostTarget, OutputEncodin
 #[cfg(feature = "lab")]
 pub use lab::CullCounts;
 pub use map_view::MapView;
-pub use plan::{BlurPath, FramePlan, PlanState};
+pub use plan::{BlurPath, FramePlan, PlanState, TextureSkip};
 #[cfg(feature = "lab")]
 pub use readback::Target;
 use targets::{make_targets, sizes_of, upload_geometry, upload_mesh, Blurred, GpuMaterial, OwnTarget, Targets};
-pub use uniforms::{cull_reach, CullTests, FrameUniforms, View};
+pub use uniforms::{cull_reach, CullReach, CullTests, FrameUniforms, View};
 
 /// Background of the final image.
 pub const CLEAR_COLOR: [f32; 4] = [0.02, 0.02, 0.025, 1.0];
@@ -231,7 +231,7 @@ impl Renderer {
                 .enumerate()
                 .map(|(i, t)| {
                     Ok(TranslucentCaster {
-                        mesh: upload_geometry(ctx, &format!("dermis.translucent.{i}"), &t.mesh, 0.0)?,
+                        mesh: upload_geometry(ctx, &format!("dermis.translucent.{i}"), &t.mesh, CullReach::default())?,
                         absorbance: t.absorbance().into(),
                     })
                 })

@@ -27,6 +27,8 @@ pub struct FramePlan {
     pub stretch: bool,
     /// How the light map is blurred this frame.
     pub blur: BlurPath,
+    /// What the texture-space lighting and the Poisson blur skip this frame.
+    pub texture_skip: TextureSkip,
     /// Screen-space diffusion (`quality.diffusion = "screen"`): the light map is not
     /// blurred; the final pass writes the G-buffer, two separable 1-D passes blur the
     /// irradiance on the skin's pixels and a composite adds the specular. Runs every frame
@@ -44,6 +46,30 @@ pub struct FramePlan {
     pub final_variant: FinalVariant,
     /// One line per decision, for `dermis render --plan` and engines' overlays.
     pub reasons: Vec<String>,
+}
+
+/// Which light-map texels the texture-space lighting and the Poisson blur skip (early-Z,
+/// against a depth in texture space). Skipped texels hold `OUTSIDE`, as the gutter does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TextureSkip {
+    /// None: the dilation blurs the gutter (the slides' rule, or a plain blur, whose gutter
+    /// the final pass reads beside seams), and the blur is not culled.
+    Nothing,
+    /// The gutter outside the mesh, against the coverage depth the UV-stretch pass draws.
+    Gutter,
+    /// What the camera will not use, within the culling margin, against the culling depth
+    /// (and the gutter too, unless the dilation blurs it).
+    Culled,
+}
+
+impl TextureSkip {
+    fn new(culled: bool, dilate: crate::scene::DilateMode) -> Self {
+        match (culled, dilate.blurs_gutter()) {
+            (true, _) => TextureSkip::Culled,
+            (false, false) => TextureSkip::Gutter,
+            (false, true) => TextureSkip::Nothing,
+        }
+    }
 }
 
 /// How a frame blurs its light map: decided once, in the plan, and read by whoever records.
@@ -102,14 +128,25 @@ impl std::fmt::Display for FramePlan {
         let on = |b: bool| if b { "run" } else { "skip" };
         writeln!(f, "shadow pass:             {}", on(self.shadow))?;
         writeln!(f, "translucent shadow pass: {}", on(self.translucent_shadow))?;
-        writeln!(f, "texture lighting pass:   {}", on(self.lighting))?;
+        let skip = match self.texture_skip {
+            TextureSkip::Nothing => "",
+            TextureSkip::Gutter => " (the gutter skipped)",
+            TextureSkip::Culled => " (early-Z culled with the blur)",
+        };
+        writeln!(f, "texture lighting pass:   {}{}", on(self.lighting), if self.lighting { skip } else { "" })?;
         writeln!(f, "culling depth:           {}", on(self.cull_depth))?;
         writeln!(f, "UV stretch pass:         {}", on(self.stretch))?;
         match self.blur {
             BlurPath::None => writeln!(f, "blur passes:             0")?,
-            BlurPath::Poisson { passes, culled } => {
-                writeln!(f, "blur passes:             {passes}{}", if culled { " (early-Z culled)" } else { "" })?
-            }
+            BlurPath::Poisson { passes, culled } => writeln!(
+                f,
+                "blur passes:             {passes}{}",
+                match (culled, self.texture_skip) {
+                    (true, _) => " (early-Z culled)",
+                    (false, TextureSkip::Gutter) => " (the gutter skipped)",
+                    _ => "",
+                }
+            )?,
             BlurPath::SumOfGaussians => writeln!(f, "blur passes:             sum of Gaussians (the peer)")?,
         }
         if self.screen {
@@ -270,6 +307,10 @@ pub fn plan(
             } else {
                 BlurPath::new(scene, scene.quality.blur_passes, scene.quality.culling)
             },
+            texture_skip: TextureSkip::new(
+                !screen_mode && BlurPath::new(scene, scene.quality.blur_passes, scene.quality.culling).culled(),
+                scene.quality.dilate,
+            ),
             screen: screen_mode && scene.quality.blur_passes > 0,
             draw: true,
             depth_prepass: opts.depth_prepass && !(screen_mode && scene.quality.blur_passes > 0),
@@ -294,6 +335,7 @@ pub fn plan(
             cull_depth: false,
             stretch: false,
             blur: BlurPath::None,
+            texture_skip: TextureSkip::new(false, scene.quality.dilate),
             screen: false,
             draw: false,
             depth_prepass: false,
@@ -421,6 +463,7 @@ pub fn plan(
         cull_depth,
         stretch: lighting && !state.stretch,
         blur: BlurPath::new(scene, blur, cull_blur),
+        texture_skip: TextureSkip::new(BlurPath::new(scene, blur, cull_blur).culled(), scene.quality.dilate),
         screen,
         draw: true,
         depth_prepass: opts.depth_prepass && !screen,

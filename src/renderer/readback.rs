@@ -23,8 +23,10 @@ pub enum Target {
     Blurred,
     /// UV stretch (world units per texel).
     Stretch,
-    /// Texture-space culling depth.
+    /// Texture-space culling depth: the lighting's (the wider margin).
     CullDepth,
+    /// The blur's culling depth (the narrower margin).
+    CullDepthBlur,
     /// The final image (RGBA8, sRGB-encoded).
     Final,
     /// The final image's depth (1 where the head is not: its coverage, for comparing a
@@ -58,6 +60,7 @@ impl Renderer {
             Target::Blurred => self.blurred_image(self.result),
             Target::Stretch => &t.stretch,
             Target::CullDepth => &t.cull_depth,
+            Target::CullDepthBlur => &t.cull_depth_blur,
             Target::ScreenDiffuse
             | Target::ScreenBlurred
             | Target::ScreenPing

@@ -36,6 +36,8 @@ pub(super) struct Targets {
     /// The mesh's interpolated normal at each light-map texel, drawn with the stretch.
     pub(super) surface_normal: Image,
     pub(super) cull_depth: Image,
+    /// The blur's culling depth: the same tests at the blur's narrower margin.
+    pub(super) cull_depth_blur: Image,
     /// The mesh's coverage of the light map as a depth ([`crate::shader_constants::CULL_TEST_Z`]
     /// tests pass on covered texels, fail in the gutter), drawn with the stretch: the
     /// texture-space passes that do not cull skip the gutter against it.
@@ -93,14 +95,20 @@ pub(super) fn upload_mesh(ctx: &Context, scene: &Scene) -> Result<GpuMesh> {
     upload_geometry(ctx, "dermis.mesh", &scene.mesh, cull_reach(scene))
 }
 
-/// Uploads a mesh; its normal cones are grown by `reach` (the back-face test's margin).
-pub(super) fn upload_geometry(ctx: &Context, name: &str, m: &crate::scene::Mesh, reach: f32) -> Result<GpuMesh> {
+/// Uploads a mesh; its normal cones are grown by `reach` (the back-face test's margins).
+pub(super) fn upload_geometry(
+    ctx: &Context,
+    name: &str,
+    m: &crate::scene::Mesh,
+    reach: super::CullReach,
+) -> Result<GpuMesh> {
     if m.indices.is_empty() {
         return Err(Error::invalid("mesh", format!("{name}: no triangles")));
     }
     let mut vertices = m.vertices.clone();
-    for (v, c) in vertices.iter_mut().zip(m.normal_cones(reach)) {
-        v.cone = c;
+    let blur = if reach.blur == reach.lighting { None } else { Some(m.normal_cones(reach.blur)) };
+    for (i, (v, c)) in vertices.iter_mut().zip(m.normal_cones(reach.lighting)).enumerate() {
+        v.cone = [c, blur.as_ref().map_or(c, |b| b[i])];
     }
     Ok(GpuMesh {
         reach,
@@ -184,6 +192,7 @@ pub(super) fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
         surface_position: Image::new(ctx, "dermis.surface_position", ImageKind::ColorTarget, SURFACE_FORMAT, l, l)?,
         surface_normal: Image::new(ctx, "dermis.surface_normal", ImageKind::ColorTarget, SURFACE_FORMAT, l, l)?,
         cull_depth: Image::new(ctx, "dermis.cull_depth", ImageKind::Depth, DEPTH_FORMAT, l, l)?,
+        cull_depth_blur: Image::new(ctx, "dermis.cull_depth.blur", ImageKind::Depth, DEPTH_FORMAT, l, l)?,
         coverage_depth: Image::new(ctx, "dermis.coverage_depth", ImageKind::Depth, DEPTH_FORMAT, l, l)?,
     })
 }
@@ -198,7 +207,7 @@ impl Renderer {
             light_b: &t.light_b,
             stretch: &t.stretch,
             kernel_size_map: &self.material.kernel_size_map,
-            depth: &t.cull_depth,
+            depth: &t.cull_depth_blur,
             coverage: (!gutter_runs_blur).then_some(&t.coverage_depth),
             taps,
         }

@@ -64,26 +64,39 @@ impl View {
     }
 }
 
-/// The culling margin in mesh units: `quality.cull_margin` reaches of the whole blur. Each
-/// of the P passes reaches the kernel's reach / √P (`blur_settings`), so all of them
-/// together reach √P times it: a visible texel's blurred value reads lit texels that far
-/// away, and the lighting, culled with the blur, must light them. The back-face test's
-/// share of it lives in the vertices' normal cones (`Mesh::normal_cones`).
-pub fn cull_reach(scene: &Scene) -> f32 {
+/// How far outside the visible set the culled texture-space passes still run, in mesh
+/// units: the culling margin of the lighting and of the blur.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CullReach {
+    /// Texels this far out are lit: every texel a visible texel's blurred value reads.
+    pub lighting: f32,
+    /// Texels this far out are blurred: every texel whose blurred value a later pass at a
+    /// visible texel reads.
+    pub blur: f32,
+}
+
+/// The culling margins in mesh units, `quality.cull_margin` times what the blur reaches.
+/// Each of the P passes reaches ρ = the kernel's reach / √P (`blur_settings`). A visible
+/// texel's last pass reads the pass before within ρ of it, that one the pass before within
+/// 2ρ, and so on: the lighting must light texels within Pρ = √P × the kernel's reach (all
+/// the passes together), and the blur must run on texels within (P − 1)ρ. The back-face
+/// test's share of each lives in the vertices' normal cones (`Mesh::normal_cones`).
+pub fn cull_reach(scene: &Scene) -> CullReach {
     let passes = scene.quality.blur_passes.max(1) as f32;
-    scene.quality.cull_margin.max(0.0)
+    let per_pass = scene.quality.cull_margin.max(0.0)
         * crate::kernel::blur_reach_mm(scene.quality.kernel, scene.quality.blur_taps, scene.material.max_radius_mm)
-        * passes.sqrt()
-        / scene.mm_per_unit.max(1e-12)
+        / passes.sqrt()
+        / scene.mm_per_unit.max(1e-12);
+    CullReach { lighting: passes * per_pass, blur: (passes - 1.0) * per_pass }
 }
 
 /// The frustum and distance tests' margins for `scene`: how far they are widened so that
-/// texels within the culling margin of the visible set still run the blur. Returns
-/// (frustum margin in NDC, distance margin in mesh units).
-pub fn cull_margins(scene: &Scene, view: &View) -> (f32, f32) {
+/// texels within the culling margins of the visible set are still lit and blurred. Returns
+/// (frustum margin in NDC, distance margin in mesh units) for the lighting, then the blur.
+pub fn cull_margins(scene: &Scene, view: &View) -> [f32; 4] {
     let reach = cull_reach(scene);
     let half_h = view.focus_distance * view.tan_half_fov;
-    ((reach / half_h).min(10.0), reach)
+    [(reach.lighting / half_h).min(10.0), reach.lighting, (reach.blur / half_h).min(10.0), reach.blur]
 }
 
 /// The key light's shadow camera.
@@ -193,10 +206,7 @@ impl FrameUniforms {
                 scene.quality.pcf_radius,
             ],
             cull: [b(cull.backface), b(cull.distance), b(cull.frustum), cull.max_distance],
-            cull_margin: {
-                let (frustum, distance) = cull_margins(scene, view);
-                [frustum, distance, 0.0, 0.0]
-            },
+            cull_margin: cull_margins(scene, view),
             final_params: [scene.exposure, m.specular_scale, m.rim, m.f0],
             exponent_range: Vec4::new(m.exponent_range[0], m.exponent_range[1], 0.0, 0.0).into(),
             light_map: [

@@ -366,7 +366,7 @@ fn tangent_frames_survive_degenerate_uvs() {
         assert!(t.is_finite() && (t.length() - 1.0).abs() < 1e-4, "tangent {t:?}");
         assert!(v.tangent[3] == 1.0 || v.tangent[3] == -1.0);
         assert!(Vec3::from(v.normal).is_finite() && (Vec3::from(v.normal).length() - 1.0).abs() < 1e-4);
-        assert!(v.stretch.is_finite() && v.cone.is_finite());
+        assert!(v.stretch.is_finite() && v.cone.iter().all(|c| c.is_finite()));
     }
     assert_eq!(m.vertices[3].tangent[3], -1.0, "the mirrored triangle's handedness");
 }

@@ -148,7 +148,7 @@ struct Running {
     /// Whether each slot has a frame whose timings can be read.
     recorded: [bool; FRAMES],
     timings: Option<FrameTimings>,
-    culled: Option<(Instant, f64)>,
+    culled: Option<(Instant, dermis::renderer::CullCounts)>,
     caption: Option<String>,
     fps: Fps,
     frames: u32,
@@ -277,7 +277,7 @@ impl App {
         // The readback waits for this frame, so it runs only when the culling depth is new
         // (a relit frame with a culled blur), and at most every CULL_READ_EVERY.
         if plan.lighting && plan.cull_blur() && r.culled.is_none_or(|(at, _)| now - at >= CULL_READ_EVERY) {
-            r.culled = Some((now, r.renderer.culled_fraction()?));
+            r.culled = Some((now, r.renderer.cull_counts()?));
         }
         if capture {
             if let Some(shot) = r.presenter.take_capture()? {
@@ -385,14 +385,21 @@ impl Running {
             run(plan.translucent_shadow),
             run(plan.lighting),
             plan.blur_passes(),
-            if plan.cull_blur() { " culled" } else { "" },
+            match plan.texture_skip {
+                dermis::renderer::TextureSkip::Culled => " culled",
+                dermis::renderer::TextureSkip::Gutter => " (gutter skipped)",
+                dermis::renderer::TextureSkip::Nothing => "",
+            },
             if plan.draw { "draw" } else { "clear only" }
         ));
         lines.extend(plan.reasons.iter().take(3).map(|r| format!("  - {r}")));
         lines.push(match (q.culling, self.culled) {
-            (true, Some((_, f))) => {
-                format!("early-Z: the last culled blur skipped {:.1}% of the covered texels", f * 100.0)
-            }
+            (true, Some((_, c))) => format!(
+                "early-Z: the last culled frame skipped {:.1}% of the covered texels in the lighting, {:.1}% in each \
+                 blur pass",
+                c.culled_fraction() * 100.0,
+                c.culled_blur_fraction() * 100.0
+            ),
             (true, None) => "early-Z: on (no culled blur yet)".into(),
             (false, _) => "early-Z: off".into(),
         });

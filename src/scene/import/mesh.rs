@@ -26,8 +26,9 @@ pub struct Vertex {
     pub tangent: [f32; 4],
     /// Mesh units per UV unit around this vertex (see [`Mesh::compute_uv_stretch`]).
     pub stretch: f32,
-    /// Normal cone for the early-Z back-face test (see [`Mesh::normal_cones`]).
-    pub cone: f32,
+    /// Normal cones for the early-Z back-face test (see [`Mesh::normal_cones`]), grown by
+    /// the lighting's culling reach and by the blur's (the renderer fills them on upload).
+    pub cone: [f32; 2],
     /// Position in the light map, same convention as `uv`.
     pub light_uv: [f32; 2],
 }
@@ -35,7 +36,7 @@ pub struct Vertex {
 impl Vertex {
     /// A vertex with derived attributes (tangent, stretch) still to compute.
     pub fn new(pos: [f32; 3], normal: [f32; 3], uv: [f32; 2]) -> Vertex {
-        Vertex { pos, normal, uv, tangent: [1.0, 0.0, 0.0, 1.0], stretch: 0.0, cone: 0.0, light_uv: uv }
+        Vertex { pos, normal, uv, tangent: [1.0, 0.0, 0.0, 1.0], stretch: 0.0, cone: [0.0; 2], light_uv: uv }
     }
 }
 
@@ -366,7 +367,7 @@ impl Mesh {
     pub fn compute_normal_cones(&mut self) {
         let cones = self.normal_cones(0.0);
         for (v, c) in self.vertices.iter_mut().zip(cones) {
-            v.cone = c;
+            v.cone = [c; 2];
         }
     }
 

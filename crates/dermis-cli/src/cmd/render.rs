@@ -115,6 +115,25 @@ pub fn run(args: Args) -> Result<()> {
     let t = r.render(&scene, &opts)?;
     if plan {
         print!("{}", t.plan);
+        // What the texture-space passes skipped, counted on the culling depth (it waits
+        // for the frame; the plan alone says which depth they tested).
+        if t.plan.lighting && t.plan.texture_skip != dermis::renderer::TextureSkip::Nothing {
+            let c = r.cull_counts()?;
+            let gutter = c.texels - c.covered;
+            let culled = t.plan.texture_skip == dermis::renderer::TextureSkip::Culled;
+            let skipped = if culled { c.skipped } else { gutter };
+            println!(
+                "texture space skipped:   {:.1} % of the {} texels by the lighting: {} of {} covered texels culled \
+                 ({} by each blur pass), {} in the gutter{}",
+                100.0 * skipped as f64 / c.texels.max(1) as f64,
+                c.texels,
+                if culled { c.culled } else { 0 },
+                c.covered,
+                if culled { c.culled_blur } else { 0 },
+                gutter,
+                if culled && skipped < c.culled + gutter { " (the dilation blurs the gutter: it runs)" } else { "" }
+            );
+        }
     }
     if timings {
         for (name, ms) in &t.passes {
