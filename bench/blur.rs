@@ -96,7 +96,7 @@ fn texture_space(t: &FrameTimings) -> f64 {
 /// `repeats` relit frames of `base` at `view`, unculled and culled, interleaved (one
 /// renderer each, so that each keeps its culling depth): the key light's intensity is
 /// nudged every frame, so the plan relights and blurs under a still camera.
-fn relit(ctx: &Context, base: &Scene, view: View, repeats: usize) -> (Vec<FrameTimings>, Vec<FrameTimings>) {
+fn relit(ctx: &Context, base: &Scene, view: View, repeats: usize) -> (Vec<FrameTimings>, Vec<FrameTimings>, CullCounts) {
     let mut scenes = [base.clone(), base.clone()];
     for (s, culling) in scenes.iter_mut().zip([false, true]) {
         s.set_view(view);
@@ -123,7 +123,8 @@ fn relit(ctx: &Context, base: &Scene, view: View, repeats: usize) -> (Vec<FrameT
             }
         }
     }
-    (un, cu)
+    let counts = rs[1].cull_counts().expect("readback");
+    (un, cu, counts)
 }
 
 #[derive(Clone, Copy)]
@@ -220,11 +221,11 @@ fn bench(c: &mut Criterion) {
          way).\n"
     )
     .unwrap();
-    writeln!(table, "| head | view | texture-space unculled ms | texture-space culled ms | texture-space culled/unculled | frame unculled ms | frame culled ms | frame culled/unculled | largest pass of the culled frame |").unwrap();
-    writeln!(table, "|---|---|---:|---:|---:|---:|---:|---:|---|").unwrap();
+    writeln!(table, "| head | view | lighting culled (covered) | blur culled (covered) | texture-space unculled ms | texture-space culled ms | texture-space culled/unculled | frame unculled ms | frame culled ms | frame culled/unculled | largest pass of the culled frame |").unwrap();
+    writeln!(table, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|").unwrap();
     for case in cases() {
         for view in View::ALL {
-            let (un, cu) = relit(&ctx, &case.scene, view, repeats);
+            let (un, cu, counts) = relit(&ctx, &case.scene, view, repeats);
             let (tu, tc) =
                 (median(un.iter().map(texture_space).collect()), median(cu.iter().map(texture_space).collect()));
             let (fu, fc) =
@@ -239,9 +240,11 @@ fn bench(c: &mut Criterion) {
                 .unwrap_or_default();
             writeln!(
                 table,
-                "| {} | {} | {tu:.1} | {tc:.1} | {:.3} | {fu:.1} | {fc:.1} | {:.3} | {largest} |",
+                "| {} | {} | {:.3} | {:.3} | {tu:.1} | {tc:.1} | {:.3} | {fu:.1} | {fc:.1} | {:.3} | {largest} |",
                 case.head,
                 view.name(),
+                counts.culled_fraction(),
+                counts.culled_blur_fraction(),
                 tc / tu,
                 fc / fu
             )
