@@ -96,7 +96,12 @@ fn texture_space(t: &FrameTimings) -> f64 {
 /// `repeats` relit frames of `base` at `view`, unculled and culled, interleaved (one
 /// renderer each, so that each keeps its culling depth): the key light's intensity is
 /// nudged every frame, so the plan relights and blurs under a still camera.
-fn relit(ctx: &Context, base: &Scene, view: View, repeats: usize) -> (Vec<FrameTimings>, Vec<FrameTimings>, CullCounts) {
+fn relit(
+    ctx: &Context,
+    base: &Scene,
+    view: View,
+    repeats: usize,
+) -> (Vec<FrameTimings>, Vec<FrameTimings>, CullCounts) {
     let mut scenes = [base.clone(), base.clone()];
     for (s, culling) in scenes.iter_mut().zip([false, true]) {
         s.set_view(view);

@@ -40,11 +40,21 @@ fn small() -> Scene {
 struct Mark {
     rss: u64,
     live: usize,
-    bytes: Option<u64>,
+    /// What the live allocations asked for (`Context::live_bytes`): the same allocations
+    /// give the same figure wherever they land. gpu-allocator's own total counts the padding
+    /// it aligns each one with, which moves with the placement (16 bytes between two equal
+    /// sets of allocations here), so it is printed, not compared.
+    bytes: u64,
+    allocator_bytes: Option<u64>,
 }
 
 fn mark(ctx: &Context) -> Mark {
-    Mark { rss: common::rss_bytes(), live: ctx.live_allocations().len(), bytes: ctx.allocated_bytes() }
+    Mark {
+        rss: common::rss_bytes(),
+        live: ctx.live_allocations().len(),
+        bytes: ctx.live_bytes(),
+        allocator_bytes: ctx.allocated_bytes(),
+    }
 }
 
 /// Runs `frame(i)` for `FRAMES` frames and checks the growth after the warm-up.
@@ -60,7 +70,7 @@ fn soak(name: &str, ctx: &Context, mut frame: impl FnMut(usize)) {
     let grew = end.rss.saturating_sub(warm.rss);
     println!(
         "soak {name}: RSS {:.1} MB after {WARM_UP} frames, {:.1} MB after {FRAMES} (+{:.2} MB); \
-         live allocations {} -> {}, bytes {:?} -> {:?}",
+         live allocations {} -> {}, bytes {} -> {} (gpu-allocator, with its alignment padding: {:?} -> {:?})",
         warm.rss as f64 / 1048576.0,
         end.rss as f64 / 1048576.0,
         grew as f64 / 1048576.0,
@@ -68,6 +78,8 @@ fn soak(name: &str, ctx: &Context, mut frame: impl FnMut(usize)) {
         end.live,
         warm.bytes,
         end.bytes,
+        warm.allocator_bytes,
+        end.allocator_bytes,
     );
     assert!(grew < RSS_BOUND, "{name}: the resident set grew by {grew} bytes over {} frames", FRAMES - WARM_UP);
     assert_eq!(end.live, warm.live, "{name}: live GPU allocations changed");

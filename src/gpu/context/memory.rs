@@ -25,7 +25,11 @@ impl Context {
         };
         let a = r.map_err(|e| Error::Alloc { name: desc.name.to_string(), source: e })?;
         let id = self.0.next_id.fetch_add(1, Ordering::Relaxed);
-        self.0.live.lock().unwrap_or_else(|e| e.into_inner()).insert(id, desc.name.to_string());
+        self.0
+            .live
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .insert(id, (desc.name.to_string(), desc.requirements.size));
         Ok((id, a))
     }
 
@@ -46,7 +50,16 @@ impl Context {
 
     /// Names of dermis's live GPU allocations. Empty after every dermis object is dropped.
     pub fn live_allocations(&self) -> Vec<String> {
-        self.0.live.lock().unwrap_or_else(|e| e.into_inner()).values().cloned().collect()
+        self.0.live.lock().unwrap_or_else(|e| e.into_inner()).values().map(|(n, _)| n.clone()).collect()
+    }
+
+    /// Bytes dermis's live GPU allocations asked for (their memory requirements' sizes),
+    /// with either allocator. Unlike [`Context::allocated_bytes`] it leaves out the padding
+    /// gpu-allocator puts before an allocation to align it, which depends on where the
+    /// allocation landed: the same set of allocations made in another order can report a
+    /// few bytes more or less there, and the same here.
+    pub fn live_bytes(&self) -> u64 {
+        self.0.live.lock().unwrap_or_else(|e| e.into_inner()).values().map(|(_, b)| b).sum()
     }
 
     /// Bytes dermis has allocated right now, from gpu-allocator's report (own allocator only).

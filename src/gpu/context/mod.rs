@@ -110,7 +110,8 @@ pub(crate) struct Shared {
     messenger: vk::DebugUtilsMessengerEXT,
     log: Arc<ValidationLog>,
     allocator: AllocatorSlot,
-    live: Mutex<BTreeMap<u64, String>>,
+    /// Every live allocation: its name and the bytes it asked for.
+    live: Mutex<BTreeMap<u64, (String, u64)>>,
     next_id: AtomicU64,
     #[cfg(feature = "fault-injection")]
     pub(crate) faults: faults::Faults,
@@ -552,7 +553,7 @@ impl Drop for Shared {
         }
         let live = self.live.get_mut().unwrap_or_else(|e| e.into_inner());
         if !live.is_empty() {
-            let names: Vec<_> = live.values().cloned().collect();
+            let names: Vec<_> = live.values().map(|(n, _)| n.clone()).collect();
             log::error!("dermis leaked {} GPU allocations: {}", names.len(), names.join(", "));
             self.log.push(format!("dermis leak: {} GPU allocations still live: {}", names.len(), names.join(", ")));
         }
