@@ -29,9 +29,9 @@ void main() {
     float facing = dot(n, to_eye / max(dist, 1e-20)) + mix(in_cone.x, in_cone.y, BLUR_MARGIN);
     float near_enough = (frame.cull.w + margin.y - dist) / max(frame.cull.w, 1e-20);
     vec4 c = frame.view_proj * vec4(in_pos, 1.0);
-    float m = 1.0 + margin.x;
-    // Behind the camera counts as outside.
-    float in_frustum = mix(-1.0, (m * c.w - max(abs(c.x), abs(c.y))) / c.w, c.w > 1e-20);
+    // Behind the camera counts as outside. The margin is in clip units (a distance from the
+    // side planes, whatever the depth).
+    float in_frustum = mix(-1.0, (c.w + margin.x - max(abs(c.x), abs(c.y))) / c.w, c.w > 1e-20);
     float score = 1.0;
     score = min(score, mix(1.0, facing, frame.cull.x > 0.5));
     score = min(score, mix(1.0, near_enough, frame.cull.y > 0.5));

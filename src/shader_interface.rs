@@ -111,8 +111,8 @@ interface! {
         pub shadow_params: [f32; 4] => "vec4",
         /// x: back-face test, y: distance test, z: frustum test, w: max distance (units).
         pub cull: [f32; 4] => "vec4",
-        /// The lighting's culling margins: x frustum (NDC), y distance (units); the blur's:
-        /// z frustum, w distance.
+        /// The lighting's culling margins: x frustum (clip units), y distance (units); the
+        /// blur's: z frustum, w distance.
         pub cull_margin: [f32; 4] => "vec4",
         /// x: exposure, y: specular scale, z: rim scale, w: F0.
         pub final_params: [f32; 4] => "vec4",

@@ -34,11 +34,22 @@ pub struct View {
     pub view_proj: Mat4,
     /// The eye, world space.
     pub eye: Vec3,
-    /// Where the culling margin is turned into NDC: the scene camera's look-at distance, or
-    /// a host camera's distance to the mesh's centre.
+    /// The scene camera's look-at distance, or a host camera's distance to the mesh's
+    /// centre.
     pub focus_distance: f32,
     /// tan(half the vertical field of view): 1 / the projection's vertical scale.
     pub tan_half_fov: f32,
+    /// Clip units per mesh unit of distance from the frustum's side planes, the larger of
+    /// the two axes: a point that far outside a side plane has its clip x or y that much
+    /// beyond ±w, at any depth (`sqrt(s² + 1)` for the projection's scale s on that axis:
+    /// the lateral offset over the perpendicular one is 1 / cos of the plane's tilt).
+    pub clip_per_unit: f32,
+}
+
+/// [`View::clip_per_unit`] for a projection whose x and y scales are `sx` and `sy`.
+fn clip_per_unit(sx: f32, sy: f32) -> f32 {
+    let s = sx.abs().max(sy.abs());
+    (s * s + 1.0).sqrt()
 }
 
 impl View {
@@ -49,6 +60,10 @@ impl View {
             eye: c.position,
             focus_distance: (c.position - c.target).length().max(1e-12),
             tan_half_fov: (c.fov_deg.clamp(0.1, 179.0).to_radians() * 0.5).tan(),
+            clip_per_unit: {
+                let t = (c.fov_deg.clamp(0.1, 179.0).to_radians() * 0.5).tan();
+                clip_per_unit(1.0 / (t * aspect.max(1e-6)), 1.0 / t)
+            },
         }
     }
 
@@ -60,6 +75,7 @@ impl View {
             eye,
             focus_distance: (eye - centre).length().max(1e-12),
             tan_half_fov: 1.0 / h.projection().y_axis.y.abs().max(1e-12),
+            clip_per_unit: clip_per_unit(h.projection().x_axis.x, h.projection().y_axis.y),
         }
     }
 }
@@ -71,32 +87,44 @@ pub struct CullReach {
     /// Texels this far out are lit: every texel a visible texel's blurred value reads.
     pub lighting: f32,
     /// Texels this far out are blurred: every texel whose blurred value a later pass at a
-    /// visible texel reads.
+    /// visible texel, or the final pass's footprint, reads.
     pub blur: f32,
 }
+
+/// The slack, in passes' radii, that both margins add for what the visible set's edge does
+/// not cover exactly: the final pass's light-map footprint (up to two texels beyond the
+/// pixel's), and the culling scores interpolated across each triangle from its vertices. At
+/// 0 the blur of a one-pass kernel ran exactly on the visible set, and the close-up's bottom
+/// row, which reads texels just outside the frustum, differed by 64/255 culled against
+/// unculled.
+pub const CULL_SLACK_PASSES: f32 = 0.5;
 
 /// The culling margins in mesh units, `quality.cull_margin` times what the blur reaches.
 /// Each of the P passes reaches ρ = the kernel's reach / √P (`blur_settings`). A visible
 /// texel's last pass reads the pass before within ρ of it, that one the pass before within
 /// 2ρ, and so on: the lighting must light texels within Pρ = √P × the kernel's reach (all
-/// the passes together), and the blur must run on texels within (P − 1)ρ. The back-face
-/// test's share of each lives in the vertices' normal cones (`Mesh::normal_cones`).
+/// the passes together), and the blur must run on texels within (P − 1)ρ; each plus
+/// [`CULL_SLACK_PASSES`] × ρ. The back-face test's share of each lives in the vertices'
+/// normal cones (`Mesh::normal_cones`).
 pub fn cull_reach(scene: &Scene) -> CullReach {
     let passes = scene.quality.blur_passes.max(1) as f32;
     let per_pass = scene.quality.cull_margin.max(0.0)
         * crate::kernel::blur_reach_mm(scene.quality.kernel, scene.quality.blur_taps, scene.material.max_radius_mm)
         / passes.sqrt()
         / scene.mm_per_unit.max(1e-12);
-    CullReach { lighting: passes * per_pass, blur: (passes - 1.0) * per_pass }
+    CullReach { lighting: (passes + CULL_SLACK_PASSES) * per_pass, blur: (passes - 1.0 + CULL_SLACK_PASSES) * per_pass }
 }
 
 /// The frustum and distance tests' margins for `scene`: how far they are widened so that
 /// texels within the culling margins of the visible set are still lit and blurred. Returns
-/// (frustum margin in NDC, distance margin in mesh units) for the lighting, then the blur.
+/// (frustum margin in clip units, distance margin in mesh units) for the lighting, then the
+/// blur. The frustum's is a distance from the side planes at every depth, so it holds for
+/// the skin nearest the camera too (an NDC margin taken at the focus distance was narrower
+/// there: a close-up's bottom row differed by 7/255 culled against unculled).
 pub fn cull_margins(scene: &Scene, view: &View) -> [f32; 4] {
     let reach = cull_reach(scene);
-    let half_h = view.focus_distance * view.tan_half_fov;
-    [(reach.lighting / half_h).min(10.0), reach.lighting, (reach.blur / half_h).min(10.0), reach.blur]
+    let clip = view.clip_per_unit;
+    [reach.lighting * clip, reach.lighting, reach.blur * clip, reach.blur]
 }
 
 /// The key light's shadow camera.

@@ -189,18 +189,25 @@ fn culled_image_matches_unculled_builtin_head() {
     check_views("builtin", s);
 }
 
-/// The margin follows the kernel: with the profile-matched preset the reach is its
-/// farthest tap, not `max_radius_mm`.
+/// The margin follows the kernel: with the profile-matched preset (one pass, so the blur's
+/// margin is the slack alone and the lighting's one pass's reach more) the reach is its
+/// farthest tap, not `max_radius_mm`. All five views: at the close-up the bottom row reads
+/// texels just outside the frustum (it differed by 64/255 with no slack, and by 7/255 with a
+/// frustum margin taken in NDC at the focus distance).
 #[test]
 fn culled_image_matches_unculled_profile_preset() {
     let mut s = Scene::builtin_default().unwrap();
     s.quality = s.quality.preset("default").unwrap();
     s.quality.shadow_map = 512;
     s.output = [256, 256];
-    s.set_view(View::Front);
-    let (mx, rms, f) = image_difference(&s);
-    println!("profile preset front: culled {:5.1}%, max {mx:.0}/255, rms {rms:.3}/255", f * 100.0);
-    assert!(mx <= 2.0 && rms <= 0.25, "culled image differs (max {mx}, rms {rms})");
+    let base = s.camera;
+    for view in View::ALL {
+        s.camera = base;
+        s.set_view(view);
+        let (mx, rms, f) = image_difference(&s);
+        println!("profile preset {:>7}: culled {:5.1}%, max {mx:.0}/255, rms {rms:.3}/255", view.name(), f * 100.0);
+        assert!(mx <= 2.0 && rms <= 0.25, "{}: culled image differs (max {mx}, rms {rms})", view.name());
+    }
 }
 
 #[test]
