@@ -106,11 +106,11 @@ pub struct Quality {
     pub pcf_grid: u32,
     /// Early-Z culling of the blur.
     pub culling: bool,
-    /// Culling margin, in reaches of the whole blur (the disc radius, or the profile
-    /// kernel's farthest tap, times √`blur_passes`: the passes' radii add up so): the
-    /// early-Z tests are widened so that texels up to this many reaches outside the visible
-    /// set are still lit and blurred (0: none). At 1, the default, every texel a visible
-    /// texel's blur reads is lit.
+    /// Culling margin, a factor on what the blur reaches (`renderer::cull_reach`): with P
+    /// passes of radius ρ (the disc radius, or the profile kernel's farthest tap, over √P),
+    /// the early-Z tests are widened so that texels up to (P + ½)ρ outside the visible set
+    /// are lit and those up to (P − ½)ρ blurred, times this (0: none). At 1, the default,
+    /// every texel a visible texel's blur reads is lit and blurred as far as it is read.
     pub cull_margin: f32,
     /// Seed of the Poisson tap table.
     pub seed: u64,

@@ -2,7 +2,7 @@
 //!
 //! - The mask (texture-space depth) is right for synthetic cases with a known answer.
 //! - The culled final image matches the unculled one over the bench's views: with the
-//!   default margin (one reach of the whole blur) the largest pixel difference is at most
+//!   default margin (`cull_margin` 1: see `renderer::cull_reach`) the largest pixel difference is at most
 //!   2/255 and the RMS difference at most 0.25/255 — below 8-bit visibility. That is the
 //!   stated "indistinguishable" threshold; without the margin the difference is larger.
 //! - The lighting pass lights exactly the texels the culling depth keeps.
