@@ -297,7 +297,7 @@ fn real_keyboard_and_mouse_events_drive_it() {
     let dir = common::out_dir("viewer").join("interactive");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let child = Command::new(env!("CARGO_BIN_EXE_dermis"))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dermis"))
         .args(["view", "--size", SIZE, "--frames", "1000000", "-o"])
         .arg(dir.join("shot.png"))
         .env("DISPLAY", &x.display)
@@ -312,7 +312,19 @@ fn real_keyboard_and_mouse_events_drive_it() {
         if let Some(id) = out.ok().and_then(|o| String::from_utf8_lossy(&o.stdout).lines().next().map(String::from)) {
             break id;
         }
-        assert!(start.elapsed() < Duration::from_secs(60), "the viewer's window never appeared");
+        // A viewer that exited, or never showed its window, says why in its own output.
+        let exited = child.try_wait().expect("poll the viewer").is_some();
+        if exited || start.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            let out = child.wait_with_output().expect("the viewer's output");
+            panic!(
+                "the viewer's window never appeared ({} after {:.0} s); its stdout:\n{}\nits stderr:\n{}",
+                if exited { "it exited" } else { "still running" },
+                start.elapsed().as_secs_f64(),
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
         std::thread::sleep(Duration::from_millis(100));
     };
     // No window manager: give the window the keyboard focus. X delivers events in order,
