@@ -91,6 +91,9 @@ pub struct LightMapTargets<'a> {
     pub light_b: &'a Image,
     /// Texture-space culling depths: the lighting's, then the blur's (narrower margin).
     pub depth: [&'a Image; 2],
+    /// Draw the blur's culling depth too (the scene culls); without culling only the
+    /// lighting's is drawn (the viewer's early-Z mask and the lab's counts read it).
+    pub blur_depth: bool,
     /// Copy the light map into B: a blur that skips texels needs them to hold the
     /// same map in both targets; without a blur, or with the peer, B stays the same
     /// map as A. Only a blur that writes every texel of B goes without.
@@ -277,7 +280,8 @@ impl TextureLightingPass {
         ]);
         if draw_cull_depth {
             // The culling depths, depth only: the lighting's margin, then the blur's.
-            for (depth, pipeline) in t.depth.iter().zip(&self.cull_depth) {
+            let n = if t.blur_depth { 2 } else { 1 };
+            for (depth, pipeline) in t.depth.iter().zip(&self.cull_depth).take(n) {
                 cmd.discard(&[(*depth, Access::DepthAttachment)]);
                 cmd.begin_rendering(
                     &[],

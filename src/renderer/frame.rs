@@ -119,7 +119,7 @@ impl Renderer {
     /// The frame's uniforms, the culling depth's key and the plan, for `scene` from `view`.
     fn planned(&self, scene: &Scene, opts: &FrameOptions, view: &View) -> (FrameUniforms, CullDepthKey, FramePlan) {
         let uniforms = FrameUniforms::new(scene, view, &opts.cull, scene.quality.shadow_map, self.bound);
-        let cull_key = CullDepthKey::new(&uniforms, scene.quality.dilate.blurs_gutter());
+        let cull_key = CullDepthKey::new(&uniforms, scene.quality.dilate.blurs_gutter(), scene.quality.culling);
         let plan = plan::plan(scene, &self.plan_state, opts, self.bound, self.kernel_nonzero, view, &cull_key);
         (uniforms, cull_key, plan)
     }
@@ -194,6 +194,7 @@ impl Renderer {
                     light_a: &t.light_a,
                     light_b: &t.light_b,
                     depth: [&t.cull_depth, &t.cull_depth_blur],
+                    blur_depth: scene.quality.culling,
                     // A ping-pong blur that shades every texel overwrites all of B; every other
                     // path leaves B as the unblurred map, as A is.
                     copy_to_b: !(matches!(plan.blur, BlurPath::Poisson { culled: false, .. }) && skip.is_none()),

@@ -225,11 +225,13 @@ pub struct PlanState {
 pub struct CullDepthKey(Vec<u32>);
 
 impl CullDepthKey {
-    /// The key of a frame with uniforms `u`; `gutter_runs_blur` as the lighting pass's.
-    pub fn new(u: &FrameUniforms, gutter_runs_blur: bool) -> Self {
+    /// The key of a frame with uniforms `u`; `gutter_runs_blur` as the lighting pass's;
+    /// `culling`: the scene culls, so the blur's culling depth is drawn too.
+    pub fn new(u: &FrameUniforms, gutter_runs_blur: bool, culling: bool) -> Self {
         let mut v: Vec<u32> = u.view_proj.iter().flatten().map(|x| x.to_bits()).collect();
         v.extend(u.camera_pos.iter().chain(&u.cull).chain(&u.cull_margin).map(|x| x.to_bits()));
         v.push(gutter_runs_blur as u32);
+        v.push(culling as u32);
         CullDepthKey(v)
     }
 }
