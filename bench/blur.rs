@@ -195,7 +195,7 @@ fn bench(c: &mut Criterion) {
                 one.push(time(&mut p, Variant::OneTap));
             }
             let (un, cu, one) = (median(un), median(cu), median(one));
-            let f = p.cull.culled_blur_fraction();
+            let f = p.cull.culled_blur_fraction().expect("a culled frame draws the blur's depth");
             let gutter = 1.0 - p.cull.covered as f64 / p.cull.texels.max(1) as f64;
             let eff = if f > 0.0 { (un - cu) / (un * f) } else { f64::NAN };
             writeln!(
@@ -249,7 +249,7 @@ fn bench(c: &mut Criterion) {
                 case.head,
                 view.name(),
                 counts.culled_fraction(),
-                counts.culled_blur_fraction(),
+                counts.culled_blur_fraction().expect("a culled frame draws the blur's depth"),
                 tc / tu,
                 fc / fu
             )

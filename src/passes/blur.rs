@@ -13,8 +13,8 @@ use ash::vk;
 use super::{Samplers, DEPTH_FORMAT, LIGHT_MAP_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
-    Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineCache,
-    PipelineDesc, VertexInput,
+    Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, Image, Load, Pipeline, PipelineCache, PipelineDesc,
+    VertexInput,
 };
 use crate::scene::DilateMode;
 use crate::shaders;
@@ -45,13 +45,10 @@ pub struct BlurTargets<'a> {
     pub stretch: &'a Image,
     /// The kernel-size map (sampled).
     pub kernel_size_map: &'a Image,
-    /// Texture-space culling depth (tested, read-only, when culling).
-    pub depth: &'a Image,
-    /// The mesh's coverage depth ([`super::texture_lighting::SurfaceTargets::coverage`]):
-    /// an unculled blur tests it so that it skips the gutter, which coverage-weighted
-    /// dilation leaves as it is; `None` where the dilation blurs the gutter (the slides'
-    /// rule), so an unculled blur shades every texel.
-    pub coverage: Option<&'a Image>,
+    /// The depth that skips texels (tested read-only; `None`: every texel runs): the
+    /// blur's culling depth, or the mesh's coverage depth, which skips the gutter alone
+    /// (`renderer::TextureSkip`, decided by the plan).
+    pub skip: Option<&'a Image>,
     /// The tap table (uniform buffer).
     pub taps: &'a Buffer,
 }
@@ -86,14 +83,8 @@ impl BlurPass {
                     color_formats: &[format],
                     color_write_masks: &[],
                     blend: Blend::None,
-                    depth: tested.then_some(DepthState {
-                        format: DEPTH_FORMAT,
-                        test: true,
-                        write: false,
-                        // Passes where the lighting pass's z is below CULL_TEST_Z.
-                        compare: vk::CompareOp::GREATER,
-                        dynamic_bias: false,
-                    }),
+                    // Passes where the skip depth's z is below CULL_TEST_Z.
+                    depth: tested.then_some(super::early_z_skip(DEPTH_FORMAT)),
                     cull: vk::CullModeFlags::NONE,
                     bindings: &[
                         BindingKind::SampledImage,
@@ -122,8 +113,7 @@ impl BlurPass {
     ) -> Result<bool> {
         let maps = [t.light_a, t.light_b];
         cmd.transition(&[(t.stretch, Access::FragmentSampled), (t.kernel_size_map, Access::FragmentSampled)]);
-        // The depth that skips texels: the culling depth, or the coverage (the gutter alone).
-        let tested = if s.culling { Some(t.depth) } else { t.coverage };
+        let tested = t.skip;
         let pipeline = self.pipeline(s.dilate, tested.is_some(), t.light_a.format)?;
         if let Some(d) = tested {
             cmd.transition(&[(d, Access::DepthTestReadOnly)]);

@@ -23,8 +23,8 @@ use std::mem::{offset_of, size_of};
 use ash::vk;
 
 use crate::gpu::{
-    BindingKind, Blend, Buffer, Context, Filter, Pipeline, PipelineCache, PipelineDesc, Sampler, VertexAttribute,
-    VertexInput,
+    BindingKind, Blend, Buffer, Context, DepthState, Filter, Pipeline, PipelineCache, PipelineDesc, Sampler,
+    VertexAttribute, VertexInput,
 };
 use crate::scene::Vertex;
 
@@ -50,6 +50,30 @@ pub const fn mesh_input(locations: &'static [u32]) -> VertexInput<'static> {
     VertexInput::Buffer { stride: size_of::<Vertex>() as u32, attributes: &MESH_ATTRIBUTES, locations }
 }
 
+/// How far outside the visible set the culled texture-space passes still run, in mesh
+/// units: the culling margin of the lighting and of the blur.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CullReach {
+    /// Texels this far out are lit: every texel a visible texel's blurred value reads.
+    pub lighting: f32,
+    /// Texels this far out are blurred: every texel whose blurred value a later pass at a
+    /// visible texel, or the final pass's footprint, reads.
+    pub blur: f32,
+}
+
+/// The depth state of a texture-space (or screen-space) pass that skips what a depth image
+/// rejects: a full-screen triangle at a fixed z, tested GREATER against the image, nothing
+/// written, so that `early_fragment_tests` skips the rejected texels before the shader.
+pub const fn early_z_skip(format: vk::Format) -> DepthState {
+    DepthState { format, test: true, write: false, compare: vk::CompareOp::GREATER, dynamic_bias: false }
+}
+
+/// The depth state of a draw that writes its vertex shader's z wherever it covers (the UV
+/// raster's coverage and culling depths).
+pub const fn depth_write_all(format: vk::Format) -> DepthState {
+    DepthState { format, test: true, write: true, compare: vk::CompareOp::ALWAYS, dynamic_bias: false }
+}
+
 /// Vertex and index buffers of a mesh on the GPU.
 pub struct GpuMesh {
     /// [`crate::scene::Vertex`] data.
@@ -59,7 +83,7 @@ pub struct GpuMesh {
     /// Number of indices.
     pub index_count: u32,
     /// The culling reaches (mesh units) the vertices' normal cones were grown by.
-    pub reach: crate::renderer::CullReach,
+    pub reach: CullReach,
 }
 
 /// Light-map format: RGBA16F (fp16 overflows at 65504; the irradiance is clamped there).

@@ -18,7 +18,7 @@ use ash::vk;
 use super::Samplers;
 use crate::error::Result;
 use crate::gpu::{
-    Access, Attachment, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, ImageKind, Load, Pipeline,
+    Access, Attachment, Bind, BindingKind, Blend, Buffer, Cmd, Context, Image, ImageKind, Load, Pipeline,
     PipelineCache, PipelineDesc, VertexInput,
 };
 use crate::shaders;
@@ -129,10 +129,6 @@ impl ScreenSpacePass {
         ScreenSpacePass { ctx: ctx.clone(), blur: PipelineCache::default(), composite: PipelineCache::default() }
     }
 
-    fn depth_state(format: vk::Format) -> DepthState {
-        DepthState { format, test: true, write: false, compare: vk::CompareOp::GREATER, dynamic_bias: false }
-    }
-
     fn blur_pipeline(&self, depth: vk::Format, follow: bool) -> Result<std::sync::Arc<Pipeline>> {
         self.blur.get((depth, follow), || {
             Ok(std::sync::Arc::new(Pipeline::new(
@@ -145,7 +141,7 @@ impl ScreenSpacePass {
                     color_formats: &[SCREEN_COLOR_FORMAT],
                     color_write_masks: &[],
                     blend: Blend::None,
-                    depth: Some(Self::depth_state(depth)),
+                    depth: Some(super::early_z_skip(depth)),
                     cull: vk::CullModeFlags::NONE,
                     bindings: &[BindingKind::SampledImage, BindingKind::SampledImage, BindingKind::Uniform],
                     push_constant_size: std::mem::size_of::<ScreenPush>() as u32,
@@ -167,7 +163,7 @@ impl ScreenSpacePass {
                     color_formats: &[color],
                     color_write_masks: &[],
                     blend: Blend::None,
-                    depth: Some(Self::depth_state(depth)),
+                    depth: Some(super::early_z_skip(depth)),
                     cull: vk::CullModeFlags::NONE,
                     bindings: &[
                         BindingKind::Uniform,

@@ -26,8 +26,8 @@ use super::GpuMesh;
 use super::{Samplers, DEPTH_FORMAT, LIGHT_MAP_FORMAT, STRETCH_FORMAT, SURFACE_FORMAT};
 use crate::error::Result;
 use crate::gpu::{
-    Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline, PipelineCache,
-    PipelineDesc, VertexInput,
+    Access, Bind, BindingKind, Blend, Buffer, Cmd, Context, Image, Load, Pipeline, PipelineCache, PipelineDesc,
+    VertexInput,
 };
 use crate::shaders;
 
@@ -119,13 +119,7 @@ impl TextureLightingPass {
                 color_write_masks: &[],
                 blend: Blend::None,
                 // The coverage depth: stretch.vert's z (0) on every covered texel.
-                depth: Some(DepthState {
-                    format: DEPTH_FORMAT,
-                    test: true,
-                    write: true,
-                    compare: vk::CompareOp::ALWAYS,
-                    dynamic_bias: false,
-                }),
+                depth: Some(super::depth_write_all(DEPTH_FORMAT)),
                 cull: vk::CullModeFlags::NONE,
                 bindings: &[BindingKind::Uniform],
                 push_constant_size: 0,
@@ -143,13 +137,7 @@ impl TextureLightingPass {
                     color_formats: &[],
                     color_write_masks: &[],
                     blend: Blend::None,
-                    depth: Some(DepthState {
-                        format: DEPTH_FORMAT,
-                        test: true,
-                        write: true,
-                        compare: vk::CompareOp::ALWAYS,
-                        dynamic_bias: false,
-                    }),
+                    depth: Some(super::depth_write_all(DEPTH_FORMAT)),
                     cull: vk::CullModeFlags::NONE,
                     bindings: &[BindingKind::Uniform],
                     push_constant_size: 0,
@@ -190,13 +178,7 @@ impl TextureLightingPass {
                     color_formats: &[format],
                     color_write_masks: &[],
                     blend: Blend::None,
-                    depth: tested.then_some(DepthState {
-                        format: DEPTH_FORMAT,
-                        test: true,
-                        write: false,
-                        compare: vk::CompareOp::GREATER,
-                        dynamic_bias: false,
-                    }),
+                    depth: tested.then_some(super::early_z_skip(DEPTH_FORMAT)),
                     cull: vk::CullModeFlags::NONE,
                     bindings: &[
                         BindingKind::Uniform,

@@ -3,7 +3,7 @@
 use ash::vk;
 
 use super::host::{DepthConvention, HostCamera, Output, OutputEncoding};
-use super::plan::{self, BlurPath, CullDepthKey, FramePlan, PlanState, TextureSkip};
+use super::plan::{self, BlurPath, CullDepthKey, FramePlan, PlanState};
 use super::targets::{make_targets, sizes_of, upload_mesh, Blurred};
 use super::uniforms::{cull_reach, FrameUniforms, View};
 use super::{FrameOptions, Renderer, Retired, CLEAR_COLOR, GUTTER_RADIUS_TEXELS, TIMESTAMPS};
@@ -183,11 +183,7 @@ impl Renderer {
             let gutter_runs_blur = scene.quality.dilate.blurs_gutter();
             // What the lighting skips: what a culled blur skips, or else the gutter (unless
             // the dilation blurs it).
-            let skip = match plan.texture_skip {
-                TextureSkip::Culled => Some(&t.cull_depth),
-                TextureSkip::Gutter => Some(&t.coverage_depth),
-                TextureSkip::Nothing => None,
-            };
+            let skip = self.skip_depth(plan.texture_skip, false);
             self.lighting.record(
                 cmd,
                 &LightMapTargets {
@@ -216,7 +212,7 @@ impl Renderer {
                 // The lighting pass left the unblurred light map in A.
                 BlurPath::None => Blurred::A,
                 BlurPath::Poisson { passes, culled } => {
-                    let targets = self.blur_targets(taps_ubo, gutter_runs_blur);
+                    let targets = self.blur_targets(taps_ubo, plan.texture_skip);
                     let settings = BlurSettings { passes, culling: culled, ..blur_settings(scene) };
                     let b = self
                         .blur

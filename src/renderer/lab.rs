@@ -3,7 +3,7 @@
 //! the CLI and the tests turn them on; an engine does not compile them.
 use ash::vk;
 
-use super::plan::PlanState;
+use super::plan::{PlanState, TextureSkip};
 use super::targets::Blurred;
 use super::{Renderer, Target};
 use crate::error::Result;
@@ -21,8 +21,10 @@ pub struct CullCounts {
     pub covered: usize,
     /// Covered texels the culled lighting skips.
     pub culled: usize,
-    /// Covered texels each culled blur pass skips (a narrower margin: at least `culled`).
-    pub culled_blur: usize,
+    /// Covered texels each culled blur pass skips (a narrower margin: at least `culled`);
+    /// `None` when the last culling depths were drawn for a scene that does not cull (the
+    /// blur's is drawn only for one that does).
+    pub culled_blur: Option<usize>,
     /// Every texel the culled blur skips: the culled covered ones and the gutter outside the
     /// mesh (unless the dilation needs the gutter blurred).
     pub skipped: usize,
@@ -34,9 +36,9 @@ impl CullCounts {
         self.culled as f64 / self.covered.max(1) as f64
     }
 
-    /// Culled share of the covered texels, by each blur pass.
-    pub fn culled_blur_fraction(&self) -> f64 {
-        self.culled_blur as f64 / self.covered.max(1) as f64
+    /// Culled share of the covered texels, by each blur pass (`None`: see `culled_blur`).
+    pub fn culled_blur_fraction(&self) -> Option<f64> {
+        self.culled_blur.map(|c| c as f64 / self.covered.max(1) as f64)
     }
 
     /// Skipped share of every texel of the map (culled texels and, unless the dilation
@@ -63,7 +65,7 @@ impl Renderer {
         let in_b = self.ctx.one_shot(|cmd| {
             cmd.reset_queries(ts, 0, 2);
             cmd.timestamp(ts, 0, vk::PipelineStageFlags2::TOP_OF_PIPE);
-            let targets = self.blur_targets(taps_ubo, settings.dilate.blurs_gutter());
+            let targets = self.blur_targets(taps_ubo, TextureSkip::new(settings.culling, settings.dilate));
             let r = self.blur.record(cmd, &targets, &self.samplers, settings, |_| {})?;
             cmd.timestamp(ts, 1, vk::PipelineStageFlags2::ALL_COMMANDS);
             Ok(r)
@@ -76,28 +78,32 @@ impl Renderer {
         Ok(s[1].saturating_sub(s[0]) as f64 * self.timestamps.period_ns * 1e-6)
     }
 
-    /// Of the texels the mesh covers, the fraction each blur pass culls in the last frame.
+    /// Of the texels the mesh covers, the fraction each blur pass culls in the last frame
+    /// (the lighting's, where the scene does not cull and no blur depth was drawn).
     pub fn culled_fraction(&self) -> Result<f64> {
-        self.cull_counts().map(|c| c.culled_blur_fraction())
+        self.cull_counts().map(|c| c.culled_blur_fraction().unwrap_or(c.culled_fraction()))
     }
 
     /// What the last frame's early-Z culling depth says about every light-map texel.
     pub fn cull_counts(&self) -> Result<CullCounts> {
         let (_, _, _, depth) = self.read(Target::CullDepth)?;
-        let (_, _, _, blur) = self.read(Target::CullDepthBlur)?;
+        let blur_drawn = self.plan_state.cull_depth.as_ref().is_some_and(|k| k.culling());
+        let blur = if blur_drawn { Some(self.read(Target::CullDepthBlur)?.3) } else { None };
         let test = crate::passes::texture_lighting::CULL_TEST_Z;
         let mut c = CullCounts { texels: depth.len(), ..CullCounts::default() };
         // The culling depths hold z in [0.01, 0.99] on covered texels; the clear is 0 (the
         // gutter runs the blur: slides' dilation) or 1 (it does not).
-        for (&z, &zb) in depth.iter().zip(&blur) {
+        for &z in &depth {
             let skipped = z >= test;
             if z > 0.0 && z < 1.0 {
                 c.covered += 1;
                 c.culled += skipped as usize;
-                c.culled_blur += (zb >= test) as usize;
             }
             c.skipped += skipped as usize;
         }
+        // Of the same covered texels (the two depths cover the mesh alike).
+        c.culled_blur =
+            blur.map(|b| depth.iter().zip(&b).filter(|&(&z, &zb)| z > 0.0 && z < 1.0 && zb >= test).count());
         Ok(c)
     }
 

@@ -63,7 +63,8 @@ pub enum TextureSkip {
 }
 
 impl TextureSkip {
-    fn new(culled: bool, dilate: crate::scene::DilateMode) -> Self {
+    /// What a frame whose blur is `culled` (or not) skips under `dilate`.
+    pub fn new(culled: bool, dilate: crate::scene::DilateMode) -> Self {
         match (culled, dilate.blurs_gutter()) {
             (true, _) => TextureSkip::Culled,
             (false, false) => TextureSkip::Gutter,
@@ -234,6 +235,11 @@ impl CullDepthKey {
         v.push(culling as u32);
         CullDepthKey(v)
     }
+
+    /// Whether the blur's culling depth was drawn with this key (the scene culled).
+    pub fn culling(&self) -> bool {
+        self.0.last() == Some(&1)
+    }
 }
 
 /// The six planes (normal · p + d >= 0 inside) of a projection × view matrix, Vulkan depth.
@@ -298,24 +304,23 @@ pub fn plan(
     let mut reasons = vec![];
     let screen_mode = scene.quality.diffusion == crate::scene::Diffusion::Screen;
     if force_full {
+        let blur = if screen_mode {
+            BlurPath::None
+        } else {
+            BlurPath::new(scene, scene.quality.blur_passes, scene.quality.culling)
+        };
+        let screen = screen_mode && scene.quality.blur_passes > 0;
         return FramePlan {
             shadow: true,
             translucent_shadow: !scene.translucent.is_empty(),
             lighting: true,
             cull_depth: true,
             stretch: true,
-            blur: if screen_mode {
-                BlurPath::None
-            } else {
-                BlurPath::new(scene, scene.quality.blur_passes, scene.quality.culling)
-            },
-            texture_skip: TextureSkip::new(
-                !screen_mode && BlurPath::new(scene, scene.quality.blur_passes, scene.quality.culling).culled(),
-                scene.quality.dilate,
-            ),
-            screen: screen_mode && scene.quality.blur_passes > 0,
+            blur,
+            texture_skip: TextureSkip::new(blur.culled(), scene.quality.dilate),
+            screen,
             draw: true,
-            depth_prepass: opts.depth_prepass && !(screen_mode && scene.quality.blur_passes > 0),
+            depth_prepass: opts.depth_prepass && !screen,
             lighting_variant: LightingVariant {
                 translucent_shadow: !scene.translucent.is_empty(),
                 transmittance: true,
@@ -458,14 +463,15 @@ pub fn plan(
     if lighting && !cull_depth {
         reasons.push("the camera and the culling tests are as when the culling depth was drawn: keep it".into());
     }
+    let blur_path = BlurPath::new(scene, blur, cull_blur);
     FramePlan {
         shadow: shadow_run,
         translucent_shadow: shadow_run && translucent,
         lighting,
         cull_depth,
         stretch: lighting && !state.stretch,
-        blur: BlurPath::new(scene, blur, cull_blur),
-        texture_skip: TextureSkip::new(BlurPath::new(scene, blur, cull_blur).culled(), scene.quality.dilate),
+        blur: blur_path,
+        texture_skip: TextureSkip::new(blur_path.culled(), scene.quality.dilate),
         screen,
         draw: true,
         depth_prepass: opts.depth_prepass && !screen,

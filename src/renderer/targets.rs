@@ -2,6 +2,7 @@
 //! material and the mesh, and what is retired until no frame in flight can use it.
 use ash::vk;
 
+use super::plan::TextureSkip;
 use super::uniforms::cull_reach;
 use super::Renderer;
 use crate::error::{Error, Result};
@@ -198,17 +199,29 @@ pub(super) fn make_targets(ctx: &Context, scene: &Scene) -> Result<Targets> {
 }
 
 impl Renderer {
-    /// What the blur reads and writes, with the tap table in `taps`; `gutter_runs_blur`: the
-    /// dilation needs the gutter blurred (an unculled blur then shades every texel).
-    pub(super) fn blur_targets<'a>(&'a self, taps: &'a Buffer, gutter_runs_blur: bool) -> BlurTargets<'a> {
+    /// The depth a texture-space pass tests to skip texels under `skip`: the culling depth
+    /// of the lighting's margin, or with `blur` the blur's; the coverage depth for the
+    /// gutter alone; none when every texel runs.
+    pub(super) fn skip_depth(&self, skip: TextureSkip, blur: bool) -> Option<&Image> {
+        let t = &self.targets;
+        match skip {
+            TextureSkip::Culled if blur => Some(&t.cull_depth_blur),
+            TextureSkip::Culled => Some(&t.cull_depth),
+            TextureSkip::Gutter => Some(&t.coverage_depth),
+            TextureSkip::Nothing => None,
+        }
+    }
+
+    /// What the blur reads and writes, with the tap table in `taps`, skipping what `skip`
+    /// says.
+    pub(super) fn blur_targets<'a>(&'a self, taps: &'a Buffer, skip: TextureSkip) -> BlurTargets<'a> {
         let t = &self.targets;
         BlurTargets {
             light_a: &t.light_a,
             light_b: &t.light_b,
             stretch: &t.stretch,
             kernel_size_map: &self.material.kernel_size_map,
-            depth: &t.cull_depth_blur,
-            coverage: (!gutter_runs_blur).then_some(&t.coverage_depth),
+            skip: self.skip_depth(skip, true),
             taps,
         }
     }

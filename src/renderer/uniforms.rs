@@ -5,6 +5,7 @@ use glam::{Mat4, Vec3, Vec4};
 use super::host::HostCamera;
 use crate::scene::{stable_look_at, Camera, Light, LightKind, Scene, MAX_LIGHTS};
 
+pub use crate::passes::CullReach;
 pub use crate::shader_interface::{FrameUniforms, GpuLight};
 
 /// Which early-Z tests run, and their thresholds.
@@ -78,17 +79,6 @@ impl View {
             clip_per_unit: clip_per_unit(h.projection().x_axis.x, h.projection().y_axis.y),
         }
     }
-}
-
-/// How far outside the visible set the culled texture-space passes still run, in mesh
-/// units: the culling margin of the lighting and of the blur.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct CullReach {
-    /// Texels this far out are lit: every texel a visible texel's blurred value reads.
-    pub lighting: f32,
-    /// Texels this far out are blurred: every texel whose blurred value a later pass at a
-    /// visible texel, or the final pass's footprint, reads.
-    pub blur: f32,
 }
 
 /// The slack, in passes' radii, that both margins add for what the visible set's edge does

@@ -398,7 +398,8 @@ impl Running {
                 "early-Z: the last culled frame skipped {:.1}% of the covered texels in the lighting, {:.1}% in each \
                  blur pass",
                 c.culled_fraction() * 100.0,
-                c.culled_blur_fraction() * 100.0
+                // Read after a culled frame, which draws the blur's depth.
+                c.culled_blur_fraction().unwrap_or(f64::NAN) * 100.0
             ),
             (true, None) => "early-Z: on (no culled blur yet)".into(),
             (false, _) => "early-Z: off".into(),

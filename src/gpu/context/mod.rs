@@ -428,11 +428,24 @@ impl Context {
 
     /// The driver's name and info string (VkPhysicalDeviceDriverProperties).
     pub fn driver_info(&self) -> (String, String) {
+        let driver = self.driver_properties();
+        (cstr_name(&driver.driver_name), cstr_name(&driver.driver_info))
+    }
+
+    /// The device's `VkPhysicalDeviceDriverProperties` (its `pNext` left null).
+    fn driver_properties(&self) -> vk::PhysicalDeviceDriverProperties<'static> {
         let mut driver = vk::PhysicalDeviceDriverProperties::default();
         let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
         // SAFETY: valid physical device; the chain lives on the stack for the call.
         unsafe { self.0.instance.get_physical_device_properties2(self.0.physical, &mut p2) };
-        (cstr_name(&driver.driver_name), cstr_name(&driver.driver_info))
+        // The values copied into a fresh struct, which borrows nothing of `p2`'s chain.
+        vk::PhysicalDeviceDriverProperties {
+            driver_id: driver.driver_id,
+            driver_name: driver.driver_name,
+            driver_info: driver.driver_info,
+            conformance_version: driver.conformance_version,
+            ..Default::default()
+        }
     }
 
     /// Whether the driver honours `invariant gl_Position` as glslang writes it (a decoration
@@ -441,11 +454,7 @@ impl Context {
     /// seen on lavapipe 22.3.6); those drivers get the plain module, whose position they
     /// compute as the invariant one would be (tests/root/final_pass.rs compares the images).
     pub fn honours_invariant_position(&self) -> bool {
-        let mut driver = vk::PhysicalDeviceDriverProperties::default();
-        let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
-        // SAFETY: valid physical device; the chain lives on the stack for the call.
-        unsafe { self.0.instance.get_physical_device_properties2(self.0.physical, &mut p2) };
-        invariant_position_honoured(driver.driver_id, self.0.properties.driver_version)
+        invariant_position_honoured(self.driver_properties().driver_id, self.0.properties.driver_version)
     }
 
     /// True when the validation layer is on.

@@ -129,7 +129,7 @@ pub fn run(args: Args) -> Result<()> {
                 c.texels,
                 if culled { c.culled } else { 0 },
                 c.covered,
-                if culled { c.culled_blur } else { 0 },
+                if culled { c.culled_blur.unwrap_or(0) } else { 0 },
                 gutter,
                 if culled && skipped < c.culled + gutter { " (the dilation blurs the gutter: it runs)" } else { "" }
             );
