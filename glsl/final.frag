@@ -16,6 +16,9 @@ layout(constant_id = 3) const int LIGHT_COUNT = 1;
 // targets), 1 tone-mapped and linear (an *_SRGB attachment encodes), 2 exposed linear
 // radiance (a host's HDR target, tone-mapped later by the host).
 layout(constant_id = 4) const int ENCODING = 0;
+// How the blurred light map is read between its texels (LightMapFilter): false one
+// bilinear tap, true the cubic B-spline.
+layout(constant_id = 5) const bool LIGHT_MAP_BICUBIC = true;
 
 layout(set = 0, binding = 1) uniform sampler2D light_map;
 layout(set = 0, binding = 2) uniform sampler2D albedo_map;
@@ -54,6 +57,30 @@ float fresnel_schlick(float f0, float cos_t) {
     return f0 + (1.0 - f0) * m2 * m2 * m;
 }
 
+// The light map at `p` through the cubic B-spline: 4 x 4 texels in four bilinear taps, each
+// placed between its two texels per axis where their weights' ratio puts it (Sigg &
+// Hadwiger, GPU Gems 2, ch. 20). The weights are positive and sum to 1, so the premultiplied
+// coverage filters as the irradiance does. `reference::blur::bspline` is its reference.
+vec4 light_map_bspline(vec2 p) {
+    vec2 size = vec2(textureSize(light_map, 0));
+    vec2 x = p * size - 0.5;
+    vec2 i = floor(x);
+    vec2 t = x - i;
+    vec2 s = 1.0 - t;
+    vec2 w0 = s * s * s / 6.0;
+    vec2 w1 = (3.0 * t * t * t - 6.0 * t * t + 4.0) / 6.0;
+    vec2 w3 = t * t * t / 6.0;
+    vec2 w2 = 1.0 - w0 - w1 - w3;
+    vec2 g0 = w0 + w1;
+    vec2 g1 = w2 + w3;
+    // Texel k's centre is at (k + 0.5) / size: the first tap lies between texels i - 1 and
+    // i, the second between i + 1 and i + 2.
+    vec2 c0 = (i - 0.5 + w1 / g0) / size;
+    vec2 c1 = (i + 1.5 + w3 / g1) / size;
+    return g0.y * (g0.x * texture(light_map, c0) + g1.x * texture(light_map, vec2(c1.x, c0.y)))
+        + g1.y * (g0.x * texture(light_map, vec2(c0.x, c1.y)) + g1.x * texture(light_map, c1));
+}
+
 void main() {
     vec2 uv = vec2(v_uv.x, 1.0 - v_uv.y);  // images are stored top row first
     vec2 light_uv = vec2(v_light_uv.x, 1.0 - v_light_uv.y);  // the light map's own UVs
@@ -67,7 +94,7 @@ void main() {
     // than returning black (`reference::final_pass::light_footprint`).
     // The four wide taps only where the footprint is thin: elsewhere they were fetched and
     // thrown away (the same values either way).
-    vec4 lm = texture(light_map, light_uv);
+    vec4 lm = LIGHT_MAP_BICUBIC ? light_map_bspline(light_uv) : texture(light_map, light_uv);
     bool thin = 1.0 - lm.a < LIGHT_FOOTPRINT_MIN_COVERAGE;
     vec4 fp = lm;
     if (thin) {

@@ -13,6 +13,7 @@ use crate::gpu::{
     Access, Attachment, Bind, BindingKind, Blend, Buffer, Cmd, Context, DepthState, Image, Load, Pipeline,
     PipelineCache, PipelineDesc,
 };
+use crate::scene::LightMapFilter;
 use crate::shaders;
 
 /// Shader variant of the final pass (specialization constants).
@@ -106,21 +107,25 @@ pub struct FinalOutput {
     pub prepass: bool,
 }
 
-/// What the final pass's shader is specialized for about the scene's lights.
+/// What the final pass's shader is specialized for about the scene: its lights, and how
+/// its quality reads the light map.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct SceneLights {
+pub struct SceneConstants {
     /// The number of lights (0..=`MAX_LIGHTS`).
     pub count: u32,
     /// Any light is a spot (false: the spot cone is compiled out).
     pub spots: bool,
+    /// The light map's reconstruction between texels (`quality.light_map_filter`).
+    pub light_map_filter: LightMapFilter,
 }
 
-impl SceneLights {
+impl SceneConstants {
     /// Those of `scene`.
     pub fn of(scene: &crate::scene::Scene) -> Self {
-        SceneLights {
+        SceneConstants {
             count: scene.lights.len() as u32,
             spots: scene.lights.iter().any(|l| matches!(l.kind, crate::scene::LightKind::Spot { .. })),
+            light_map_filter: scene.quality.light_map_filter,
         }
     }
 }
@@ -142,10 +147,10 @@ pub struct MaterialImages<'a> {
 /// The final pass.
 pub struct FinalPass {
     ctx: Context,
-    pipelines: PipelineCache<(FinalVariant, SceneLights, FinalOutput)>,
+    pipelines: PipelineCache<(FinalVariant, SceneConstants, FinalOutput)>,
     /// The screen variant (`final_screen.frag`: the G-buffer of the screen-space
     /// diffusion), by depth format.
-    screen_pipelines: PipelineCache<(FinalVariant, SceneLights, vk::Format)>,
+    screen_pipelines: PipelineCache<(FinalVariant, SceneConstants, vk::Format)>,
     /// The depth pre-pass (depth only), by colour and depth format and depth direction.
     prepass: PipelineCache<(vk::Format, vk::Format, DepthConvention)>,
     /// The vertex shaders, `invariant gl_Position` where the driver honours it.
@@ -154,9 +159,9 @@ pub struct FinalPass {
 }
 
 impl FinalPass {
-    /// Creates the pass, with the full variant for `lights` lights built; other variants are
+    /// Creates the pass, with the full variant for the scene's constants built; other variants are
     /// built on first use and cached.
-    pub fn new(ctx: &Context, lights: SceneLights) -> Result<Self> {
+    pub fn new(ctx: &Context, scene: SceneConstants) -> Result<Self> {
         let invariant = ctx.honours_invariant_position();
         let p = FinalPass {
             ctx: ctx.clone(),
@@ -168,7 +173,7 @@ impl FinalPass {
         };
         p.pipeline(
             FinalVariant { specular: true, rim: true, specular_only: false },
-            lights,
+            scene,
             FinalOutput {
                 color: COLOR_FORMAT,
                 depth: DEPTH_FORMAT,
@@ -180,8 +185,8 @@ impl FinalPass {
         Ok(p)
     }
 
-    fn pipeline(&self, v: FinalVariant, lights: SceneLights, out: FinalOutput) -> Result<Arc<Pipeline>> {
-        self.pipelines.get((v, lights, out), || self.build(v, lights, &[out.color], out))
+    fn pipeline(&self, v: FinalVariant, scene: SceneConstants, out: FinalOutput) -> Result<Arc<Pipeline>> {
+        self.pipelines.get((v, scene, out), || self.build(v, scene, &[out.color], out))
     }
 
     /// The depth pre-pass: the mesh's positions alone (`final_depth.vert`, whose
@@ -221,8 +226,8 @@ impl FinalPass {
         })
     }
 
-    fn screen_pipeline(&self, v: FinalVariant, lights: SceneLights, depth: vk::Format) -> Result<Arc<Pipeline>> {
-        self.screen_pipelines.get((v, lights, depth), || {
+    fn screen_pipeline(&self, v: FinalVariant, scene: SceneConstants, depth: vk::Format) -> Result<Arc<Pipeline>> {
+        self.screen_pipelines.get((v, scene, depth), || {
             let out = FinalOutput {
                 color: GBUFFER_FORMATS[0],
                 depth,
@@ -230,19 +235,20 @@ impl FinalPass {
                 depth_convention: DepthConvention::Standard,
                 prepass: false,
             };
-            self.build(v, lights, &GBUFFER_FORMATS, out)
+            self.build(v, scene, &GBUFFER_FORMATS, out)
         })
     }
 
     /// The plain pipeline (one colour attachment) or the screen variant (the G-buffer):
     /// `colors` are its attachments' formats, `out` the rest of what it writes.
-    /// `lights`: the scene's light count and whether any is a spot, specialization constants
+    /// `scene`: the scene's light count, whether any light is a spot and the light map's
+    /// filter, specialization constants
     /// (the light loops' trip count known to the compiler and the spot cone compiled out
     /// where no light has one, as in the texture-lighting pass).
     fn build(
         &self,
         v: FinalVariant,
-        lights: SceneLights,
+        scene: SceneConstants,
         colors: &[vk::Format],
         out: FinalOutput,
     ) -> Result<Arc<Pipeline>> {
@@ -295,8 +301,9 @@ impl FinalPass {
                         (0, v.specular as u32),
                         (1, v.rim as u32),
                         (2, v.specular_only as u32),
-                        (3, lights.count),
-                        (15, lights.spots as u32),
+                        (3, scene.count),
+                        (15, scene.spots as u32),
+                        (5, (scene.light_map_filter == LightMapFilter::Bicubic) as u32),
                         (4, encoding.constant()),
                     ],
                 },
@@ -324,7 +331,7 @@ impl FinalPass {
         mesh: &GpuMesh,
         frame: &Buffer,
         variant: FinalVariant,
-        lights: SceneLights,
+        scene: SceneConstants,
         draw: bool,
         prepass: bool,
     ) -> Result<()> {
@@ -335,7 +342,7 @@ impl FinalPass {
             depth_convention: convention,
             prepass,
         };
-        let pipeline = self.pipeline(variant, lights, out)?;
+        let pipeline = self.pipeline(variant, scene, out)?;
         let extent = color.extent();
         cmd.transition(&[
             (light_map, Access::FragmentSampled),
@@ -391,9 +398,9 @@ impl FinalPass {
         mesh: &GpuMesh,
         frame: &Buffer,
         variant: FinalVariant,
-        lights: SceneLights,
+        scene: SceneConstants,
     ) -> Result<()> {
-        let pipeline = self.screen_pipeline(variant, lights, depth.format())?;
+        let pipeline = self.screen_pipeline(variant, scene, depth.format())?;
         cmd.transition(&[
             (light_map, Access::FragmentSampled),
             (material.albedo, Access::FragmentSampled),

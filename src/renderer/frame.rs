@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::gpu::{Access, Attachment, Cmd};
 use crate::kernel::{taps, MAX_TAPS};
 use crate::passes::blur::{BlurPush, BlurSettings};
-use crate::passes::final_pass::{MaterialImages, SceneLights};
+use crate::passes::final_pass::{MaterialImages, SceneConstants};
 use crate::passes::screen_space::{FinalDepth, ScreenPush, ScreenTargets};
 use crate::passes::shadow::TranslucentCaster;
 use crate::passes::sum_of_gaussians::SogTargets;
@@ -298,7 +298,7 @@ impl Renderer {
                 &self.mesh,
                 frame_ubo,
                 plan.final_variant,
-                SceneLights::of(scene),
+                SceneConstants::of(scene),
             )?;
             mark("final", names);
             let push = screen_push_from(scene, &self.view, st.extent());
@@ -338,7 +338,7 @@ impl Renderer {
                 &self.mesh,
                 frame_ubo,
                 plan.final_variant,
-                SceneLights::of(scene),
+                SceneConstants::of(scene),
                 plan.draw,
                 plan.depth_prepass,
             )?;

@@ -223,7 +223,7 @@ impl Renderer {
             shadow: ShadowPass::new(ctx)?,
             lighting: TextureLightingPass::new(ctx)?,
             blur: BlurPass::new(ctx)?,
-            final_pass: FinalPass::new(ctx, crate::passes::final_pass::SceneLights::of(scene))?,
+            final_pass: FinalPass::new(ctx, crate::passes::final_pass::SceneConstants::of(scene))?,
             inspect: InspectPass::new(ctx),
             casters: scene
                 .translucent

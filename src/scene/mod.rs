@@ -19,7 +19,7 @@ pub use format::file::{
 pub use format::validate::{format_problems, Problem, MAX_BLUR_PASSES, MAX_PCF_GRID};
 pub use import::mesh::{MapRef, MaterialPaths, Mesh, Vertex, MAX_OBJ_BYTES};
 pub use import::texture::{TexelFormat, TextureData};
-pub use quality::{Diffusion, DilateMode, KernelKind, Quality, DEFAULT_SCREEN_TAPS, PRESETS};
+pub use quality::{Diffusion, DilateMode, KernelKind, LightMapFilter, Quality, DEFAULT_SCREEN_TAPS, PRESETS};
 pub use resolve::LoadOptions;
 
 /// A light.

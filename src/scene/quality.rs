@@ -69,6 +69,31 @@ impl Diffusion {
     }
 }
 
+/// How the final pass reconstructs the blurred light map between its texels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum LightMapFilter {
+    /// One bilinear tap (2 × 2 texels): each texel's footprint average, joined by straight
+    /// lines, so a shadow edge crossing the texels at an angle shows their steps.
+    Bilinear,
+    /// The cubic B-spline (4 × 4 texels, in four bilinear taps): its weights are all
+    /// positive, so coverage stays premultiplied, and its reconstruction is smooth across
+    /// texels, so those steps do not show. Charts must sit 4 texels apart (the atlas's are,
+    /// from a 512² light map up): its taps reach 2 texels.
+    #[default]
+    Bicubic,
+}
+
+impl LightMapFilter {
+    /// Every filter, as a scene file names it.
+    pub const NAMES: [(&'static str, LightMapFilter); 2] =
+        [("bicubic", LightMapFilter::Bicubic), ("bilinear", LightMapFilter::Bilinear)];
+
+    /// The name a scene file uses.
+    pub fn name(self) -> &'static str {
+        Self::NAMES.iter().find(|(_, f)| *f == self).map_or("bicubic", |(n, _)| n)
+    }
+}
+
 /// Taps of the screen-space kernel's default (each of its two 1-D passes), odd: the centre
 /// and as many on either side.
 pub const DEFAULT_SCREEN_TAPS: u32 = 25;
@@ -102,6 +127,8 @@ pub struct Quality {
     /// (receiver-plane depth bias), so that a small normal offset holds without acne; off,
     /// the normal offset grows toward grazing light instead.
     pub receiver_plane: bool,
+    /// How the final pass reads the blurred light map between its texels.
+    pub light_map_filter: LightMapFilter,
     /// PCF taps: an n × n grid of bilinear compares over ± the radius (1..=8; 3 = 9 taps).
     pub pcf_grid: u32,
     /// Early-Z culling of the blur.
@@ -132,18 +159,25 @@ pub const PRESETS: [&str; 3] = ["fast", "default", "high"];
 impl Quality {
     /// Applies a named preset: `fast`, `default` or `high`, picked from the front of the
     /// image error against the ground truth (`dermis sweep --truth`, bench/RESULTS.md): the
-    /// profile-matched kernel, one pass, 8 / 16 / 32 taps, light map 256 / 512 / 1024 and
-    /// shadow map 2048 / 2048 / 4096. The truth showed the shadow map, not the blur, to
-    /// hold most of the image's error, and a larger shadow map to cost little time.
+    /// profile-matched kernel, one pass, 8 / 16 / 32 taps, light map 256 / 768 / 1024,
+    /// shadow map 2048 / 2048 / 4096, and the light map read bilinearly / through the cubic
+    /// B-spline / bilinearly. The truth showed the shadow map and the light map's size, not
+    /// the blur, to hold most of the image's error. At 768² a light-map texel still spans
+    /// more than an image pixel of the default view, so `default` reads it through the
+    /// B-spline, whose smooth reconstruction hides the texels' steps along shadow edges (at
+    /// 0.2 points of error, bilinear being sharper); `fast`'s charts sit too close for its
+    /// taps, and `high`'s texels are small enough not to step.
     pub fn preset(mut self, name: &str) -> Option<Quality> {
-        let (light_map, taps, shadow_map) = match name {
-            "fast" => (256, 8, 2048),
-            "default" => (512, 16, 2048),
-            "high" => (1024, 32, 4096),
+        use LightMapFilter::{Bicubic, Bilinear};
+        let (light_map, taps, shadow_map, light_map_filter) = match name {
+            "fast" => (256, 8, 2048, Bilinear),
+            "default" => (768, 16, 2048, Bicubic),
+            "high" => (1024, 32, 4096, Bilinear),
             _ => return None,
         };
         self.light_map = light_map;
         self.shadow_map = shadow_map;
+        self.light_map_filter = light_map_filter;
         self.blur_taps = taps;
         self.blur_passes = 1;
         self.kernel = KernelKind::Profile;
@@ -158,8 +192,8 @@ impl Quality {
 }
 
 impl Default for Quality {
-    /// What a scene's `[quality]` leaves out reads as: the `default` preset (light map 512,
-    /// the profile-matched kernel, 16 taps, one pass) and, for the keys the preset leaves
+    /// What a scene's `[quality]` leaves out reads as: the `default` preset (light map 768
+    /// read through the B-spline, the profile-matched kernel, 16 taps, one pass) and, for the keys the preset leaves
     /// alone, the default scene's settings.
     fn default() -> Self {
         let base = Quality {
@@ -176,6 +210,7 @@ impl Default for Quality {
             shadow_normal_offset: 0.25,
             shadow_footprint: 1.0,
             receiver_plane: true,
+            light_map_filter: LightMapFilter::Bicubic,
             pcf_grid: 3,
             culling: false,
             cull_margin: 1.0,

@@ -2,13 +2,14 @@
 //! from behind (so light, specular and rim vary over the image), reading the GPU's own light
 //! map, with a geometry map whose openness runs from 0 to 1 across the plane (so the rim's
 //! weight varies too). Two views: facing the plane, and grazing it, where the rim light
-//! shows. Tolerance: 3/255 per channel at pixels more than 2 px inside the plane (8-bit
+//! shows; and a small light map stepped by a hard spot cone, through either light-map
+//! filter. Tolerance: 3/255 per channel at pixels more than 2 px inside the plane (8-bit
 //! output, f32 shading, bilinear filtering); the image, and in the grazing view the rim
 //! light, must not be flat.
 
 use crate::common;
 
-use dermis::scene::{Camera, Light, LightKind, Mesh, Scene, TexelFormat, TextureData, Vertex};
+use dermis::scene::{Camera, Light, LightKind, LightMapFilter, Mesh, Scene, TexelFormat, TextureData, Vertex};
 use dermis::{FrameOptions, Renderer, Target};
 use dermis_lab::reference::blur::bilinear;
 use dermis_lab::reference::final_pass::{encode, light_footprint, shade, ShadeInput};
@@ -31,7 +32,7 @@ fn openness_ramp() -> TextureData {
 
 #[test]
 fn final_pass_matches_reference() {
-    let c = check_plane("plane", Vec3::new(0.3, -0.2, 3.5), Vec3::new(0.2, 0.1, -1.0), 1.0, 1.0);
+    let c = check_plane(&Plane::new("plane", Vec3::new(0.3, -0.2, 3.5), Vec3::new(0.2, 0.1, -1.0), 1.0, 1.0));
     assert!(c.checked > 2000, "too few pixels on the plane ({})", c.checked);
     assert!(c.red_span > 0.2, "the image is flat (red spans {}): nothing varies", c.red_span);
 }
@@ -40,11 +41,66 @@ fn final_pass_matches_reference() {
 fn final_pass_matches_reference_grazing_with_rim() {
     // The camera 76° off the plane's normal, the second light behind the plane from the
     // camera's far side: dot(-L, V) > 0 and the Fresnel term is large.
-    let c = check_plane("plane_grazing", Vec3::new(0.0, -3.4, 0.85), Vec3::new(0.0, 0.95, -0.3), 4.0, 0.2);
+    let c = check_plane(&Plane::new("plane_grazing", Vec3::new(0.0, -3.4, 0.85), Vec3::new(0.0, 0.95, -0.3), 4.0, 0.2));
     assert!(c.checked > 500, "too few pixels on the plane ({})", c.checked);
     // The rim light, weighed by the openness ramp, spans over 3 × the tolerance: a
     // final pass that ignored the openness (or the rim) would fail the comparison.
     assert!(c.rim_span > 10.0 / 255.0, "the rim light does not vary in the grazing view ({})", c.rim_span);
+}
+
+/// The light map read through each `quality.light_map_filter`, against the reference of
+/// that filter: a 16² light map under a spot whose cone's edge is hard (1° between its inner
+/// and outer angle), so the light map steps within a texel and the filters part. The test
+/// can fail: the two filters' references differ by more than 10/255 on the plane, past the
+/// 3/255 tolerance, so a pass reading the light map through the other filter would not match.
+#[test]
+fn final_pass_reads_the_light_map_through_its_filter() {
+    let mut plane = Plane::new("plane_filter", Vec3::new(0.3, -0.2, 3.5), Vec3::new(0.2, 0.1, -1.0), 1.0, 1.0);
+    plane.light_map = 16;
+    plane.cone_deg = (30.0, 31.0);
+    for filter in [LightMapFilter::Bilinear, LightMapFilter::Bicubic] {
+        plane.name = format!("plane_filter_{}", filter.name());
+        plane.filter = filter;
+        let c = check_plane(&plane);
+        assert!(c.checked > 2000, "too few pixels on the plane ({})", c.checked);
+        assert!(
+            c.other_filter_worst > 10.0 / 255.0,
+            "{}: the other filter's reference is within {:.2}/255 of this one's: the test cannot tell them apart",
+            filter.name(),
+            c.other_filter_worst * 255.0
+        );
+    }
+}
+
+/// One view of the lit plane.
+struct Plane {
+    name: String,
+    eye: Vec3,
+    /// Direction of the second light, from behind.
+    back: Vec3,
+    /// Scales the 2 px margin (grazing pixels are longer).
+    margin_scale: f64,
+    /// Scales the spot's radiance.
+    spot_scale: f32,
+    light_map: u32,
+    /// The spot's inner and outer half-angles, degrees.
+    cone_deg: (f32, f32),
+    filter: LightMapFilter,
+}
+
+impl Plane {
+    fn new(name: &str, eye: Vec3, back: Vec3, margin_scale: f64, spot_scale: f32) -> Self {
+        Plane {
+            name: name.into(),
+            eye,
+            back,
+            margin_scale,
+            spot_scale,
+            light_map: 128,
+            cone_deg: (30.0, 45.0),
+            filter: LightMapFilter::default(),
+        }
+    }
 }
 
 /// What one view checked.
@@ -53,12 +109,15 @@ struct Checked {
     red_span: f64,
     /// The rim light's contribution to the encoded output, max − min over the checked pixels.
     rim_span: f64,
+    /// The largest difference between the reference through the plane's filter and through
+    /// the other one.
+    other_filter_worst: f64,
 }
 
 /// Renders the plane from `eye` with the spot and a directional light toward `back`, checks
-/// every pixel against the reference, and returns the reference's rim light summed over the
-/// checked pixels; the spot's radiance is scaled by `spot_scale`. `margin_scale` scales the 2 px margin (grazing pixels are longer).
-fn check_plane(name: &str, eye: Vec3, back: Vec3, margin_scale: f64, spot_scale: f32) -> Checked {
+/// every pixel against the reference, and returns what it checked.
+fn check_plane(plane: &Plane) -> Checked {
+    let Plane { ref name, eye, back, margin_scale, spot_scale, .. } = *plane;
     let mut mesh = Mesh::default();
     for (x, y) in [(-1.0f32, -1.0f32), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
         mesh.vertices.push(Vertex::new([x, y, 0.0], [0.0, 0.0, 1.0], [(x + 1.0) / 2.0, (y + 1.0) / 2.0]));
@@ -69,8 +128,8 @@ fn check_plane(name: &str, eye: Vec3, back: Vec3, margin_scale: f64, spot_scale:
         kind: LightKind::Spot {
             position: Vec3::new(0.4, 0.3, 1.6),
             axis: Vec3::new(-0.4, -0.3, -1.6).normalize(),
-            cos_outer: 45f32.to_radians().cos(),
-            cos_inner: 30f32.to_radians().cos(),
+            cos_outer: plane.cone_deg.1.to_radians().cos(),
+            cos_inner: plane.cone_deg.0.to_radians().cos(),
         },
         radiance: Vec3::new(1.6, 1.4, 1.2) * spot_scale,
         shadows: false,
@@ -82,7 +141,8 @@ fn check_plane(name: &str, eye: Vec3, back: Vec3, margin_scale: f64, spot_scale:
     scene.material.specular = TextureData::constant(TexelFormat::R8, [0.8; 4]);
     scene.material.exponent = TextureData::constant(TexelFormat::R8, [0.6; 4]);
     scene.material.geometry_map = openness_ramp();
-    scene.quality.light_map = 128;
+    scene.quality.light_map = plane.light_map;
+    scene.quality.light_map_filter = plane.filter;
     scene.quality.shadow_map = 64;
     scene.quality.blur_passes = 0;
     scene.output = [96, 96];
@@ -106,6 +166,7 @@ fn check_plane(name: &str, eye: Vec3, back: Vec3, margin_scale: f64, spot_scale:
     let (mut checked, mut bad, mut worst) = (0, 0, 0.0f64);
     let (mut lo, mut hi) = (1.0f64, 0.0f64);
     let (mut rim_lo, mut rim_hi) = (f64::MAX, f64::MIN);
+    let mut other_worst = 0.0f64;
     for y in 0..h {
         for x in 0..w {
             let ndc = |z: f64| {
@@ -128,10 +189,15 @@ fn check_plane(name: &str, eye: Vec3, back: Vec3, margin_scale: f64, spot_scale:
                 continue;
             }
             let (u, v) = ((p.x + 1.0) / 2.0, (p.y + 1.0) / 2.0);
-            let light = light_footprint(&lm64, lw, lh, u, 1.0 - v);
+            let light = light_footprint(&lm64, lw, lh, u, 1.0 - v, plane.filter);
+            let other = match plane.filter {
+                LightMapFilter::Bilinear => LightMapFilter::Bicubic,
+                LightMapFilter::Bicubic => LightMapFilter::Bilinear,
+            };
+            let other_light = light_footprint(&lm64, lw, lh, u, 1.0 - v, other);
             let mut gm = [0.0; 4];
             bilinear(&geo, g.width, g.height, 4, u, 1.0 - v, &mut gm);
-            let input = |rim: bool| ShadeInput {
+            let input = |rim: bool, light: [f64; 4]| ShadeInput {
                 pos: p,
                 normal: DVec3::Z,
                 tangent: DVec3::X,
@@ -155,9 +221,13 @@ fn check_plane(name: &str, eye: Vec3, back: Vec3, margin_scale: f64, spot_scale:
                 rim,
                 openness: gm[1],
             };
-            let c = shade(&input(true));
+            let c = shade(&input(true, light));
             let e = encode(c, scene.exposure as f64);
-            let rim = e[0] - encode(shade(&input(false)), scene.exposure as f64)[0];
+            let e_other = encode(shade(&input(true, other_light)), scene.exposure as f64);
+            for k in 0..3 {
+                other_worst = other_worst.max((e[k] - e_other[k]).abs());
+            }
+            let rim = e[0] - encode(shade(&input(false, light)), scene.exposure as f64)[0];
             rim_lo = rim_lo.min(rim);
             rim_hi = rim_hi.max(rim);
             let i = ((y * w + x) * 4) as usize;
@@ -175,13 +245,14 @@ fn check_plane(name: &str, eye: Vec3, back: Vec3, margin_scale: f64, spot_scale:
     }
     println!(
         "{name}: checked {checked} pixels, worst {:.2}/255, {bad} over 3/255; red spans {lo:.3}..{hi:.3}; the rim light adds \
-         {:.1}..{:.1}/255 (red)",
+         {:.1}..{:.1}/255 (red); the other light-map filter's reference is up to {:.1}/255 off",
         worst * 255.0,
         rim_lo * 255.0,
-        rim_hi * 255.0
+        rim_hi * 255.0,
+        other_worst * 255.0
     );
     assert_eq!(bad, 0, "{bad} channel values over tolerance (worst {:.2}/255)", worst * 255.0);
-    Checked { checked, red_span: hi - lo, rim_span: rim_hi - rim_lo }
+    Checked { checked, red_span: hi - lo, rim_span: rim_hi - rim_lo, other_filter_worst: other_worst }
 }
 
 /// The depth pre-pass (shade each pixel once, under an EQUAL test) changes no pixel: both

@@ -65,7 +65,10 @@ fn a_mesh_alone_reads_as_every_default() {
     // Quality defaults: the `default` preset where it says, the default scene's elsewhere.
     let q = Quality::default();
     assert_eq!(Some(q), Quality::seed_blur().preset("default"));
-    assert_eq!((q.light_map, q.blur_taps, q.blur_passes, q.kernel), (512, 16, 1, dermis::scene::KernelKind::Profile));
+    assert_eq!(
+        (q.light_map, q.blur_taps, q.blur_passes, q.kernel, q.light_map_filter),
+        (768, 16, 1, dermis::scene::KernelKind::Profile, dermis::scene::LightMapFilter::Bicubic)
+    );
     assert_eq!(parse("mesh = \"builtin\"\npreset = \"default\"\n").effective_quality(), Some(q));
 }
 
@@ -129,7 +132,9 @@ fn others(default: &str) -> Vec<String> {
             vec![format!("[{}]", d.trim_matches(['[', ']']).split(',').map(shift).collect::<Vec<_>>().join(", "))]
         }
         d if d.starts_with('"') => {
-            ["\"sog\"", "\"uniform\"", "\"off\"", "\"map.png\"", "\"atlas\"", "\"screen\""].map(String::from).to_vec()
+            ["\"sog\"", "\"uniform\"", "\"off\"", "\"map.png\"", "\"atlas\"", "\"screen\"", "\"bilinear\""]
+                .map(String::from)
+                .to_vec()
         }
         d if d.contains('.') => vec![shift(d)],
         // + 2 too: `screen_taps` takes odd counts only.
@@ -316,7 +321,7 @@ fn minimal_scene_renders_like_every_default_written_out() {
     // out (by `dermis init`) in the other.
     let small = [
         ("bake_size = 512", "bake_size = 64"),
-        ("light_map = 512", "light_map = 128"),
+        ("light_map = 768", "light_map = 128"),
         ("shadow_map = 2048", "shadow_map = 256"),
         ("width = 768", "width = 96"),
         ("height = 768", "height = 96"),

@@ -10,8 +10,9 @@
 
 use crate::common;
 
-use dermis::scene::{Light, Mesh, Scene, Vertex};
+use dermis::scene::{Light, LightMapFilter, Mesh, Scene, Vertex};
 use dermis::{FrameOptions, Renderer, Target};
+use dermis_lab::reference::final_pass::light_footprint;
 use glam::{Vec2, Vec3};
 
 fn quad(mesh: &mut Mesh, centre: Vec3, half: f32, uv0: Vec2, uv1: Vec2) {
@@ -115,10 +116,65 @@ fn occluder_case(footprint: f32, receiver_plane: bool, offset: f32) {
     assert_eq!(bad, 0, "{bad} texels disagree with exact visibility");
 }
 
-/// The mean difference, over the texels a straight shadow edge crosses, between the light
-/// map's visibility and the share of each texel's footprint that is lit, and the texels
-/// measured.
-fn edge_error(footprint: f32, receiver_plane: bool) -> (f64, usize) {
+/// What [`edge_error`] measured of a straight shadow edge.
+struct Edge {
+    /// The mean difference, over the texels the edge crosses, between the light map's
+    /// visibility and the share of each texel's footprint that is lit.
+    texel_error: f64,
+    /// The texels measured.
+    texels: usize,
+    /// The edge as the final pass reconstructs it between texels (`light_footprint`, through
+    /// each filter: bilinear, then bicubic): how far the half-lit contour strays from a
+    /// straight line, max - min of its offset along 200 lines across the edge, in texels.
+    wobble: [f64; 2],
+}
+
+/// The half-lit contour's offsets across the edge x = `x_edge` at 200 points along it,
+/// reconstructed from the light map `lm` through `filter`; `world_to_uv` maps a world
+/// (x, z) to light-map UVs (v up), `texel_world` is a texel's side in world units. Returns
+/// max - min of the offsets, in texels.
+fn contour_wobble(
+    lm: &[f64],
+    size: u32,
+    lit: f64,
+    x_edge: f32,
+    texel_world: f32,
+    world_to_uv: impl Fn(f32, f32) -> Vec2,
+    filter: LightMapFilter,
+) -> f64 {
+    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+    for k in 0..200 {
+        let z = -0.6 + 1.2 * k as f32 / 199.0;
+        let vis = |x: f32| {
+            let uv = world_to_uv(x, z);
+            let s = light_footprint(lm, size, size, uv.x as f64, 1.0 - uv.y as f64, filter);
+            s[0] / (1.0 - s[3]).max(1e-3) / lit
+        };
+        // Walk across the edge from the shadow (x < x_edge) to the light, 1/64 texel a step,
+        // to the first sample past half lit.
+        let step = texel_world / 64.0;
+        let mut x = x_edge - 3.0 * texel_world;
+        let mut prev = vis(x);
+        let cross = loop {
+            let next = vis(x + step);
+            if next >= 0.5 {
+                let t = ((0.5 - prev) / (next - prev).max(1e-12)).clamp(0.0, 1.0) as f32;
+                break x + t * step;
+            }
+            x += step;
+            prev = next;
+            assert!(x < x_edge + 3.0 * texel_world, "no half-lit point across the edge at z = {z}");
+        };
+        let off = ((cross - x_edge) / texel_world) as f64;
+        lo = lo.min(off);
+        hi = hi.max(off);
+    }
+    hi - lo
+}
+
+/// A straight shadow edge across the light map's texels at 25 degrees, lit through
+/// `footprint` and `receiver_plane`: what [`Edge`] says.
+fn edge_error(footprint: f32, receiver_plane: bool) -> Edge {
     // A receiver plane whose light-map UVs are turned 25 degrees against the world, so that
     // the shadow of an occluder's straight (world-aligned) edge crosses the light map's
     // texels at an angle.
@@ -178,19 +234,61 @@ fn edge_error(footprint: f32, receiver_plane: bool) -> (f64, usize) {
             n += 1;
         }
     }
-    (sum / n.max(1) as f64, n)
+    let lm: Vec<f64> = gpu.iter().map(|v| *v as f64).collect();
+    let texel_world = 1.0 / (0.4 * size as f32);
+    let wobble = [LightMapFilter::Bilinear, LightMapFilter::Bicubic]
+        .map(|f| contour_wobble(&lm, size, l.y as f64, x_edge, texel_world, uv_of, f));
+    Edge { texel_error: sum / n.max(1) as f64, texels: n, wobble }
 }
 
 #[test]
 fn a_straight_shadow_edge_is_not_stepped() {
-    let (point, n) = edge_error(0.0, false);
-    let (fp, _) = edge_error(1.0, true);
-    println!("{n} texels along the edge: mean |visibility - lit share of the footprint| point sampled {point:.3}, footprint averaged {fp:.3}");
+    let point = edge_error(0.0, false);
+    let fp = edge_error(1.0, true);
+    let n = point.texels;
+    println!(
+        "{n} texels along the edge: mean |visibility - lit share of the footprint| point sampled {:.3}, footprint \
+         averaged {:.3}; the half-lit contour strays (max - min, texels): point sampled {:.3} bilinear / {:.3} bicubic, \
+         footprint averaged {:.3} bilinear / {:.3} bicubic",
+        point.texel_error,
+        fp.texel_error,
+        point.wobble[0],
+        point.wobble[1],
+        fp.wobble[0],
+        fp.wobble[1]
+    );
     assert!(n > 60, "only {n} texels along the edge");
     // The footprint's 3 x 3 taps, on a rotated grid, estimate the lit share in steps of 1/9;
     // measured 0.016 here (0.034 with the grid unrotated).
-    assert!(fp < 0.03, "the footprint-averaged edge is {fp:.3} off the box-filtered edge");
+    assert!(fp.texel_error < 0.03, "the footprint-averaged edge is {:.3} off the box-filtered edge", fp.texel_error);
     // The check can fail: the point-sampled lookup steps (a texel is lit or not, softened only
     // by the shadow map's bilinear compare); measured 0.059.
-    assert!(point > 2.0 * fp, "point sampled {point:.3} is not worse than the footprint average {fp:.3}");
+    assert!(
+        point.texel_error > 2.0 * fp.texel_error,
+        "point sampled {:.3} is not worse than the footprint average {:.3}",
+        point.texel_error,
+        fp.texel_error
+    );
+    // What the image shows: the contour the final pass reconstructs. Read bilinearly, the
+    // footprint-averaged texels still join in a sawtooth of a texel's period (measured 0.164
+    // texels from its lowest to its highest); through the B-spline it is 0.121 (0.062 with
+    // an 8 x 8 grid; the 3 x 3 grid's steps of 1/9 are what remains). Point sampled, the
+    // contour strays 0.658 texels bilinear, 0.448 through the B-spline. Each bound can fail.
+    assert!(
+        fp.wobble[1] < 0.15,
+        "the default lookup's edge, read through the B-spline, strays {:.3} texels",
+        fp.wobble[1]
+    );
+    assert!(
+        point.wobble[0] > 3.0 * fp.wobble[1],
+        "the default lookup's edge strays {:.3} texels, not far below the point-sampled bilinear edge's {:.3}",
+        fp.wobble[1],
+        point.wobble[0]
+    );
+    assert!(
+        fp.wobble[0] > 1.2 * fp.wobble[1],
+        "the B-spline does not smooth the footprint-averaged edge: {:.3} bilinear, {:.3} through it",
+        fp.wobble[0],
+        fp.wobble[1]
+    );
 }

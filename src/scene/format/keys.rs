@@ -14,7 +14,7 @@ use crate::scene::format::file::{
 use crate::scene::format::validate::{MAX_BLUR_PASSES, MAX_PCF_GRID};
 use crate::scene::quality::PRESETS;
 use crate::scene::uv::atlas::UvMode;
-use crate::scene::{Diffusion, DilateMode, KernelKind, MAX_LIGHTS};
+use crate::scene::{Diffusion, DilateMode, KernelKind, LightMapFilter, MAX_LIGHTS};
 use crate::shader_constants::MAX_SCREEN_TAPS;
 
 /// A table of the scene format.
@@ -171,7 +171,7 @@ fn build() -> Vec<KeyDoc> {
         k(Top, "mm_per_unit", Otherwise("the mesh's unit"), Some("45.0"), &format!("millimetres per mesh unit; left out: glTF's metre, the built-in head's {DEFAULT_MM_PER_UNIT}, or for an OBJ the unit among mm, cm, inch and m that makes it a head's size (said in a note)")),
         v(Top, "scale", f(top.scale), "uniform scale applied to the mesh at load (mm_per_unit is divided by it)"),
         v(Top, "uv", s(top.uv.name()), &format!("{}: the light map's UVs: the mesh's where `dermis check` finds they can carry the diffusion, else a generated atlas; always the atlas; always the mesh's (the textures keep the mesh's UVs)", choices(&UvMode::NAMES))),
-        k(Top, "preset", Otherwise("none"), Some("\"default\""), &format!("a quality preset, {}: sets light_map, shadow_map, blur_taps, blur_passes and kernel, overriding [quality]; left out: none, [quality] as written", PRESETS.map(s).join(", "))),
+        k(Top, "preset", Otherwise("none"), Some("\"default\""), &format!("a quality preset, {}: sets light_map, shadow_map, light_map_filter, blur_taps, blur_passes and kernel, overriding [quality]; left out: none, [quality] as written", PRESETS.map(s).join(", "))),
         v(Material, "albedo", src(&m.albedo), &format!("albedo (sRGB): {map}")),
         v(Material, "normal", src(&m.normal), "tangent-space normal map, green = +v (OpenGL); same choices as albedo"),
         v(Material, "specular", src(&m.specular), "specular intensity map; same choices"),
@@ -194,6 +194,7 @@ fn build() -> Vec<KeyDoc> {
         v(Quality, "shadow_normal_offset", f(q.shadow_normal_offset), "normal offset of the shadow lookup against acne, shadow-map texels (x3 toward grazing light without receiver_plane); larger detaches shadows from their casters"),
         v(Quality, "shadow_footprint", f(q.shadow_footprint), "share of a light-map texel's footprint on the surface its shadow averages over, 0..=4 (0: its centre only; shadows then step in light-map texels)"),
         v(Quality, "receiver_plane", q.receiver_plane.to_string(), "compare shadow-map texels against the receiver's tangent plane (receiver-plane depth bias), so a small normal offset holds without acne"),
+        v(Quality, "light_map_filter", s(q.light_map_filter.name()), &format!("{}: how the final pass reads the blurred light map between its texels (the cubic B-spline hides their steps along shadow edges)", choices(&LightMapFilter::NAMES))),
         v(Quality, "pcf_grid", q.pcf_grid.to_string(), &format!("PCF taps: an n x n grid, 1..={MAX_PCF_GRID}")),
         v(Quality, "culling", q.culling.to_string(), "early-Z culling of the blur to the texels the camera sees"),
         v(Quality, "cull_margin", f(q.cull_margin), "culling margin, in blur reaches"),

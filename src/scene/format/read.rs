@@ -12,7 +12,7 @@ use crate::scene::format::file::{
 use crate::scene::format::keys::{self, Table};
 use crate::scene::format::validate::Problem;
 use crate::scene::uv::atlas::UvMode;
-use crate::scene::{Diffusion, DilateMode, KernelKind, Quality};
+use crate::scene::{Diffusion, DilateMode, KernelKind, LightMapFilter, Quality};
 
 /// The file's values (defaults where a key is left out or wrong) and every problem, in file
 /// order; or the TOML syntax error (one: the parser stops there).
@@ -477,6 +477,7 @@ impl Reader {
         self.num(t, "shadow_normal_offset", &mut q.shadow_normal_offset);
         self.num(t, "shadow_footprint", &mut q.shadow_footprint);
         self.flag(t, "receiver_plane", &mut q.receiver_plane);
+        self.choice(t, "light_map_filter", &LightMapFilter::NAMES, &mut q.light_map_filter);
         self.u32(t, "pcf_grid", &mut q.pcf_grid);
         self.flag(t, "culling", &mut q.culling);
         self.num(t, "cull_margin", &mut q.cull_margin);

@@ -45,6 +45,37 @@ pub fn bilinear(data: &[f64], w: u32, h: u32, channels: usize, u: f64, v: f64, o
     }
 }
 
+/// Cubic B-spline sample of a `channels`-channel map at normalized (u, v), clamp to edge:
+/// the 4 × 4 texels around it, weighed exactly (`light_map_bspline` in `glsl/final.frag`
+/// takes the same weights in four bilinear taps).
+pub fn bspline(data: &[f64], w: u32, h: u32, channels: usize, u: f64, v: f64, out: &mut [f64]) {
+    let weights = |t: f64| {
+        let s = 1.0 - t;
+        [
+            s * s * s / 6.0,
+            (3.0 * t * t * t - 6.0 * t * t + 4.0) / 6.0,
+            (-3.0 * t * t * t + 3.0 * t * t + 3.0 * t + 1.0) / 6.0,
+            t * t * t / 6.0,
+        ]
+    };
+    let x = u * w as f64 - 0.5;
+    let y = v * h as f64 - 0.5;
+    let (x0, y0) = (x.floor(), y.floor());
+    let (wx, wy) = (weights(x - x0), weights(y - y0));
+    let cx = |i: i64| i.clamp(0, w as i64 - 1) as usize;
+    let cy = |i: i64| i.clamp(0, h as i64 - 1) as usize;
+    out[..channels].fill(0.0);
+    for (j, wyj) in wy.iter().enumerate() {
+        let yy = cy(y0 as i64 - 1 + j as i64);
+        for (i, wxi) in wx.iter().enumerate() {
+            let xx = cx(x0 as i64 - 1 + i as i64);
+            for (c, o) in out[..channels].iter_mut().enumerate() {
+                *o += wxi * wyj * data[(yy * w as usize + xx) * channels + c];
+            }
+        }
+    }
+}
+
 /// The samples one blur pass takes for texel (`x`, `y`): each tap's bilinear RGBA, in the
 /// tap table's order. The slides' rule copies the one with the lowest alpha; a test can
 /// tell from them which copy a GPU that chose another (a tap on a coverage edge) made.

@@ -3,7 +3,7 @@
 use glam::DVec3;
 
 use super::irradiance::light_at;
-use dermis::scene::Light;
+use dermis::scene::{Light, LightMapFilter};
 
 /// Everything the final pass reads at one pixel.
 pub struct ShadeInput<'a> {
@@ -70,14 +70,18 @@ pub fn aces(x: f64) -> f64 {
 }
 
 /// The blurred light map as the final pass reads it at `(u, v)` (v from the top row), RGBA
-/// premultiplied by coverage, for [`ShadeInput::light`]: the bilinear sample; where its
+/// premultiplied by coverage, for [`ShadeInput::light`]: the sample through `filter` (the
+/// bilinear or the cubic B-spline, [`super::blur::bspline`]); where its
 /// coverage is under [`dermis::shader_constants::LIGHT_FOOTPRINT_MIN_COVERAGE`] (a tooth of
 /// a chart thinner than a texel, whose texel centres no triangle covers), that sample plus
 /// four taps one texel off diagonally, so the footprint spans 4×4 texels; returned as the
 /// un-premultiplied irradiance with full coverage.
-pub fn light_footprint(lm: &[f64], w: u32, h: u32, u: f64, v: f64) -> [f64; 4] {
+pub fn light_footprint(lm: &[f64], w: u32, h: u32, u: f64, v: f64, filter: LightMapFilter) -> [f64; 4] {
     let mut s = [0.0; 4];
-    super::blur::bilinear(lm, w, h, 4, u, v, &mut s);
+    match filter {
+        LightMapFilter::Bilinear => super::blur::bilinear(lm, w, h, 4, u, v, &mut s),
+        LightMapFilter::Bicubic => super::blur::bspline(lm, w, h, 4, u, v, &mut s),
+    }
     if 1.0 - s[3] >= dermis::shader_constants::LIGHT_FOOTPRINT_MIN_COVERAGE as f64 {
         return s;
     }

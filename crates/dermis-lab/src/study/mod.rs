@@ -506,7 +506,7 @@ pub fn compare_with_truth(r: &mut Renderer, scene: &Scene, truth: &crate::truth:
     } else {
         let (size, _, _, blurred) = r.read(Target::Blurred)?;
         check_finite("blurred light map", &blurred)?;
-        compare::diffuse_from_light_map(truth, &blurred, size)
+        compare::diffuse_from_light_map(truth, &blurred, size, scene.quality.light_map_filter)
     };
     let (_, _, rgba) = r.read_final_rgba8()?;
     let gpu_rgb8: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();

@@ -18,7 +18,7 @@ use crate::truth::Truth;
 use dermis::error::{Error, Result};
 use dermis::gpu::Context;
 use dermis::renderer::{FrameOptions, Renderer};
-use dermis::scene::{DilateMode, KernelKind, Quality, Scene, PRESETS};
+use dermis::scene::{DilateMode, KernelKind, LightMapFilter, Quality, Scene, PRESETS};
 
 /// One row of the grid.
 #[derive(Clone, Debug)]
@@ -158,12 +158,21 @@ pub fn grid(quick: bool) -> Vec<Row> {
     rows
 }
 
-/// The shadow lookup's rows around `base`: the normal offset point sampled (the old lookup),
-/// the footprint average alone, the receiver plane alone, and both at several offsets,
-/// footprints and shadow-map sizes.
+/// The shadow lookup's rows around `base`: the normal offset point sampled and read
+/// bilinearly (the old lookup), the footprint average alone, the receiver plane alone, and
+/// both at several offsets, footprints and shadow-map sizes, through `base`'s light-map
+/// filter; then `base` through the other filter, at its light map and at 768² and 1024².
 pub fn shadow_rows(base: Quality) -> Vec<Quality> {
     let mut v = vec![];
-    let old = Quality { shadow_footprint: 0.0, receiver_plane: false, shadow_normal_offset: 1.5, ..base };
+    let oldest = Quality {
+        shadow_footprint: 0.0,
+        receiver_plane: false,
+        shadow_normal_offset: 1.5,
+        light_map_filter: LightMapFilter::Bilinear,
+        ..base
+    };
+    v.push(oldest);
+    let old = Quality { light_map_filter: base.light_map_filter, ..oldest };
     v.push(old);
     v.push(Quality { shadow_footprint: 1.0, ..old });
     for off in [0.0, 0.25, 0.5, 1.0] {
@@ -177,6 +186,12 @@ pub fn shadow_rows(base: Quality) -> Vec<Quality> {
         v.push(Quality { shadow_map, ..old });
         v.push(Quality { shadow_map, receiver_plane: true, shadow_normal_offset: 0.25, shadow_footprint: 1.0, ..old });
     }
+    for filter in [LightMapFilter::Bilinear, LightMapFilter::Bicubic] {
+        for light_map in [base.light_map, 768, 1024] {
+            v.push(Quality { light_map_filter: filter, light_map, ..base });
+        }
+    }
+    v.dedup();
     v
 }
 
@@ -284,7 +299,13 @@ pub fn band_px(t: &Truth) -> u32 {
 
 /// The shadow lookup's settings in a few words.
 fn shadow_words(q: &Quality) -> String {
-    format!("off {}{} fp {}", q.shadow_normal_offset, if q.receiver_plane { " rpdb" } else { "" }, q.shadow_footprint)
+    format!(
+        "off {}{} fp {} {}",
+        q.shadow_normal_offset,
+        if q.receiver_plane { " rpdb" } else { "" },
+        q.shadow_footprint,
+        q.light_map_filter.name()
+    )
 }
 
 /// A row's settings in a few words.
@@ -323,14 +344,15 @@ pub fn csv(ms: &[Measured]) -> String {
     let mut s = String::from(
         "groups,marks,light_map,fp32,kernel,taps,passes,shadow_map,shadow_normal_offset,pcf_grid,pcf_radius,dilate,culling,cull_margin,\
          image_rel_l2,image_rel_l2_r,image_rel_l2_g,image_rel_l2_b,image_p99,image_flip,kernel_rel_l2,frame_ms,memory_bytes,pareto,\
-         diffusion,screen_taps,screen_follow_surface,shadow_footprint,receiver_plane,image_shadow_edge,image_silhouette\n",
+         diffusion,screen_taps,screen_follow_surface,shadow_footprint,receiver_plane,image_shadow_edge,image_silhouette,\
+         light_map_filter\n",
     );
     for m in ms {
         let q = &m.row.quality;
         let e = &m.image;
         writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.6},{:.3},{},{},{},{},{},{},{},{:.6},{:.6}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.6},{:.3},{},{},{},{},{},{},{},{:.6},{:.6},{}",
             m.row.groups.join(";"),
             m.row.marks.join(";"),
             q.light_map,
@@ -361,7 +383,8 @@ pub fn csv(ms: &[Measured]) -> String {
             q.shadow_footprint,
             q.receiver_plane,
             m.shadow_edge.unwrap_or(f64::NAN),
-            m.silhouette.unwrap_or(f64::NAN)
+            m.silhouette.unwrap_or(f64::NAN),
+            q.light_map_filter.name()
         )
         .expect("writing to a String");
     }
@@ -469,6 +492,11 @@ pub fn from_csv(text: &str) -> Result<Vec<Measured>> {
             // (and ran the normal offset, point sampled).
             shadow_footprint: opt("shadow_footprint").and_then(|v| v.parse().ok()).unwrap_or(0.0),
             receiver_plane: opt("receiver_plane") == Some("true"),
+            // Added with the light map's B-spline; older CSVs read it bilinearly.
+            light_map_filter: match opt("light_map_filter") {
+                Some("bicubic") => LightMapFilter::Bicubic,
+                _ => LightMapFilter::Bilinear,
+            },
             ..Quality::default()
         };
         let flip = num(19)?;
@@ -638,6 +666,7 @@ pub fn plot(ms: &[Measured], path: &Path, title: &str) -> Result<()> {
             m.row.groups.contains(&"shadow filter")
                 && !q.receiver_plane
                 && q.shadow_footprint == 0.0
+                && q.light_map_filter == LightMapFilter::Bilinear
                 && q.shadow_map == 2048
         }) {
             let at = (m.frame_ms, m.image.rel_l2_all.log10());

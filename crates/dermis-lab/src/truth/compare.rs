@@ -33,7 +33,12 @@ pub const P99_FLOOR: f64 = 0.05;
 /// light map (RGBA, premultiplied by coverage, `size`², top row first) at the pixel's UV, as
 /// the final pass reads it ([`crate::reference::final_pass::light_footprint`], divided by
 /// coverage).
-pub fn diffuse_from_light_map(t: &Truth, blurred: &[f32], size: u32) -> Vec<[f32; 3]> {
+pub fn diffuse_from_light_map(
+    t: &Truth,
+    blurred: &[f32],
+    size: u32,
+    filter: dermis::scene::LightMapFilter,
+) -> Vec<[f32; 3]> {
     let lm: Vec<f64> = blurred.iter().map(|v| *v as f64).collect();
     t.skin
         .iter()
@@ -43,7 +48,7 @@ pub fn diffuse_from_light_map(t: &Truth, blurred: &[f32], size: u32) -> Vec<[f32
                 return [0.0; 3];
             }
             let [u, v] = t.uv[i];
-            let s = crate::reference::final_pass::light_footprint(&lm, size, size, u as f64, 1.0 - v as f64);
+            let s = crate::reference::final_pass::light_footprint(&lm, size, size, u as f64, 1.0 - v as f64, filter);
             let cov = (1.0 - s[3]).max(1e-3);
             let a = t.albedo[i];
             [0, 1, 2].map(|c| (a[c] as f64 * s[c] / cov) as f32)
