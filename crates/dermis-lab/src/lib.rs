@@ -5,7 +5,8 @@
 //!   surface) and the GPU image's error against it;
 //! - [`study`]: the sweeps (`dermis sweep`, `--truth`, `--paths`) and the backlit study;
 //! - [`scaling`]: how cost grows with work (`dermis bench-scale`);
-//! - [`process`]: the process's own memory, for soaks and the viewer.
+//! - [`process`]: the process's own memory, for soaks and the viewer;
+//! - [`speckle`]: the speckle figure of an image (isolated dots and cracks on the skin).
 //!
 //! It turns on `dermis`'s `lab` feature (readback of every target, poisoning, blur timing);
 //! an engine that depends on `dermis` alone compiles none of this.
@@ -16,5 +17,6 @@
 pub mod process;
 pub mod reference;
 pub mod scaling;
+pub mod speckle;
 pub mod study;
 pub mod truth;

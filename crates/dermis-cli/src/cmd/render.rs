@@ -33,6 +33,10 @@ pub struct Args {
     /// Print per-pass GPU times.
     #[arg(long)]
     pub timings: bool,
+    /// Print the image's speckle figure (skin pixels far from their 5x5 median, silhouettes
+    /// excluded; `dermis_lab::speckle`) and write its map beside the image (`*_speckle.png`).
+    #[arg(long)]
+    pub speckle: bool,
     /// Print the frame plan: which passes and shader variants run, and why.
     #[arg(long)]
     pub plan: bool,
@@ -73,6 +77,7 @@ pub fn run(args: Args) -> Result<()> {
         allow_any_uri,
         dump,
         timings,
+        speckle,
         plan,
         full,
         view,
@@ -143,6 +148,19 @@ pub fn run(args: Args) -> Result<()> {
     }
     r.save_final_png(&output)?;
     println!("wrote {}", output.display());
+    if speckle {
+        let (w, h, rgba) = r.read_final_rgba8()?;
+        let (_, _, _, depth) = r.read(dermis::Target::FinalDepth)?;
+        let skin: Vec<bool> = depth.iter().map(|d| *d < 1.0).collect();
+        let (figure, map) = dermis_lab::speckle::measure(&rgba, 4, &skin, w as usize, h as usize);
+        println!("speckle: {figure}");
+        let path = output.with_file_name(format!(
+            "{}_speckle.png",
+            output.file_stem().map_or("dermis".into(), |s| s.to_string_lossy())
+        ));
+        dermis::image_io::save_png_atomic(&path, w, h, image::ColorType::Rgb8, &map)?;
+        println!("wrote {}", path.display());
+    }
     if let Some(dir) = dump {
         for f in r.dump(&scene, &opts, &dir)? {
             println!("wrote {}", dir.join(f).display());
