@@ -4,8 +4,9 @@
 //!
 //! `cargo run --release --example atlas_stats [scene.toml]` (default: the built-in head).
 
+use dermis::scene::uv::check::triangle_areas;
+use dermis::scene::uv::raster::UvSet;
 use dermis::scene::Scene;
-use glam::{Vec2, Vec3};
 
 fn main() -> dermis::Result<()> {
     let scene = match std::env::args().nth(1) {
@@ -34,17 +35,10 @@ fn main() -> dermis::Result<()> {
     roots.sort_unstable();
     roots.dedup();
     // Stretch: UV area share / surface area share per triangle.
-    let (mut uv_total, mut xyz_total) = (0.0f64, 0.0f64);
-    let mut tris = vec![];
-    for t in m.indices.chunks_exact(3) {
-        let p: Vec<Vec3> = t.iter().map(|&i| Vec3::from(m.vertices[i as usize].pos)).collect();
-        let u: Vec<Vec2> = t.iter().map(|&i| Vec2::from(m.vertices[i as usize].light_uv)).collect();
-        let a = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length() as f64;
-        let b = 0.5 * (u[1] - u[0]).perp_dot(u[2] - u[0]).abs() as f64;
-        uv_total += b;
-        xyz_total += a;
-        tris.push((a, b));
-    }
+    let (area3, signed_uv) = triangle_areas(m, UvSet::Light);
+    let tris: Vec<(f64, f64)> = area3.iter().zip(&signed_uv).map(|(a, s)| (*a, s.abs())).collect();
+    let xyz_total: f64 = area3.iter().sum();
+    let uv_total: f64 = tris.iter().map(|t| t.1).sum();
     let mut ratios: Vec<(f64, f64)> =
         tris.iter().filter(|(a, _)| *a > 0.0).map(|(a, b)| ((b / uv_total) / (a / xyz_total), *a)).collect();
     ratios.sort_by(|x, y| x.0.total_cmp(&y.0));

@@ -124,14 +124,14 @@ impl fmt::Display for UvReport {
 /// Which triangles have collapsed UVs in `set`: UV area below a thousandth of their fair
 /// share (their 3-D area times the mesh's UV area per 3-D area).
 pub fn collapsed_triangles(mesh: &Mesh, set: UvSet) -> Vec<bool> {
-    let (area3, signed_uv) = areas(mesh, set);
+    let (area3, signed_uv) = triangle_areas(mesh, set);
     let per_area = signed_uv.iter().map(|a| a.abs()).sum::<f64>() / area3.iter().sum::<f64>().max(1e-300);
     // NaN UV areas count as collapsed.
     area3.iter().zip(&signed_uv).map(|(a, s)| s.abs() <= COLLAPSED_RATIO * per_area * a || s.is_nan()).collect()
 }
 
-/// Per triangle: 3-D area and signed UV area in `set`.
-fn areas(mesh: &Mesh, set: UvSet) -> (Vec<f64>, Vec<f64>) {
+/// Per triangle: 3-D area (mesh units²) and signed UV area in `set`.
+pub fn triangle_areas(mesh: &Mesh, set: UvSet) -> (Vec<f64>, Vec<f64>) {
     let p = |i: u32| DVec3::from(mesh.vertices[i as usize].pos.map(|c| c as f64));
     let uv = |i: u32| DVec2::from(set.of(&mesh.vertices[i as usize]).map(|c| c as f64));
     mesh.indices
@@ -150,7 +150,7 @@ pub fn check_uvs(mesh: &Mesh, set: UvSet) -> UvReport {
     let tris: Vec<[usize; 3]> =
         mesh.indices.chunks_exact(3).map(|t| [t[0] as usize, t[1] as usize, t[2] as usize]).collect();
     let uv = |i: usize| DVec2::from(set.of(&mesh.vertices[i]).map(|c| c as f64));
-    let (area3, signed_uv) = areas(mesh, set);
+    let (area3, signed_uv) = triangle_areas(mesh, set);
     let collapsed = collapsed_triangles(mesh, set);
     let total3: f64 = area3.iter().sum::<f64>().max(1e-300);
     let mut r = UvReport {
