@@ -1,12 +1,32 @@
 //! Soak: every per-frame path runs for 300 frames at 64² (light, shadow map and output) and
-//! must not grow memory. After a warm-up, the process's resident set may grow by less than
-//! `RSS_BOUND` and dermis's live GPU allocations (count and bytes) must be what they were.
-//! The validation layer must say nothing.
+//! must not grow memory. After a 50-frame warm-up, each 50-frame stretch is a step: two
+//! figures are read at each step's end, what malloc holds live and the resident set once
+//! malloc has given its free pages back, each the least of the step's last `WINDOW`
+//! frames. Their growth over the 250 frames, the largest step left out, must be under
+//! `HEAP_BOUND` and `RSS_BOUND`, and the largest step under `LUMP_BOUND`. dermis's live GPU
+//! allocations (count and bytes) must be what they were after the warm-up. The validation
+//! layer must say nothing.
 //!
-//! The bound is far below what the driver issue this guards against would add (lavapipe
-//! grew about 250 KB per relit frame, 62 MB over these 250 frames; docs/driver-issues.md) and far above the noise of a clean run (measured: under 1 MB).
+//! Why steps. A leak grows memory in every stretch of frames. lavapipe also makes one block
+//! of about 8 MB per device at a moment that depends on timing, not on the frame (frame 0
+//! in one run, frame 30 or 150 in the next; measured on every scenario, never twice): read
+//! between two frames only, that one block is the whole bound.
 //!
-//! The resident set is the whole process's, so the scenarios run one at a time (`SERIAL`).
+//! Why not the resident set as the process reads it (VmRSS, printed). A frame of the
+//! built-in head makes lavapipe allocate about 28 MB for a moment (its bins hold every
+//! triangle's interpolants), and where malloc puts that memory and when it gives the pages
+//! back depends on the process's history: VmRSS read after a frame swings by about 30 MB
+//! with nothing leaked (177.6 and 210.6 MB alternating in one scenario), and two readings
+//! 250 frames apart differed by +30 MB in one run of `moving_camera` and by +0.7 MB in the
+//! next (tests/common/malloc.rs).
+//!
+//! The bounds are far below what the driver issue this guards against adds (lavapipe grew
+//! about 250 KB per relit frame: 62 MB over these 250 frames, 50 MB of it besides the largest
+//! step; docs/driver-issues.md) and above the noise
+//! of a clean run (measured: live heap under 1.5 MB besides its largest step, the moving
+//! camera's following how much of the head it sees; the resident set under 4 MB).
+//!
+//! The figures are the whole process's, so the scenarios run one at a time (`SERIAL`).
 //!
 //! Renderers created and dropped are measured in a process of their own: `tests/soak_renderers.rs`.
 
@@ -18,12 +38,27 @@ use dermis::scene::{Camera, LightKind, Scene};
 use dermis::{Context, FrameOptions, Renderer};
 use glam::Mat3;
 
-/// Frames per scenario, and how many of them are warm-up (pipelines, caches, the
-/// allocator's first blocks).
+/// Frames per scenario, how many of them are warm-up (pipelines, caches, the allocator's
+/// first blocks), and the stretch of frames between two readings.
 const FRAMES: usize = 300;
 const WARM_UP: usize = 50;
-/// Allowed growth of the resident set after the warm-up.
+const STEP: usize = 50;
+/// Frames whose least reading is a step's figure. After most frames the last frame's bins are
+/// still held (lavapipe frees them when the next frame starts) and malloc cannot give back
+/// every page they used: of 10 readings, one step in two of the moving camera found no
+/// frame where it had (its resident set 155 or 171 MB at random); of 25, every step did.
+const WINDOW: usize = 25;
+/// Allowed growth over the 250 frames, the largest step left out, of what malloc holds live
+/// (a leak of 16 KB a frame) and of the resident set with malloc's free pages given back
+/// (32 KB a frame, the bound this soak had when it read VmRSS at two frames). The resident
+/// set's bound is wider because malloc cannot give back a page that one live block still
+/// holds: it moved by up to 3.8 MB in a step whose live heap moved by 0.1 MB.
+const HEAP_BOUND: u64 = 4 << 20;
 const RSS_BOUND: u64 = 8 << 20;
+/// Allowed growth of the largest step: lavapipe's one timing-dependent block (about 8 MB),
+/// or a step whose window found no quiet frame (13.4 MB, once in ten scenarios), with room.
+const LUMP_BOUND: u64 = 24 << 20;
+const _: () = assert!(WARM_UP % STEP == 0 && FRAMES % STEP == 0 && WINDOW <= STEP);
 
 static SERIAL: Mutex<()> = Mutex::new(());
 
@@ -35,56 +70,157 @@ fn small() -> Scene {
     s
 }
 
-/// What is measured at the end of the warm-up and at the end.
-#[derive(Debug, PartialEq)]
-struct Mark {
+/// What one frame leaves, read after it.
+#[derive(Debug, Clone, Copy)]
+struct Reading {
+    /// VmRSS as read, before trimming (printed: what a host sees).
     rss: u64,
-    live: usize,
-    /// What the live allocations asked for (`Context::live_bytes`): the same allocations
-    /// give the same figure wherever they land. gpu-allocator's own total counts the padding
-    /// it aligns each one with, which moves with the placement (16 bytes between two equal
-    /// sets of allocations here), so it is printed, not compared.
-    bytes: u64,
-    allocator_bytes: Option<u64>,
+    /// VmRSS after `malloc_trim(0)`: what is live, and what is not malloc's (a driver's own
+    /// mappings, code).
+    trimmed: u64,
+    /// What malloc holds live; `None` off glibc.
+    heap: Option<u64>,
 }
 
-fn mark(ctx: &Context) -> Mark {
+fn reading() -> Reading {
+    let rss = common::rss_bytes();
+    let trimmed = if common::malloc::trim() { common::rss_bytes() } else { rss };
+    Reading { rss, trimmed, heap: common::malloc::live_bytes() }
+}
+
+/// A step's figures: the least of its window's readings, each figure on its own.
+#[derive(Debug, Clone, Copy)]
+struct Mark {
+    frame: usize,
+    rss: u64,
+    trimmed: u64,
+    heap: Option<u64>,
+}
+
+fn mark(frame: usize, window: &[Reading]) -> Mark {
     Mark {
-        rss: common::rss_bytes(),
-        live: ctx.live_allocations().len(),
-        bytes: ctx.live_bytes(),
-        allocator_bytes: ctx.allocated_bytes(),
+        frame,
+        rss: window.iter().map(|r| r.rss).min().expect("readings"),
+        trimmed: window.iter().map(|r| r.trimmed).min().expect("readings"),
+        heap: window.iter().map(|r| r.heap).min().expect("readings"),
     }
+}
+
+fn mb(b: u64) -> String {
+    format!("{:.1}", b as f64 / 1048576.0)
+}
+
+/// One figure's steps: its growth over the 250 frames without its largest step must be
+/// under `bound`, and that step under `LUMP_BOUND`; the error says which and by how much.
+fn check_steps(what: &str, marks: &[u64], bound: u64) -> Result<(), String> {
+    let steps: Vec<i64> = marks.windows(2).map(|w| w[1] as i64 - w[0] as i64).collect();
+    let largest = steps.iter().copied().max().expect("steps").max(0);
+    let rest = steps.iter().sum::<i64>() - largest;
+    if rest >= bound as i64 {
+        return Err(format!(
+            "{what} grew by {rest} bytes over {} frames besides its largest step (readings {marks:?})",
+            FRAMES - WARM_UP
+        ));
+    }
+    if largest >= LUMP_BOUND as i64 {
+        return Err(format!("{what} grew by {largest} bytes in {STEP} frames (readings {marks:?})"));
+    }
+    Ok(())
+}
+
+/// Both memory figures' steps.
+fn check_memory(marks: &[Mark]) -> Result<(), String> {
+    if let Some(heap) = marks.iter().map(|m| m.heap).collect::<Option<Vec<_>>>() {
+        check_steps("malloc's live heap", &heap, HEAP_BOUND)?;
+    }
+    let trimmed: Vec<u64> = marks.iter().map(|m| m.trimmed).collect();
+    check_steps("the resident set (malloc's free pages given back)", &trimmed, RSS_BOUND)
+}
+
+/// Runs `frame(i)` for `FRAMES` frames, reading memory over the last `WINDOW` frames of
+/// the warm-up and of every step; `at_warm_up` runs once, when the warm-up ends.
+fn run(mut frame: impl FnMut(usize), mut at_warm_up: impl FnMut()) -> Vec<Mark> {
+    let (mut window, mut marks) = (vec![], vec![]);
+    for i in 0..FRAMES {
+        frame(i);
+        // Frames done, and how many more until the next step ends (steps end at multiples
+        // of STEP, the warm-up's end the first).
+        let end = i + 1;
+        let to_mark = (STEP - end % STEP) % STEP;
+        if end + WINDOW > WARM_UP && to_mark < WINDOW {
+            window.push(reading());
+        }
+        if end >= WARM_UP && to_mark == 0 {
+            marks.push(mark(end, &window));
+            window.clear();
+            if end == WARM_UP {
+                at_warm_up();
+            }
+        }
+    }
+    marks
 }
 
 /// Runs `frame(i)` for `FRAMES` frames and checks the growth after the warm-up.
-fn soak(name: &str, ctx: &Context, mut frame: impl FnMut(usize)) {
+fn soak(name: &str, ctx: &Context, frame: impl FnMut(usize)) {
     let mut warm = None;
-    for i in 0..FRAMES {
-        frame(i);
-        if i + 1 == WARM_UP {
-            warm = Some(mark(ctx));
-        }
-    }
-    let (warm, end) = (warm.expect("warm-up mark"), mark(ctx));
-    let grew = end.rss.saturating_sub(warm.rss);
+    let marks = run(frame, || warm = Some((ctx.live_allocations().len(), ctx.live_bytes(), ctx.allocated_bytes())));
+    let (live, bytes, allocator) = warm.expect("warm-up mark");
+    let figures =
+        |f: fn(&Mark) -> String| marks.iter().map(|m| format!("{}: {}", m.frame, f(m))).collect::<Vec<_>>().join(", ");
     println!(
-        "soak {name}: RSS {:.1} MB after {WARM_UP} frames, {:.1} MB after {FRAMES} (+{:.2} MB); \
-         live allocations {} -> {}, bytes {} -> {} (gpu-allocator, with its alignment padding: {:?} -> {:?})",
-        warm.rss as f64 / 1048576.0,
-        end.rss as f64 / 1048576.0,
-        grew as f64 / 1048576.0,
-        warm.live,
-        end.live,
-        warm.bytes,
-        end.bytes,
-        warm.allocator_bytes,
-        end.allocator_bytes,
+        "soak {name} (MB, the least of each step's last {WINDOW} frames): malloc's live heap {}; \
+         resident set with malloc's free pages given back {}; as read {}; live GPU allocations {} -> {}, \
+         bytes {} -> {} (gpu-allocator, with its alignment padding: {:?} -> {:?})",
+        figures(|m| m.heap.map_or("-".into(), mb)),
+        figures(|m| mb(m.trimmed)),
+        figures(|m| mb(m.rss)),
+        live,
+        ctx.live_allocations().len(),
+        bytes,
+        ctx.live_bytes(),
+        allocator,
+        ctx.allocated_bytes(),
     );
-    assert!(grew < RSS_BOUND, "{name}: the resident set grew by {grew} bytes over {} frames", FRAMES - WARM_UP);
-    assert_eq!(end.live, warm.live, "{name}: live GPU allocations changed");
-    assert_eq!(end.bytes, warm.bytes, "{name}: allocated GPU bytes changed");
+    if let Err(e) = check_memory(&marks) {
+        panic!("{name}: {e}");
+    }
+    assert_eq!(ctx.live_allocations().len(), live, "{name}: live GPU allocations changed");
+    // What the live allocations asked for (`Context::live_bytes`): the same allocations give
+    // the same figure wherever they land. gpu-allocator's own total counts the padding it
+    // aligns each one with, which moves with the placement (16 bytes between two equal sets
+    // of allocations here), so it is printed, not compared.
+    assert_eq!(ctx.live_bytes(), bytes, "{name}: allocated GPU bytes changed");
     common::assert_clean(ctx);
+}
+
+/// A check that cannot fail is a bug: a host that keeps 48 KB a frame, touched (1.5 times
+/// the resident set's bound, 3 times the heap's), fails both figures; one block of 8 MB kept
+/// at frame 120 (lavapipe's lump) fails neither. No GPU is needed for either.
+#[test]
+fn the_soak_sees_a_leak_at_its_bound() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut kept: Vec<Vec<u8>> = vec![];
+    let leak = run(|_| kept.push(vec![1; 48 << 10]), || {});
+    drop(kept);
+    let err = check_memory(&leak).expect_err("48 KB a frame passed the soak");
+    println!("48 KB a frame: {err}");
+    // The resident set alone, the figure that also sees what is not malloc's.
+    let trimmed: Vec<u64> = leak.iter().map(|m| m.trimmed).collect();
+    let err = check_steps("the resident set", &trimmed, RSS_BOUND).expect_err("48 KB a frame passed the resident set");
+    println!("48 KB a frame: {err}");
+
+    let mut lump = None;
+    let once = run(
+        |i| {
+            if i == 120 {
+                lump = Some(vec![1u8; 8 << 20])
+            }
+        },
+        || {},
+    );
+    assert!(lump.is_some());
+    check_memory(&once).expect("one 8 MB block kept failed the soak");
 }
 
 fn turn_key_light(s: &mut Scene, base: &Scene, i: usize) {
@@ -150,7 +286,7 @@ fn output_resized_every_10_frames() {
     let mut s = small();
     let mut r = Renderer::new(&ctx, &s).unwrap();
     // Five sizes, 10 frames each: the warm-up's last frame (49) and the last (299) both
-    // fall on the fifth, so the same images are live at both marks.
+    // fall on the fifth, so the same images are live when the GPU allocations are compared.
     const SIZES: [[u32; 2]; 5] = [[64, 64], [48, 64], [64, 40], [32, 32], [56, 48]];
     soak("output resized", &ctx, |i| {
         s.output = SIZES[(i / 10) % SIZES.len()];

@@ -1,6 +1,8 @@
 //! Shared test helpers: a validated context, the validation gate, assets, outputs.
 #![allow(dead_code)]
 
+pub mod malloc;
+
 use std::path::PathBuf;
 
 use dermis::scene::{Mesh, Vertex};
