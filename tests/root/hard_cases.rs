@@ -371,6 +371,22 @@ fn tangent_frames_survive_degenerate_uvs() {
     assert_eq!(m.vertices[3].tangent[3], -1.0, "the mirrored triangle's handedness");
 }
 
+/// A blur whose reach spans the mesh (the kernel of 10⁶ mm above) gives every vertex the
+/// bound 2 + the largest face term, at once, instead of searching every pair of vertices
+/// (4 minutes on the built-in head); a reach inside the mesh still searches. On a flat
+/// plane every normal agrees: the search finds cones of 0, the bound is 2 (nothing culled).
+#[test]
+fn normal_cones_of_a_reach_that_spans_the_mesh() {
+    let m = common::plane(Vec3::ZERO, Vec3::Z, 1.0, 8);
+    let near = m.normal_cones(0.5);
+    assert!(near.iter().all(|&c| c.abs() < 1e-5), "a plane's cones within 0.5: {:?}", &near[..4]);
+    for r in [3.0, 1e6, f32::INFINITY] {
+        let all = m.normal_cones(r);
+        assert_eq!(all.len(), m.vertices.len());
+        assert!(all.iter().all(|&c| (c - 2.0).abs() < 1e-5), "cones at reach {r}: {:?}", &all[..4]);
+    }
+}
+
 #[test]
 fn fp32_light_map_and_the_peer_stay_finite() {
     let mut s = scene_of(head_mesh());
