@@ -53,6 +53,32 @@ fn main() -> dermis::Result<()> {
         ratios.last().map_or(1.0, |r| r.0)
     };
     let (p5, p50, p95) = (pct(0.05), pct(0.5), pct(0.95));
+    // Each chart's own spread, largest first (for an atlas of a handful).
+    if roots.len() <= 32 {
+        let chart_of: Vec<usize> = m.indices.chunks_exact(3).map(|t| find(&mut parent, t[0] as usize)).collect();
+        let mut charts: Vec<(usize, Vec<(f64, f64)>)> = roots.iter().map(|&r| (r, vec![])).collect();
+        for ((c, a), s) in chart_of.iter().zip(&area3).zip(&signed_uv) {
+            if *a > 0.0 {
+                let k = charts.iter().position(|(r, _)| r == c).unwrap_or(0);
+                charts[k].1.push(((s.abs() / uv_total) / (a / xyz_total), *a));
+            }
+        }
+        charts.sort_by_key(|c| std::cmp::Reverse(c.1.len()));
+        for (_, r) in &mut charts {
+            r.sort_by(|x, y| x.0.total_cmp(&y.0));
+            let total: f64 = r.iter().map(|x| x.1).sum();
+            let at = |q: f64| {
+                let mut acc = 0.0;
+                r.iter()
+                    .find(|x| {
+                        acc += x.1;
+                        acc >= q * total
+                    })
+                    .map_or(1.0, |x| x.0)
+            };
+            println!("  a chart of {} triangles: texel density p5 {:.2}, p95 {:.2}", r.len(), at(0.05), at(0.95));
+        }
+    }
     // Texel side on the surface at the median, mm, at the scene's light map.
     let mm2 = xyz_total * (scene.mm_per_unit as f64).powi(2);
     let texels = uv_total * (scene.quality.light_map as f64).powi(2);

@@ -354,3 +354,30 @@ impl Scene {
         };
     }
 }
+
+/// `f` over `0..n` on the machine's two cores (the meshing's and the flattening's loops), in
+/// order: items handed out in chunks of about a 64th, so uneven work (one large chart among
+/// small ones) still shares out.
+pub(crate) fn par_map<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let chunk = n.div_ceil(64).max(1);
+    let next = AtomicUsize::new(0);
+    let mut parts: Vec<(usize, Vec<T>)> = std::thread::scope(|scope| {
+        let work = || {
+            let mut done = vec![];
+            loop {
+                let start = next.fetch_add(chunk, Ordering::Relaxed);
+                if start >= n {
+                    break done;
+                }
+                done.push((start, (start..(start + chunk).min(n)).map(&f).collect::<Vec<T>>()));
+            }
+        };
+        let other = scope.spawn(work);
+        let mut mine = work();
+        mine.extend(other.join().expect("the second core's thread"));
+        mine
+    });
+    parts.sort_by_key(|p| p.0);
+    parts.into_iter().flat_map(|p| p.1).collect()
+}

@@ -73,7 +73,7 @@ fn closed_and_manifold() {
     let h = builtin::build(1);
     let n = h.mesh.triangle_count();
     println!("{n} triangles, {} vertices", h.mesh.vertices.len());
-    assert!((15_000..=60_000).contains(&n), "{n} triangles: the scan's range is 15k–60k");
+    assert!((60_000..=120_000).contains(&n), "{n} triangles: the head's budget is 60k–120k");
     let e = edges(&h.mesh);
     let open = e.values().filter(|&&(a, b)| a + b == 1).count();
     let non_manifold = e.values().filter(|&&(a, b)| a + b > 2).count();
@@ -90,9 +90,9 @@ fn closed_and_manifold() {
 }
 
 /// No degenerate triangles: none with an angle under 2° or an area under 0.02 mm² (the
-/// grid's cell is 3 mm, a fair triangle about 4.5 mm²; measured: smallest angle 3.8°, median
-/// 50°); and each wound with the field's outward normal, but for the few the ear's folds
-/// turn over (the surface bends within a cell there), stated: under 0.05 %.
+/// grid's cell is 2.4 mm, a fair triangle about 2.9 mm²); and none wound against the field's
+/// outward normal (a folded triangle is culled as a back face through the camera and shows
+/// the crease behind it as a dark crack; the meshing's moves are guarded against them).
 #[test]
 fn no_degenerate_or_folded_triangles() {
     let h = builtin::build(1);
@@ -108,6 +108,12 @@ fn no_degenerate_or_folded_triangles() {
         let n = shape::normal((p[0] + p[1] + p[2]) / 3.0, 0.5);
         if cross.dot(n) <= 0.0 {
             folded += 1;
+            let nv: Vec3 = t.iter().map(|&i| Vec3::from(m.vertices[i as usize].normal)).sum();
+            println!(
+                "folded at {:.1} (mm): against the corners' normals {:.3}",
+                (p[0] + p[1] + p[2]) / 3.0,
+                cross.normalize().dot(nv.normalize())
+            );
         }
     }
     let share = folded as f64 / m.triangle_count() as f64;
@@ -117,7 +123,7 @@ fn no_degenerate_or_folded_triangles() {
     );
     assert!(smallest >= 0.02, "a triangle of {smallest} mm²");
     assert!(sharpest >= 2.0, "a triangle with a {sharpest}° angle");
-    assert!(share < 5e-4, "{folded} triangles face against the surface's normal");
+    assert_eq!(folded, 0, "{folded} triangles ({:.3} %) face against the surface's normal", 100.0 * share);
 }
 
 /// The atlas: no overlap, nothing collapsed, flipped or outside [0, 1] (the textures and
@@ -140,6 +146,52 @@ fn uvs_without_overlap() {
         assert_eq!(r.outside, 0.0);
         assert!(r.used > 0.4, "{set:?}: the atlas uses {:.0} % of the page", 100.0 * r.used);
     }
+}
+
+/// The atlas is dermis's own: a handful of charts (one per region, the regions' seams behind
+/// the ears, under the jaw, on the crown and round the nostrils), each flattened as near an
+/// isometry as the surface allows, so that a light-map texel covers about the same skin
+/// everywhere: each triangle's share of the UV area over its share of the surface,
+/// area-weighted, within [0.7, 1.35] from the 5th to the 95th percentile (measured: 0.79 and
+/// 1.17; uvunwrap's 101 charts were 0.93 and 1.07).
+#[test]
+fn atlas_has_a_handful_of_even_charts() {
+    let m = builtin::build(1).mesh;
+    let mut parent: Vec<usize> = (0..m.vertices.len()).collect();
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    for t in m.indices.chunks_exact(3) {
+        let a = find(&mut parent, t[0] as usize);
+        for &k in &t[1..] {
+            let b = find(&mut parent, k as usize);
+            parent[b] = a;
+        }
+    }
+    let mut roots: Vec<usize> = m.indices.iter().map(|&i| find(&mut parent, i as usize)).collect();
+    roots.sort_unstable();
+    roots.dedup();
+    let (area3, uv) = dermis::scene::uv::check::triangle_areas(&m, UvSet::Light);
+    let (t3, tuv): (f64, f64) = (area3.iter().sum(), uv.iter().map(|a| a.abs()).sum());
+    let mut ratios: Vec<(f64, f64)> =
+        area3.iter().zip(&uv).filter(|(a, _)| **a > 0.0).map(|(a, u)| ((u.abs() / tuv) / (a / t3), *a)).collect();
+    ratios.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let pct = |q: f64| {
+        let mut acc = 0.0;
+        ratios.iter().find(|(_, a)| {
+            acc += a;
+            acc >= q * t3
+        })
+    };
+    let (p5, p95) = (pct(0.05).unwrap().0, pct(0.95).unwrap().0);
+    println!("{} charts; texel density p5 {p5:.2}, p95 {p95:.2}", roots.len());
+    assert!(roots.len() <= 16, "{} charts", roots.len());
+    assert!(roots.len() >= 10, "{} charts: fewer than the head's regions", roots.len());
+    assert!(p5 >= 0.7 && p95 <= 1.35, "texel density from {p5:.2} to {p95:.2}");
 }
 
 /// First hit along a ray, mm (brute force over the triangles).
@@ -167,7 +219,8 @@ fn hit(m: &Mesh, o: Vec3, d: Vec3) -> Option<Vec3> {
 
 /// The features where a face has them, measured on the mesh by rays (mm): the nose stands
 /// out of the face, the eyes sit in sockets under the brow, the lips in front of the chin's
-/// fold, the ears off the skull, with their rim standing out of the concha.
+/// fold, the ears off the skull, with their rim standing out of the concha, and the philtrum's
+/// columns out of its groove.
 #[test]
 fn features_where_a_face_has_them() {
     let m = builtin::build(1).mesh;
@@ -180,15 +233,19 @@ fn features_where_a_face_has_them() {
     let upper_lip = front(0.0, -50.0);
     let chin_fold = front(0.0, -71.0);
     let skull_side = side(60.0, -10.0);
+    // The philtrum: two columns with a groove between them, above the upper lip.
+    let column = front(4.8, -41.0);
+    let groove = front(0.0, -41.0);
     let ear_rim = side(15.0, -36.0);
     println!(
         "nose tip z {nose_tip:.1}, cheek {cheek:.1}, eye {eye:.1}, brow {brow:.1}, upper lip {upper_lip:.1}, \
-         chin's fold {chin_fold:.1}; skull's side x {skull_side:.1}, ear's back rim {ear_rim:.1}"
+         chin's fold {chin_fold:.1}, philtrum's column {column:.1} and groove {groove:.1}; skull's side x {skull_side:.1}, ear's back rim {ear_rim:.1}"
     );
     assert!(nose_tip - cheek > 25.0, "the nose should stand out of the face");
     assert!(brow - eye > 4.0, "the eyes should sit under the brow");
     assert!(upper_lip - chin_fold > 2.0, "the lips should stand in front of the chin's fold");
     assert!(ear_rim - skull_side > 8.0, "the ear should stand off the skull");
+    assert!(column - groove > 0.3, "the philtrum's columns should stand out of its groove");
 }
 
 /// The default scene renders with every pixel of the head lit and no hole: no isolated

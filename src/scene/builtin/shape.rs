@@ -183,7 +183,11 @@ pub fn parts(p: Vec3) -> Parts {
     let socket = ellipsoid(p, Vec3::new(33.0, 17.0, 84.0), Vec3::new(17.0, 11.0, 11.0));
     d = smax(d, -socket, 8.0);
     let lid = ellipsoid(p, Vec3::new(33.0, 15.5, 67.0), Vec3::new(14.0, 12.5, 13.0));
-    let lid_line = ellipsoid(p, Vec3::new(33.0, 13.0, 76.0), Vec3::new(14.0, 1.1, 9.0));
+    // The lids' line: a groove about 2 mm deep and 3 mm wide along the lid's front (its frame
+    // bent to follow the lid round toward the corners). A slit thinner than the mesher's cell
+    // would fold the mesh into a crack; the finer line is the normal map's and the lashes'.
+    let lid_frame = Vec3::new(p.x, p.y, p.z + 0.04 * (p.x - 33.0) * (p.x - 33.0));
+    let lid_line = ellipsoid(lid_frame, Vec3::new(33.0, 13.0, 81.0), Vec3::new(14.0, 1.5, 3.0));
     let eyelid = smax(lid, -lid_line, 1.2);
     d = smin(d, eyelid, 4.0);
 
@@ -194,26 +198,37 @@ pub fn parts(p: Vec3) -> Parts {
     };
     let tip = ellipsoid(p, Vec3::new(0.0, -19.0, 104.0), Vec3::new(9.5, 8.5, 9.0));
     let ala = ellipsoid(p, Vec3::new(13.0, -26.0, 95.0), Vec3::new(6.5, 6.5, 8.0));
-    let columella = capsule(p, Vec3::new(0.0, -24.0, 103.0), Vec3::new(0.0, -31.0, 95.0), 4.0, 4.5);
+    // The columella runs from the tip down into the philtrum, so that no slot is left
+    // behind it (a slot narrower than the mesher's cell would fold, or open a tunnel).
+    let columella = capsule(p, Vec3::new(0.0, -23.0, 103.0), Vec3::new(0.0, -33.0, 91.0), 4.0, 4.8);
     let mut nose = smin(nose_bridge, tip, 6.0);
     nose = smin(nose, ala, 5.0);
-    nose = smin(nose, columella, 3.0);
+    nose = smin(nose, columella, 5.0);
     d = smin(d, nose, 8.0);
-    let nostril = ellipsoid(p, Vec3::new(8.8, -30.5, 97.0), Vec3::new(3.0, 2.4, 4.6));
-    d = smax(d, -nostril, 1.0);
+    // The pit keeps a wall of about 3 mm to the columella (more than the mesher's cell), so
+    // that the wall between them meshes without folding.
+    let nostril = ellipsoid(p, Vec3::new(9.4, -30.5, 95.5), Vec3::new(2.6, 2.3, 3.8));
+    d = smax(d, -nostril, 1.5);
     // The nasolabial fold: a shallow groove from the ala to the mouth's corner.
-    let fold = capsule(p, Vec3::new(20.0, -27.0, 90.0), Vec3::new(28.0, -54.0, 81.0), 0.8, 1.0);
-    d = smax(d, -fold, 4.0);
+    // A groove of about 2 mm (a narrower one is below the mesher's cell and meshes as a crack).
+    let fold = capsule(p, Vec3::new(20.0, -27.0, 89.0), Vec3::new(28.0, -54.0, 80.0), 1.8, 2.0);
+    d = smax(d, -fold, 5.0);
 
-    // Lips, the mouth's line between them, the philtrum's mass above (its groove is not
-    // modelled: finer than the grid).
-    let upper = ellipsoid(p, Vec3::new(0.0, -50.0, 85.0), Vec3::new(21.0, 5.0, 6.5));
-    let lower = ellipsoid(p, Vec3::new(0.0, -60.5, 83.5), Vec3::new(19.0, 5.5, 7.0));
-    let mut lips = smin(upper, lower, 3.0);
-    let philtrum = ellipsoid(p, Vec3::new(0.0, -38.0, 86.0), Vec3::new(13.0, 8.0, 8.0));
-    lips = smin(lips, philtrum, 6.0);
-    d = smin(d, lips, 5.0);
-    let mouth_line = ellipsoid(p, Vec3::new(0.0, -55.8, 88.5), Vec3::new(19.5, 1.2, 10.0));
+    // The lips and the mouth's line, in a frame bent round the dental arch (z grows by
+    // 0.02 x² mm), so that they curve back toward the mouth's corners; the philtrum above:
+    // a low mass with two ridges (the philtral columns) from the columella's base to the
+    // peaks of the Cupid's bow, the groove between them; the tubercle in the upper lip's middle.
+    let bent = Vec3::new(p.x, p.y, p.z + 0.02 * p.x * p.x);
+    let upper = ellipsoid(bent, Vec3::new(0.0, -50.5, 85.0), Vec3::new(21.0, 4.8, 7.2));
+    let tubercle = ellipsoid(bent, Vec3::new(0.0, -52.6, 89.8), Vec3::new(5.5, 2.6, 2.8));
+    let lower = ellipsoid(bent, Vec3::new(0.0, -61.0, 83.5), Vec3::new(18.5, 5.8, 8.3));
+    let lips = smin(smin(upper, tubercle, 2.0), lower, 3.0);
+    let philtrum = ellipsoid(p, Vec3::new(0.0, -40.0, 82.0), Vec3::new(15.0, 9.0, 7.5));
+    let column = capsule(p, Vec3::new(4.2, -32.5, 92.0), Vec3::new(5.3, -46.0, 90.2), 1.6, 1.6);
+    d = smin(d, smin(lips, smin(philtrum, column, 2.5), 4.0), 5.0);
+    // The mouth's line: a groove about 3 mm deep where the lips meet (a slit carved deeper
+    // reads as a black crack).
+    let mouth_line = ellipsoid(bent, Vec3::new(0.0, -55.8, 93.0), Vec3::new(19.5, 1.4, 4.5));
     d = smax(d, -mouth_line, 1.4);
     // The fold between the lower lip and the chin.
     let sulcus = capsule(p, Vec3::new(0.0, -71.0, 89.0), Vec3::new(13.0, -70.0, 85.0), 3.0, 2.5);

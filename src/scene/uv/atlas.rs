@@ -34,6 +34,10 @@ pub const PAGE: u32 = 1024;
 pub const PADDING: u32 = 4;
 /// Bumped when the atlas's options change, so old cache entries are not reused.
 const ATLAS_VERSION: u64 = 3;
+/// Bumped when dermis's own flattening changes (the built-in head's charts).
+const FLATTEN_VERSION: u64 = 1;
+/// ARAP steps after Tutte's start, for charts dermis flattens itself.
+const ARAP_STEPS: usize = 16;
 
 /// The scene's `uv` key: which UVs the light map uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -93,11 +97,11 @@ pub fn with_atlas(mesh: &Mesh, texture_uvs_usable: bool, file: &Path) -> Result<
     with_atlas_in(mesh, texture_uvs_usable, None, file)
 }
 
-/// [`with_atlas`], with the mesh cut into `regions` first (one id per triangle): no chart
-/// spans two regions, so a caller that knows the surface (the built-in head) puts the seams
-/// where the diffusion can afford them. Within a region, charts may bend a little further
-/// (85° off their mean normal, uvunwrap's default being 70°) and stretch a little more
-/// (area distortion 6, against 4), which halves the charts a surface-nets mesh is cut into.
+/// [`with_atlas`], with the charts given as `regions` (one id per triangle), for a caller
+/// that knows the surface (the built-in head) and puts the seams where the diffusion can
+/// afford them: each region becomes one chart, flattened by dermis's own
+/// [`crate::scene::uv::flatten`] (cut open into a disc where it has holes), and uvunwrap
+/// only packs the charts.
 pub fn with_atlas_in(
     mesh: &Mesh,
     texture_uvs_usable: bool,
@@ -108,6 +112,7 @@ pub fn with_atlas_in(
     let repack = texture_uvs_usable;
     let mut key = Fnv(atlas_key(mesh, repack));
     if let Some(r) = regions {
+        key.u64(FLATTEN_VERSION);
         key.bytes(bytemuck::cast_slice(r));
     }
     let key = key.0;
@@ -214,6 +219,9 @@ fn atlas_key(mesh: &Mesh, repack: bool) -> u64 {
 }
 
 fn generate(mesh: &Mesh, repack: bool, regions: Option<&[u32]>, file: &Path) -> Result<Layout> {
+    if let Some(regions) = regions {
+        return generate_flattened(mesh, regions, file);
+    }
     let positions: Vec<[f32; 3]> = mesh.vertices.iter().map(|v| v.pos).collect();
     // uvunwrap's v grows with the image row (row 0 on top); dermis's UVs are OBJ's, v up.
     let existing: Vec<[f32; 2]> = mesh.vertices.iter().map(|v| [v.uv[0], 1.0 - v.uv[1]]).collect();
@@ -227,12 +235,38 @@ fn generate(mesh: &Mesh, repack: bool, regions: Option<&[u32]>, file: &Path) -> 
         input.existing_uvs = Some(&existing);
         input.ignored_faces = Some(&ignored);
     }
-    input.face_materials = regions;
+    pack(input, file, |x| x)
+}
+
+/// The charts flattened by [`crate::scene::uv::flatten`], packed by uvunwrap as existing
+/// islands (each scaled to its surface area, so the texel density is one over the atlas).
+fn generate_flattened(mesh: &Mesh, regions: &[u32], file: &Path) -> Result<Layout> {
+    let positions: Vec<glam::Vec3> = mesh.vertices.iter().map(|v| glam::Vec3::from(v.pos)).collect();
+    let charts = crate::scene::uv::flatten::flatten_regions(&positions, &mesh.indices, regions, ARAP_STEPS)
+        .map_err(|e| Error::asset(file, format!("the diffusion atlas: {e}")))?;
+    let split: Vec<[f32; 3]> = charts.xref.iter().map(|&x| mesh.vertices[x as usize].pos).collect();
+    // uvunwrap's v grows downward: handed over mirrored, so that the charts come back facing
+    // as they were flattened (counter-clockwise, as the triangles are in 3-D).
+    let existing: Vec<[f32; 2]> = charts.uv.iter().map(|p| [p[0], -p[1]]).collect();
+    let mut input = uvunwrap::MeshInput::new(&split, &charts.indices);
+    input.existing_uvs = Some(&existing);
+    let layout = pack(input, file, |x| charts.xref[x as usize])?;
+    if layout.charts != charts.charts {
+        log::warn!(
+            "{}: uvunwrap packed {} charts of the {} flattened (it unwraps an island afresh where it finds it folded or overlapping)",
+            file.display(),
+            layout.charts,
+            charts.charts
+        );
+    }
+    Ok(layout)
+}
+
+/// uvunwrap's atlas of `input`, on one page; `xref` maps its vertices to the mesh's.
+fn pack(input: uvunwrap::MeshInput<'_>, file: &Path, xref: impl Fn(u32) -> u32) -> Result<Layout> {
     let options = uvunwrap::Options {
         density: uvunwrap::Density::Auto { page_size: PAGE },
         padding: PADDING,
-        max_area_distortion: if regions.is_some() { 6.0 } else { uvunwrap::Options::default().max_area_distortion },
-        max_chart_angle: if regions.is_some() { 85.0 } else { uvunwrap::Options::default().max_chart_angle },
         ..uvunwrap::Options::default()
     };
     let atlas = uvunwrap::generate(&[input], &options)
@@ -255,7 +289,7 @@ fn generate(mesh: &Mesh, repack: bool, regions: Option<&[u32]>, file: &Path) -> 
     Ok(Layout {
         charts: atlas.chart_count,
         utilization: atlas.utilization,
-        xref: m.vertices.iter().map(|v| v.xref).collect(),
+        xref: m.vertices.iter().map(|v| xref(v.xref)).collect(),
         uv,
         indices: m.indices,
     })

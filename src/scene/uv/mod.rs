@@ -4,4 +4,5 @@
 
 pub mod atlas;
 pub mod check;
+pub mod flatten;
 pub mod raster;
