@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The built-in head beside the scan, each from the same camera relative to its head (the
-# scan's centre is 1.2 units higher): the default view, a profile, backlit, and a backlit
-# close-up of the ear. Writes PNGs into bench/builtin_head/ (or $1). Needs the scan in
+# scan's centre is 1.2 units higher): the default view, a profile, backlit, a close-up of the
+# mouth, and a backlit close-up of the ear. Writes PNGs into bench/builtin_head/ (or $1). Needs the scan in
 # ../shared/assets/lee-perry-smith/ and a release build.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -12,6 +12,7 @@ bin=target/release/dermis
 views="default:front:5.0,1.0,12.0:0,0,0
 profile:front:12.5,0.5,0.0:0,0,0
 backlit:back:8.0,0.9,7.5:0,0,0
+mouth:front:1.6,-0.7,6.5:0,-1.1,1.6
 ear:back:5.0,0.4,-0.4:0,0.3,-0.3"
 while IFS=: read -r name kind cam tgt; do
   for head in builtin scan; do
@@ -34,4 +35,4 @@ while IFS=: read -r name kind cam tgt; do
     rm -f "$tmp"
   done
 done <<<"$views"
-echo "wrote $out/{builtin,scan}_{default,profile,backlit,ear}.png"
+echo "wrote $out/{builtin,scan}_{default,profile,backlit,mouth,ear}.png"
