@@ -59,11 +59,12 @@ fn deterministic() {
         built.push(bytes(&h.mesh));
     }
     let t = Instant::now();
-    builtin::build(1);
-    println!("build with the atlas cached: {:.2} s", t.elapsed().as_secs_f64());
+    let cached = builtin::build(1);
+    println!("build with the surface and the atlas cached: {:.2} s", t.elapsed().as_secs_f64());
     std::env::remove_var("DERMIS_CACHE_DIR");
     let _ = std::fs::remove_dir_all(&base);
     assert!(built[0] == built[1], "the head's mesh (with its atlas) differs between two fresh builds");
+    assert!(bytes(&cached.mesh) == built[1], "the head built from the cache differs from the one built fresh");
 }
 
 /// Closed and manifold: every edge is shared by exactly two triangles that use it in

@@ -20,6 +20,7 @@ use std::path::Path;
 
 use glam::Vec3;
 
+use crate::cache::{self, Fnv};
 use crate::error::Result;
 use crate::scene::bake::{bake, FloatMap, SurfacePoint};
 use crate::scene::builtin::shape::{self, Parts};
@@ -519,12 +520,75 @@ pub fn build(detail: u32) -> BuiltinHead {
 
 /// [`build`], with the atlas's error when it cannot be made.
 pub fn try_build(detail: u32) -> Result<BuiltinHead> {
-    let surface = mesh_surface(CELL_MM / detail.max(1) as f32);
+    let surface = cached_surface(CELL_MM / detail.max(1) as f32);
     let regions = regions(&surface);
     let (mut mesh, _info) =
         crate::scene::uv::atlas::with_atlas_in(&surface, false, Some(&regions), Path::new("builtin"))?;
     mesh.uv_missing = false;
     Ok(BuiltinHead { mesh })
+}
+
+/// [`mesh_surface`], read from dermis's cache (`builtin/`) when it has been made before. The
+/// key hashes the field's and the mesher's own source text (this file and `shape.rs`), so any
+/// change to either makes a new entry; [`SURFACE_VERSION`] covers what they call. The entry
+/// holds what the mesher computes, positions and normals and triangles; the rest of each
+/// vertex is made afresh by [`Vertex::new`]. It took 2.2 s of the 3.1 s a default scene
+/// took to build, with the atlas cached.
+fn cached_surface(cell: f32) -> Mesh {
+    let mut key = Fnv::default();
+    key.u64(SURFACE_VERSION);
+    key.u64(cell.to_bits() as u64);
+    key.bytes(include_str!("shape.rs").as_bytes());
+    key.bytes(include_str!("head.rs").as_bytes());
+    let path = cache::dir("builtin").join(format!("{:016x}.surface", key.0));
+    if let Some(mesh) = cache::read_entry(&path).and_then(|b| decode_surface(&b)) {
+        return mesh;
+    }
+    let mesh = mesh_surface(cell);
+    // The cache is an optimisation: failing to write it is not an error.
+    let _ = cache::write_entry(&path, &encode_surface(&mesh));
+    mesh
+}
+
+/// Bumped when the surface changes in a way the hash of `head.rs` and `shape.rs` misses (the
+/// surface nets' crate, the helpers they call).
+const SURFACE_VERSION: u64 = 1;
+
+/// The vertex count (u32 LE), each vertex's position and normal (6 f32), then the indices.
+fn encode_surface(m: &Mesh) -> Vec<u8> {
+    let mut b = Vec::with_capacity(4 + m.vertices.len() * 24 + m.indices.len() * 4);
+    b.extend_from_slice(&(m.vertices.len() as u32).to_le_bytes());
+    for v in &m.vertices {
+        for c in v.pos.iter().chain(&v.normal) {
+            b.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for i in &m.indices {
+        b.extend_from_slice(&i.to_le_bytes());
+    }
+    b
+}
+
+/// [`encode_surface`]'s inverse; `None` where the entry does not hold a whole mesh (lengths
+/// that do not add up, an index past the vertices, a position that is not finite).
+fn decode_surface(b: &[u8]) -> Option<Mesh> {
+    let n = u32::from_le_bytes(b.get(..4)?.try_into().ok()?) as usize;
+    let (verts, idx) = b[4..].split_at_checked(n.checked_mul(24)?)?;
+    if idx.len() % 12 != 0 {
+        return None;
+    }
+    let f = |c: &[u8]| f32::from_le_bytes(c.try_into().expect("4 bytes"));
+    let vertices: Vec<Vertex> = verts
+        .chunks_exact(24)
+        .map(|v| {
+            let c: Vec<f32> = v.chunks_exact(4).map(f).collect();
+            Vertex::new([c[0], c[1], c[2]], [c[3], c[4], c[5]], [0.0; 2])
+        })
+        .collect();
+    let indices: Vec<u32> = idx.chunks_exact(4).map(|c| u32::from_le_bytes(c.try_into().expect("4 bytes"))).collect();
+    let whole = indices.iter().all(|&i| (i as usize) < n)
+        && vertices.iter().all(|v| v.pos.iter().chain(&v.normal).all(|c| c.is_finite()));
+    whole.then_some(Mesh { vertices, indices, uv_missing: true, ..Mesh::default() })
 }
 
 impl Mesh {
@@ -744,4 +808,36 @@ pub fn bake_maps(head: &BuiltinHead, size: u32) -> BuiltinMaps {
     // thickness (full size where the part is thinner than half the profile's reach).
     let kernel_size = crate::scene::bake::geometry::auto_kernel_size_map(m, MM_PER_UNIT, size);
     BuiltinMaps { albedo, normal, specular, exponent, kernel_size }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The surface's cache entry reads back as the mesh it was made from, and one that does
+    /// not hold a whole mesh is refused (the envelope's checksum catches damage; this catches
+    /// an entry whose lengths or indices do not add up).
+    #[test]
+    fn surface_entries_read_back_and_partial_ones_are_refused() {
+        let mut m = Mesh { uv_missing: true, ..Mesh::default() };
+        for k in 0..4 {
+            let p = [k as f32, (k * k) as f32 * 0.5, -1.0];
+            m.vertices.push(Vertex::new(p, [0.0, 0.0, 1.0], [0.0; 2]));
+        }
+        m.indices = vec![0, 1, 2, 0, 2, 3];
+        let b = encode_surface(&m);
+        let back = decode_surface(&b).expect("a whole entry");
+        assert_eq!(back.vertices, m.vertices);
+        assert_eq!(back.indices, m.indices);
+        assert!(back.uv_missing);
+        assert!(decode_surface(&b[..b.len() - 4]).is_none(), "a triangle cut short");
+        assert!(decode_surface(&b[..50]).is_none(), "vertices cut short");
+        let mut bad = b.clone();
+        let last = bad.len() - 4;
+        bad[last..].copy_from_slice(&9u32.to_le_bytes());
+        assert!(decode_surface(&bad).is_none(), "an index past the vertices");
+        let mut nan = b.clone();
+        nan[4..8].copy_from_slice(&f32::NAN.to_le_bytes());
+        assert!(decode_surface(&nan).is_none(), "a position that is not finite");
+    }
 }
