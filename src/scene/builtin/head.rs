@@ -726,12 +726,15 @@ impl Paint {
         let band = (-((self.p.y - y0) / width).powi(2)).exp();
         band * smoothstep(-0.05, 0.08, along) * smoothstep(1.08, 0.92, along) * smoothstep(55.0, 70.0, self.p.z)
     }
-    /// The lash line of the closed lids.
+    /// The lash line of the closed lids, along the lids' line (`shape`'s groove at y = 13 mm),
+    /// about 2.7 mm across at half its darkness: wider than two texels of the default 512²
+    /// bake (about 1 mm each on the face), so that the point-sampled bake draws it as a
+    /// continuous line rather than dashes, and within the eyelid's part by its blends' 2.5 mm.
     fn lashes(&self) -> f32 {
         let x = self.p.x.abs();
         let r = ((x - 33.0) / 13.5).abs();
-        let band = (-((self.p.y - 13.0 + 1.5 * r * r) / 1.2).powi(2)).exp();
-        band * on(self.parts.eyelid, 1.0) * smoothstep(1.05, 0.85, r)
+        let band = (-((self.p.y - 13.0) / 1.6).powi(2)).exp();
+        band * on(self.parts.eyelid, 2.5) * smoothstep(1.05, 0.8, r)
     }
     /// The scalp above the hairline (a close crop, as the scan's).
     fn scalp(&self) -> f32 {
@@ -767,7 +770,9 @@ pub fn bake_maps(head: &BuiltinHead, size: u32) -> BuiltinMaps {
         let beard = (beard * (1.0 - a.lips())).min(1.0) * (0.6 + 0.4 * value_noise(a.p * 1.6, 13));
         c = c.lerp(Vec3::new(0.38, 0.29, 0.25), 0.35 * beard);
         // Brows and lashes: dark hair, broken into strands.
-        let strands = 0.55 + 0.45 * value_noise(Vec3::new(a.p.x * 0.8, a.p.y * 2.5, a.p.z * 2.5), 14);
+        // Strands about 1.5 mm across and 3 mm long: finer ones alias on the bake's 1 mm
+        // texels into a checkerboard.
+        let strands = 0.55 + 0.45 * value_noise(Vec3::new(a.p.x * 0.35, a.p.y * 0.7, a.p.z * 0.7), 14);
         c = c.lerp(Vec3::new(0.05, 0.032, 0.022), (a.brows() * 1.3 * strands).min(0.92));
         c = c.lerp(Vec3::new(0.04, 0.025, 0.02), (a.lashes() * 1.2).min(0.9));
         // The cropped scalp: dark stubble over lighter skin.

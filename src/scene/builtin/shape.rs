@@ -221,18 +221,20 @@ pub fn parts(p: Vec3) -> Parts {
     let bent = Vec3::new(p.x, p.y, p.z + 0.02 * p.x * p.x);
     let upper = ellipsoid(bent, Vec3::new(0.0, -50.5, 85.0), Vec3::new(21.0, 4.8, 7.2));
     let tubercle = ellipsoid(bent, Vec3::new(0.0, -52.6, 89.8), Vec3::new(5.5, 2.6, 2.8));
-    let lower = ellipsoid(bent, Vec3::new(0.0, -61.0, 83.5), Vec3::new(18.5, 5.8, 8.3));
+    let lower = ellipsoid(bent, Vec3::new(0.0, -61.0, 83.5), Vec3::new(18.5, 5.8, 7.6));
     let lips = smin(smin(upper, tubercle, 2.0), lower, 3.0);
     let philtrum = ellipsoid(p, Vec3::new(0.0, -40.0, 82.0), Vec3::new(15.0, 9.0, 7.5));
     let column = capsule(p, Vec3::new(4.2, -32.5, 92.0), Vec3::new(5.3, -46.0, 90.2), 1.6, 1.6);
     d = smin(d, smin(lips, smin(philtrum, column, 2.5), 4.0), 5.0);
-    // The mouth's line: a groove about 3 mm deep where the lips meet (a slit carved deeper
-    // reads as a black crack).
-    let mouth_line = ellipsoid(bent, Vec3::new(0.0, -55.8, 93.0), Vec3::new(19.5, 1.4, 4.5));
-    d = smax(d, -mouth_line, 1.4);
-    // The fold between the lower lip and the chin.
-    let sulcus = capsule(p, Vec3::new(0.0, -71.0, 89.0), Vec3::new(13.0, -70.0, 85.0), 3.0, 2.5);
-    d = smax(d, -sulcus, 5.0);
+    // The mouth's line: a rounded groove about 2.3 mm deep where the lips meet (a slit carved
+    // deeper reads as a black crack; one 3.5 mm deep still drew a line of one or two pixels
+    // at the default view, which the speckle figure counts).
+    let mouth_line = ellipsoid(bent, Vec3::new(0.0, -55.8, 94.2), Vec3::new(19.5, 1.6, 4.5));
+    d = smax(d, -mouth_line, 1.8);
+    // The fold between the lower lip and the chin, blended wide so that the lower lip rolls
+    // into it rather than overhanging it (the overhang's edge drew a dark line).
+    let sulcus = capsule(p, Vec3::new(0.0, -71.0, 88.0), Vec3::new(13.0, -70.0, 84.0), 2.6, 2.2);
+    d = smax(d, -sulcus, 8.0);
 
     // The ear.
     let ear_d = ear(p, &ef);
