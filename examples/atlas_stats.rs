@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release --example atlas_stats [scene.toml]` (default: the built-in head).
 
-use dermis::scene::uv::check::triangle_areas;
+use dermis::scene::uv::check::{chart_of_triangles, triangle_areas};
 use dermis::scene::uv::raster::UvSet;
 use dermis::scene::Scene;
 
@@ -14,26 +14,9 @@ fn main() -> dermis::Result<()> {
         None => Scene::builtin_default()?,
     };
     let m = &scene.mesh;
-    // Charts: triangles joined through shared vertices (the atlas splits vertices on its
-    // seams), by union-find.
-    let mut parent: Vec<usize> = (0..m.vertices.len()).collect();
-    fn find(p: &mut [usize], mut i: usize) -> usize {
-        while p[i] != i {
-            p[i] = p[p[i]];
-            i = p[i];
-        }
-        i
-    }
-    for t in m.indices.chunks_exact(3) {
-        let a = find(&mut parent, t[0] as usize);
-        for &k in &t[1..] {
-            let b = find(&mut parent, k as usize);
-            parent[b] = a;
-        }
-    }
-    let mut roots: Vec<usize> = m.indices.iter().map(|&i| find(&mut parent, i as usize)).collect();
-    roots.sort_unstable();
-    roots.dedup();
+    // Charts: triangles joined through shared vertices (the atlas splits vertices on its seams).
+    let chart_of = chart_of_triangles(m);
+    let chart_count = chart_of.iter().max().map_or(0, |&c| c as usize + 1);
     // Stretch: UV area share / surface area share per triangle.
     let (area3, signed_uv) = triangle_areas(m, UvSet::Light);
     let tris: Vec<(f64, f64)> = area3.iter().zip(&signed_uv).map(|(a, s)| (*a, s.abs())).collect();
@@ -54,17 +37,15 @@ fn main() -> dermis::Result<()> {
     };
     let (p5, p50, p95) = (pct(0.05), pct(0.5), pct(0.95));
     // Each chart's own spread, largest first (for an atlas of a handful).
-    if roots.len() <= 32 {
-        let chart_of: Vec<usize> = m.indices.chunks_exact(3).map(|t| find(&mut parent, t[0] as usize)).collect();
-        let mut charts: Vec<(usize, Vec<(f64, f64)>)> = roots.iter().map(|&r| (r, vec![])).collect();
-        for ((c, a), s) in chart_of.iter().zip(&area3).zip(&signed_uv) {
+    if chart_count <= 32 {
+        let mut charts: Vec<Vec<(f64, f64)>> = vec![vec![]; chart_count];
+        for ((&c, a), s) in chart_of.iter().zip(&area3).zip(&signed_uv) {
             if *a > 0.0 {
-                let k = charts.iter().position(|(r, _)| r == c).unwrap_or(0);
-                charts[k].1.push(((s.abs() / uv_total) / (a / xyz_total), *a));
+                charts[c as usize].push(((s.abs() / uv_total) / (a / xyz_total), *a));
             }
         }
-        charts.sort_by_key(|c| std::cmp::Reverse(c.1.len()));
-        for (_, r) in &mut charts {
+        charts.sort_by_key(|c| std::cmp::Reverse(c.len()));
+        for r in &mut charts {
             r.sort_by(|x, y| x.0.total_cmp(&y.0));
             let total: f64 = r.iter().map(|x| x.1).sum();
             let at = |q: f64| {
@@ -87,7 +68,7 @@ fn main() -> dermis::Result<()> {
          area-weighted): p5 {p5:.2}, median {p50:.2}, p95 {p95:.2} (p95/p5 {:.2}); a light-map texel at {}²: {:.2} mm \
          on the surface (mean)",
         m.triangle_count(),
-        roots.len(),
+        chart_count,
         100.0 * uv_total,
         p95 / p5,
         scene.quality.light_map,

@@ -158,24 +158,7 @@ fn uvs_without_overlap() {
 #[test]
 fn atlas_has_a_handful_of_even_charts() {
     let m = builtin::build(1).mesh;
-    let mut parent: Vec<usize> = (0..m.vertices.len()).collect();
-    fn find(p: &mut [usize], mut i: usize) -> usize {
-        while p[i] != i {
-            p[i] = p[p[i]];
-            i = p[i];
-        }
-        i
-    }
-    for t in m.indices.chunks_exact(3) {
-        let a = find(&mut parent, t[0] as usize);
-        for &k in &t[1..] {
-            let b = find(&mut parent, k as usize);
-            parent[b] = a;
-        }
-    }
-    let mut roots: Vec<usize> = m.indices.iter().map(|&i| find(&mut parent, i as usize)).collect();
-    roots.sort_unstable();
-    roots.dedup();
+    let charts = dermis::scene::uv::check::chart_of_triangles(&m).into_iter().max().map_or(0, |c| c as usize + 1);
     let (area3, uv) = dermis::scene::uv::check::triangle_areas(&m, UvSet::Light);
     let (t3, tuv): (f64, f64) = (area3.iter().sum(), uv.iter().map(|a| a.abs()).sum());
     let mut ratios: Vec<(f64, f64)> =
@@ -189,9 +172,9 @@ fn atlas_has_a_handful_of_even_charts() {
         })
     };
     let (p5, p95) = (pct(0.05).unwrap().0, pct(0.95).unwrap().0);
-    println!("{} charts; texel density p5 {p5:.2}, p95 {p95:.2}", roots.len());
-    assert!(roots.len() <= 16, "{} charts", roots.len());
-    assert!(roots.len() >= 10, "{} charts: fewer than the head's regions", roots.len());
+    println!("{charts} charts; texel density p5 {p5:.2}, p95 {p95:.2}");
+    assert!(charts <= 16, "{charts} charts");
+    assert!(charts >= 10, "{charts} charts: fewer than the head's regions");
     assert!(p5 >= 0.7 && p95 <= 1.35, "texel density from {p5:.2} to {p95:.2}");
 }
 

@@ -130,6 +130,36 @@ pub fn collapsed_triangles(mesh: &Mesh, set: UvSet) -> Vec<bool> {
     area3.iter().zip(&signed_uv).map(|(a, s)| s.abs() <= COLLAPSED_RATIO * per_area * a || s.is_nan()).collect()
 }
 
+/// Per triangle, its chart in the mesh's UV layout: triangles joined through shared vertices
+/// (an atlas splits vertices along its seams), numbered 0.. in order of first appearance;
+/// the count is one more than the largest.
+pub fn chart_of_triangles(mesh: &Mesh) -> Vec<u32> {
+    let mut parent: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
+    fn find(p: &mut [u32], mut i: u32) -> u32 {
+        while p[i as usize] != i {
+            p[i as usize] = p[p[i as usize] as usize];
+            i = p[i as usize];
+        }
+        i
+    }
+    for t in mesh.indices.chunks_exact(3) {
+        let a = find(&mut parent, t[0]);
+        for &k in &t[1..] {
+            let b = find(&mut parent, k);
+            parent[b as usize] = a;
+        }
+    }
+    let mut id = std::collections::HashMap::new();
+    mesh.indices
+        .chunks_exact(3)
+        .map(|t| {
+            let root = find(&mut parent, t[0]);
+            let next = id.len() as u32;
+            *id.entry(root).or_insert(next)
+        })
+        .collect()
+}
+
 /// Per triangle: 3-D area (mesh units²) and signed UV area in `set`.
 pub fn triangle_areas(mesh: &Mesh, set: UvSet) -> (Vec<f64>, Vec<f64>) {
     let p = |i: u32| DVec3::from(mesh.vertices[i as usize].pos.map(|c| c as f64));
