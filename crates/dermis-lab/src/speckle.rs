@@ -10,6 +10,14 @@
 //! whole neighbourhood is skin are measured, so silhouettes (and the 2 px inside them) are
 //! excluded. The figure is per 10 000 measured pixels; the map marks dark speckles blue and
 //! bright ones red over the image in grey.
+//!
+//! A silhouette is not only the head's outline against the background: where the jaw passes
+//! in front of the neck, or an ala in front of the lip, the surface turns away from the view
+//! and the next pixel is of another surface further back. [`skin_mask`] finds those from
+//! the depth buffer (a jump between neighbouring pixels of over [`JUMP_FOOTPRINTS`] pixel
+//! footprints) and takes them out of the skin with the outline, so that the band of grazing
+//! pixels along an occluding contour, one or two pixels of the surface seen edge-on, is not
+//! counted as a crack.
 
 /// Half the neighbourhood's side, pixels: 5 × 5.
 pub const RADIUS: usize = 2;
@@ -17,6 +25,42 @@ pub const RADIUS: usize = 2;
 /// How far from the neighbourhood's median a pixel's luma must be to count, of 1 (8-bit
 /// luma: 0.1 = 25.5 / 255). Pores in the normal map's specular stay well below it.
 pub const THRESHOLD: f64 = 0.1;
+
+/// How far apart two neighbouring pixels' view depths must be to be a silhouette between
+/// them, in pixel footprints (the width a pixel covers at that depth): a surface turned over
+/// 86° from the view steps by 16 footprints a pixel, so a smooth surface is cut only in the
+/// last pixel before its contour.
+pub const JUMP_FOOTPRINTS: f32 = 16.0;
+
+/// The pixels [`measure`] counts as skin, from a standard depth buffer (`w` × `h`, 0 at
+/// `near`, 1 at `far` and where nothing was drawn) of a perspective camera with a vertical
+/// field of view of `fov_deg`: every drawn pixel except those on either side of a
+/// silhouette, a jump in view depth of over [`JUMP_FOOTPRINTS`] pixel footprints to a drawn
+/// 4-neighbour.
+pub fn skin_mask(depth: &[f32], w: usize, h: usize, near: f32, far: f32, fov_deg: f32) -> Vec<bool> {
+    assert_eq!(depth.len(), w * h, "depth size");
+    let drawn = |d: f32| d < 1.0;
+    // Distance along the view axis: the inverse of d = far (z - near) / (z (far - near)).
+    let z: Vec<f32> =
+        depth.iter().map(|&d| if drawn(d) { near * far / (far - d * (far - near)) } else { f32::INFINITY }).collect();
+    let footprint = 2.0 * (0.5 * fov_deg.to_radians()).tan() / h.max(1) as f32;
+    let mut skin: Vec<bool> = depth.iter().map(|&d| drawn(d)).collect();
+    for j in 0..h {
+        for i in 0..w {
+            let k = j * w + i;
+            for n in [(i + 1 < w).then(|| k + 1), (j + 1 < h).then(|| k + w)].into_iter().flatten() {
+                let (a, b) = (z[k], z[n]);
+                // The outline (a drawn pixel beside the background) is measure's own to
+                // exclude: it is not skin beside it either way.
+                if a.is_finite() && b.is_finite() && (a - b).abs() > JUMP_FOOTPRINTS * footprint * a.min(b) {
+                    skin[k] = false;
+                    skin[n] = false;
+                }
+            }
+        }
+    }
+    skin
+}
 
 /// What [`measure`] found.
 #[derive(Clone, Debug, PartialEq)]
@@ -153,6 +197,38 @@ mod tests {
         assert_eq!(s.measured, clean.measured);
         assert_eq!(&map[(40 * 96 + 30) * 3..(40 * 96 + 30) * 3 + 3], &[0, 60, 255]);
         assert!((s.per_10k() - 5e4 / s.measured as f64).abs() < 1e-9);
+    }
+
+    #[test]
+    fn occluding_contours_are_cut_out_and_steep_slopes_kept() {
+        // 64 x 64, fov 30 degrees, near 1, far 100. Depth 10 everywhere; the right half
+        // a slope turned 80 degrees from the view (5.7 footprints a pixel), which stays
+        // skin; a plate at depth 8 in front of it over rows 20..40, whose edges are cut.
+        let (w, h, near, far, fov) = (64usize, 64usize, 1.0f32, 100.0f32, 30.0f32);
+        let footprint = 2.0 * (15.0f32).to_radians().tan() / h as f32;
+        let d_of = |z: f32| far * (z - near) / (z * (far - near));
+        let mut depth = vec![0.0f32; w * h];
+        for j in 0..h {
+            for i in 0..w {
+                let mut z = 10.0;
+                if i >= 32 {
+                    // Each pixel steps by tan 80 footprints (of its own depth, nearly).
+                    z *= 1.0 + (i - 32) as f32 * footprint * 80f32.to_radians().tan();
+                }
+                if (20..40).contains(&j) && i < 48 {
+                    z = 8.0;
+                }
+                depth[j * w + i] = d_of(z);
+            }
+        }
+        depth[5 * w + 5] = 1.0; // one pixel of background
+        let skin = skin_mask(&depth, w, h, near, far, fov);
+        let at = |i: usize, j: usize| skin[j * w + i];
+        assert!(at(10, 10) && at(50, 10) && at(40, 50), "a plane or a steep slope was cut");
+        assert!(!at(10, 19) && !at(10, 20) && !at(10, 39) && !at(10, 40), "the plate's edge is skin");
+        assert!(at(10, 30) && at(10, 18) && at(10, 41), "past the edge was cut");
+        assert!(!at(47, 30) && !at(48, 30), "the plate's side edge over the slope is skin");
+        assert!(!at(5, 5) && at(4, 5) && at(6, 5), "background: only the drawn pixels are skin");
     }
 
     #[test]

@@ -33,8 +33,8 @@ pub struct Args {
     /// Print per-pass GPU times.
     #[arg(long)]
     pub timings: bool,
-    /// Print the image's speckle figure (skin pixels far from their 5x5 median, silhouettes
-    /// excluded; `dermis_lab::speckle`) and write its map beside the image (`*_speckle.png`).
+    /// Print the image's speckle figure (skin pixels far from their 5x5 median, silhouettes,
+    /// the outline's and the occluding contours', excluded; `dermis_lab::speckle`) and write its map beside the image (`*_speckle.png`).
     #[arg(long)]
     pub speckle: bool,
     /// Print the frame plan: which passes and shader variants run, and why.
@@ -151,7 +151,8 @@ pub fn run(args: Args) -> Result<()> {
     if speckle {
         let (w, h, rgba) = r.read_final_rgba8()?;
         let (_, _, _, depth) = r.read(dermis::Target::FinalDepth)?;
-        let skin: Vec<bool> = depth.iter().map(|d| *d < 1.0).collect();
+        let c = scene.camera;
+        let skin = dermis_lab::speckle::skin_mask(&depth, w as usize, h as usize, c.near, c.far, c.fov_deg);
         let (figure, map) = dermis_lab::speckle::measure(&rgba, 4, &skin, w as usize, h as usize);
         println!("speckle: {figure}");
         let path = output.with_file_name(format!(
