@@ -8,8 +8,9 @@
 //! texel then matches the reference's plain blur instead, or copies one of its taps): such
 //! flips are allowed on up to 2 % of the texels with a tap on a coverage edge, where alone
 //! they can happen, and every other texel over 4e-3 counts against the 0.1 % allowance. The
-//! built-in head's atlas (10 charts, long borders) has 52 flips at 192² (0.14 % of all
-//! texels; the 101-chart atlas stayed within 0.1 %); the counts are printed.
+//! built-in head's atlas (12 charts, long borders) has 39 flips at 192² (0.11 % of all
+//! texels; 52 with 10 charts, and the 101-chart atlas stayed within 0.1 %); the counts are
+//! printed.
 
 use crate::common;
 

@@ -150,11 +150,12 @@ fn uvs_without_overlap() {
 }
 
 /// The atlas is dermis's own: a handful of charts (one per region, the regions' seams behind
-/// the ears, under the jaw, on the crown and round the nostrils), each flattened as near an
+/// the ears and along their helices, under the jaw, on the crown), each flattened as near an
 /// isometry as the surface allows, so that a light-map texel covers about the same skin
 /// everywhere: each triangle's share of the UV area over its share of the surface,
-/// area-weighted, within [0.7, 1.35] from the 5th to the 95th percentile (measured: 0.79 and
-/// 1.17; uvunwrap's 101 charts were 0.93 and 1.07).
+/// area-weighted, within [0.7, 1.35] from the 5th to the 95th percentile (measured: 0.86 and
+/// 1.16 on 12 charts, each ear's front and back apart; 0.82 and 1.17 with each ear one chart;
+/// uvunwrap's 101 charts were 0.93 and 1.07).
 #[test]
 fn atlas_has_a_handful_of_even_charts() {
     let m = builtin::build(1).mesh;

@@ -10,9 +10,9 @@
 //! finer than the grid (the lids' line, the rims of the nostrils and the ear) is the normal
 //! map's and the paint's. The mesh is closed.
 //! Its UVs are dermis's own atlas: one chart per region ([`regions`]: the face, the sides,
-//! the ears, the back, the crown, the neck, the cut), flattened by
+//! each ear's front and back, the back, the crown, the neck, the cut), flattened by
 //! [`crate::scene::uv::flatten`] and cached like any atlas, so the textures and the light map
-//! share one layout of ten charts.
+//! share one layout of twelve charts.
 //! Axes as the scan: Y up, the face looks toward +Z, the model's left ear at +X.
 //! One unit is 45 mm (the head is about 150 mm wide and 235 mm from chin to crown).
 
@@ -407,9 +407,9 @@ fn split_pinched_vertices(mut indices: Vec<u32>, mut positions: Vec<Vec3>) -> (V
 }
 
 /// The regions the atlas makes its charts of (one id per triangle): the face, each side of
-/// the head, each ear, the crown and the back, the front and the back of the neck, the cut at
-/// the bottom. Their borders are the seams: behind the cheeks, round each ear, on the crown,
-/// under the jaw, where light varies slowly and the blur meets them least. A side, which the
+/// the head, each ear's front and back, the crown and the back, the front and the back of
+/// the neck, the cut at the bottom. Their borders are the seams: behind the cheeks, round
+/// each ear and along its helix's crest, on the crown, under the jaw, where light varies slowly and the blur meets them least. A side, which the
 /// ear leaves with a hole, is cut open by the flattening along the shortest path from the
 /// ear's root to the side's border.
 fn regions(mesh: &Mesh) -> Vec<u32> {
@@ -425,7 +425,15 @@ fn regions(mesh: &Mesh) -> Vec<u32> {
                 return 8;
             }
             if shape::parts(p).ear < 1.0 && p.x.abs() > 55.0 {
-                return if left { 3 } else { 4 };
+                // Two charts an ear, its front and its back, the seam along the helix's
+                // crest: one chart folded round the rim stretched its texels 0.4-2x.
+                let back = !shape::ear_faces_out(p, n);
+                return match (left, back) {
+                    (true, false) => 3,
+                    (false, false) => 4,
+                    (true, true) => 10,
+                    (false, true) => 11,
+                };
             }
             // The crown, above the forehead and the ears (where the angle round the vertical
             // axis would be ill-defined).

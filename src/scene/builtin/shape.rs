@@ -109,6 +109,14 @@ fn ear_frame() -> EarFrame {
     EarFrame { origin: Vec3::new(73.5, 6.0, -9.0), back, up, out }
 }
 
+/// Whether a surface point of the ear with normal `n` faces outward, away from the skull
+/// (the concha's side, the helix's front), rather than toward it (the ear's back).
+pub fn ear_faces_out(p: Vec3, n: Vec3) -> bool {
+    let out = ear_frame().out;
+    let n = if p.x < 0.0 { Vec3::new(-n.x, n.y, n.z) } else { n };
+    n.dot(out) > 0.0
+}
+
 /// The ear (the model's left one; the field is mirrored), in the ear's frame: `s` backward,
 /// `h` up, `w` outward, mm. Returns its distance.
 fn ear(p: Vec3, f: &EarFrame) -> f32 {
@@ -226,10 +234,11 @@ pub fn parts(p: Vec3) -> Parts {
     let philtrum = ellipsoid(p, Vec3::new(0.0, -40.0, 82.0), Vec3::new(15.0, 9.0, 7.5));
     let column = capsule(p, Vec3::new(4.2, -32.5, 92.0), Vec3::new(5.3, -46.0, 90.2), 1.6, 1.6);
     d = smin(d, smin(lips, smin(philtrum, column, 2.5), 4.0), 5.0);
-    // The mouth's line: a rounded groove about 2.3 mm deep where the lips meet (a slit carved
-    // deeper reads as a black crack; one 3.5 mm deep still drew a line of one or two pixels
-    // at the default view, which the speckle figure counts).
-    let mouth_line = ellipsoid(bent, Vec3::new(0.0, -55.8, 94.2), Vec3::new(19.5, 1.6, 4.5));
+    // The mouth's line: a rounded groove where the lips meet, cut by an ellipsoid 4.6 mm
+    // tall (a slit carved deeper reads as a black crack; one 3.2 mm tall still drew its
+    // shadowed wall as a line of one or two pixels at the default view, which the speckle
+    // figure counts: 40 speckles there, 26 now).
+    let mouth_line = ellipsoid(bent, Vec3::new(0.0, -55.8, 93.4), Vec3::new(19.5, 2.3, 4.0));
     d = smax(d, -mouth_line, 1.8);
     // The fold between the lower lip and the chin, blended wide so that the lower lip rolls
     // into it rather than overhanging it (the overhang's edge drew a dark line).
