@@ -1,4 +1,4 @@
-//! The built-in head (`scene::head_shape`, meshed by `scene::builtin_head`): deterministic,
+//! The built-in head (`scene::builtin::shape`, meshed by `scene::builtin::head`): deterministic,
 //! closed and manifold, no degenerate triangles, an atlas without overlap, the features a
 //! face has where a face has them, and a default render without holes.
 
