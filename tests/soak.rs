@@ -2,8 +2,9 @@
 //! must not grow memory. After a 50-frame warm-up, each 50-frame stretch is a step: two
 //! figures are read at each step's end, what malloc holds live and the resident set once
 //! malloc has given its free pages back, each the least of the step's last `WINDOW`
-//! frames. Their growth over the 250 frames, the largest step left out, must be under
-//! `HEAP_BOUND` and `RSS_BOUND`, and the largest step under `LUMP_BOUND`. dermis's live GPU
+//! frames. The growth over the 250 frames, the largest step left out, of the heap and of
+//! the trimmed resident set outside it must be under `HEAP_BOUND` and `RSS_BOUND`, and the
+//! largest step under `LUMP_BOUND` (each figure has a lump of its own: `check_memory`). dermis's live GPU
 //! allocations (count and bytes) must be what they were after the warm-up. The validation
 //! layer must say nothing.
 //!
@@ -128,13 +129,24 @@ fn check_steps(what: &str, marks: &[u64], bound: u64) -> Result<(), String> {
     Ok(())
 }
 
-/// Both memory figures' steps.
+/// Both memory figures' steps: malloc's live heap, and the trimmed resident set outside it
+/// (what is not malloc's, and pages malloc holds but cannot give back). Each has its own
+/// timing-dependent lump (the second llvmpipe scene in the heap, a few live blocks pinning
+/// pages in the rest), and one fresh-clone CI caught both in different steps of one
+/// scenario: read whole, the resident set carried the heap's lump as well as its own and
+/// failed with nothing leaked. A leak is caught by one rule or the other: malloc's by the
+/// heap's, anything else's by the resident set's. Off glibc (no heap figure) the resident
+/// set is judged whole.
 fn check_memory(marks: &[Mark]) -> Result<(), String> {
-    if let Some(heap) = marks.iter().map(|m| m.heap).collect::<Option<Vec<_>>>() {
-        check_steps("malloc's live heap", &heap, HEAP_BOUND)?;
-    }
     let trimmed: Vec<u64> = marks.iter().map(|m| m.trimmed).collect();
-    check_steps("the resident set (malloc's free pages given back)", &trimmed, RSS_BOUND)
+    match marks.iter().map(|m| m.heap).collect::<Option<Vec<_>>>() {
+        Some(heap) => {
+            check_steps("malloc's live heap", &heap, HEAP_BOUND)?;
+            let outside: Vec<u64> = trimmed.iter().zip(&heap).map(|(t, h)| t.saturating_sub(*h)).collect();
+            check_steps("the resident set outside malloc's live heap (its free pages given back)", &outside, RSS_BOUND)
+        }
+        None => check_steps("the resident set (malloc's free pages given back)", &trimmed, RSS_BOUND),
+    }
 }
 
 /// Runs `frame(i)` for `FRAMES` frames, reading memory over the last `WINDOW` frames of
@@ -195,8 +207,11 @@ fn soak(name: &str, ctx: &Context, frame: impl FnMut(usize)) {
 }
 
 /// A check that cannot fail is a bug: a host that keeps 48 KB a frame, touched (1.5 times
-/// the resident set's bound, 3 times the heap's), fails both figures; one block of 8 MB kept
-/// at frame 120 (lavapipe's lump) fails neither. No GPU is needed for either.
+/// the resident set's bound, 3 times the heap's), fails: through malloc by the heap's rule,
+/// in pages of its own (`mmap`, as a driver's) by the resident set's. One block of 8 MB kept
+/// at frame 120 (lavapipe's lump) fails neither, nor a lump in the heap and another outside
+/// it in two different steps (the fresh-clone CI's run that failed the rule which read the
+/// resident set whole). No GPU is needed for any.
 #[test]
 fn the_soak_sees_a_leak_at_its_bound() {
     let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
@@ -204,11 +219,15 @@ fn the_soak_sees_a_leak_at_its_bound() {
     let leak = run(|_| kept.push(vec![1; 48 << 10]), || {});
     drop(kept);
     let err = check_memory(&leak).expect_err("48 KB a frame passed the soak");
-    println!("48 KB a frame: {err}");
-    // The resident set alone, the figure that also sees what is not malloc's.
-    let trimmed: Vec<u64> = leak.iter().map(|m| m.trimmed).collect();
-    let err = check_steps("the resident set", &trimmed, RSS_BOUND).expect_err("48 KB a frame passed the resident set");
-    println!("48 KB a frame: {err}");
+    println!("48 KB a frame from malloc: {err}");
+    assert!(err.starts_with("malloc's live heap"), "{err}");
+
+    let mut pages = vec![];
+    let leak = run(|_| pages.push(common::malloc::Pages::touched(48 << 10)), || {});
+    drop(pages);
+    let err = check_memory(&leak).expect_err("48 KB a frame of pages passed the soak");
+    println!("48 KB a frame of pages: {err}");
+    assert!(err.starts_with("the resident set outside"), "{err}");
 
     let mut lump = None;
     let once = run(
@@ -221,6 +240,26 @@ fn the_soak_sees_a_leak_at_its_bound() {
     );
     assert!(lump.is_some());
     check_memory(&once).expect("one 8 MB block kept failed the soak");
+
+    let (mut heap_lump, mut page_lump) = (None, None);
+    let twice = run(
+        |i| {
+            if i == 70 {
+                heap_lump = Some(vec![1u8; 10 << 20]);
+            }
+            if i == 170 {
+                page_lump = Some(common::malloc::Pages::touched(12 << 20));
+            }
+        },
+        || {},
+    );
+    assert!(heap_lump.is_some() && page_lump.is_some());
+    check_memory(&twice).expect("a lump in the heap and one outside it failed the soak");
+    // Read whole, the resident set carries both lumps, and one of them is over its bound.
+    let trimmed: Vec<u64> = twice.iter().map(|m| m.trimmed).collect();
+    let err =
+        check_steps("the resident set", &trimmed, RSS_BOUND).expect_err("two lumps passed the whole resident set");
+    println!("two lumps, the resident set read whole: {err}");
 }
 
 fn turn_key_light(s: &mut Scene, base: &Scene, i: usize) {

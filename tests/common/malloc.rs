@@ -33,6 +33,65 @@ pub fn trim() -> bool {
     false
 }
 
+/// Anonymous pages of the process's own, outside malloc (as a driver's mappings are),
+/// every one touched so that it is resident; unmapped on drop.
+pub struct Pages {
+    #[cfg(target_os = "linux")]
+    at: *mut u8,
+    #[cfg(not(target_os = "linux"))]
+    _kept: Vec<u8>,
+    len: usize,
+}
+
+impl Pages {
+    /// `len` bytes of fresh pages, written.
+    pub fn touched(len: usize) -> Pages {
+        #[cfg(target_os = "linux")]
+        {
+            // SAFETY: an anonymous private mapping asks for no file and aliases nothing; the
+            // result is checked against MAP_FAILED before it is written, and only its own
+            // `len` bytes are.
+            unsafe {
+                let at = mapping::mmap(
+                    std::ptr::null_mut(),
+                    len,
+                    mapping::PROT_READ_WRITE,
+                    mapping::MAP_PRIVATE_ANON,
+                    -1,
+                    0,
+                );
+                assert!(at as isize != -1, "mmap of {len} bytes failed");
+                std::ptr::write_bytes(at as *mut u8, 1, len);
+                Pages { at: at as *mut u8, len }
+            }
+        }
+        #[cfg(not(target_os = "linux"))]
+        Pages { _kept: vec![1; len], len }
+    }
+}
+
+impl Drop for Pages {
+    fn drop(&mut self) {
+        #[cfg(target_os = "linux")]
+        // SAFETY: `at` and `len` are this mapping's own, from `touched`, unmapped once.
+        unsafe {
+            mapping::munmap(self.at as *mut std::ffi::c_void, self.len);
+        }
+        let _ = self.len;
+    }
+}
+
+#[cfg(target_os = "linux")]
+mod mapping {
+    use std::ffi::c_void;
+    pub const PROT_READ_WRITE: i32 = 0x1 | 0x2;
+    pub const MAP_PRIVATE_ANON: i32 = 0x02 | 0x20;
+    unsafe extern "C" {
+        pub fn mmap(addr: *mut c_void, len: usize, prot: i32, flags: i32, fd: i32, offset: i64) -> *mut c_void;
+        pub fn munmap(addr: *mut c_void, len: usize) -> i32;
+    }
+}
+
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 mod glibc {
     /// glibc's `struct mallinfo2` (malloc.h): every field a `size_t`.
