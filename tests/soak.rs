@@ -4,9 +4,9 @@
 //! malloc has given its free pages back, each the least of the step's last `WINDOW`
 //! frames. The growth over the 250 frames, the largest step left out, of the heap and of
 //! the trimmed resident set outside it must be under `HEAP_BOUND` and `RSS_BOUND`, and the
-//! largest step under `LUMP_BOUND` (each figure has a lump of its own: `check_memory`). dermis's live GPU
-//! allocations (count and bytes) must be what they were after the warm-up. The validation
-//! layer must say nothing.
+//! largest step under `LUMP_BOUND` (each figure has a lump of its own: `check_memory`).
+//! dermis's live GPU allocations (count and bytes) must be what they were after the warm-up.
+//! The validation layer must say nothing.
 //!
 //! Why steps. A leak grows memory in every stretch of frames. lavapipe also makes one block
 //! of about 8 MB per device at a moment that depends on timing, not on the frame (frame 0

@@ -355,6 +355,30 @@ impl Scene {
     }
 }
 
+/// A union-find over `n` items (the built-in head's pieces, the atlas's charts): each set's
+/// root is its least item, so the sets' roots do not depend on the order of the joins.
+pub(crate) struct Sets(Vec<u32>);
+
+impl Sets {
+    pub(crate) fn new(n: usize) -> Sets {
+        Sets((0..n as u32).collect())
+    }
+    pub(crate) fn find(&mut self, mut i: u32) -> u32 {
+        while self.0[i as usize] != i {
+            let up = self.0[self.0[i as usize] as usize];
+            self.0[i as usize] = up;
+            i = up;
+        }
+        i
+    }
+    pub(crate) fn join(&mut self, a: u32, b: u32) {
+        let (a, b) = (self.find(a), self.find(b));
+        if a != b {
+            self.0[a.max(b) as usize] = a.min(b);
+        }
+    }
+}
+
 /// `f` over `0..n` on the machine's two cores (the meshing's and the flattening's loops), in
 /// order: items handed out in chunks of about a 64th, so uneven work (one large chart among
 /// small ones) still shares out.

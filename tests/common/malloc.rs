@@ -38,9 +38,10 @@ pub fn trim() -> bool {
 pub struct Pages {
     #[cfg(target_os = "linux")]
     at: *mut u8,
+    #[cfg(target_os = "linux")]
+    len: usize,
     #[cfg(not(target_os = "linux"))]
     _kept: Vec<u8>,
-    len: usize,
 }
 
 impl Pages {
@@ -66,18 +67,17 @@ impl Pages {
             }
         }
         #[cfg(not(target_os = "linux"))]
-        Pages { _kept: vec![1; len], len }
+        Pages { _kept: vec![1; len] }
     }
 }
 
+#[cfg(target_os = "linux")]
 impl Drop for Pages {
     fn drop(&mut self) {
-        #[cfg(target_os = "linux")]
         // SAFETY: `at` and `len` are this mapping's own, from `touched`, unmapped once.
         unsafe {
             mapping::munmap(self.at as *mut std::ffi::c_void, self.len);
         }
-        let _ = self.len;
     }
 }
 

@@ -245,23 +245,13 @@ pub fn mesh_surface(cell: f32) -> Mesh {
 /// bubble where blends leave a void thinner than a cell, a speck of a part that pokes out
 /// by less than a cell) are dropped, so that the head is one closed surface.
 fn without_specks(indices: Vec<u32>, vertices: usize) -> Vec<u32> {
-    let mut parent: Vec<u32> = (0..vertices as u32).collect();
-    fn find(p: &mut [u32], mut i: u32) -> u32 {
-        while p[i as usize] != i {
-            p[i as usize] = p[p[i as usize] as usize];
-            i = p[i as usize];
-        }
-        i
-    }
+    let mut sets = crate::scene::Sets::new(vertices);
     for t in indices.chunks_exact(3) {
-        let a = find(&mut parent, t[0]);
-        for &k in &t[1..] {
-            let b = find(&mut parent, k);
-            parent[b as usize] = a;
-        }
+        sets.join(t[0], t[1]);
+        sets.join(t[0], t[2]);
     }
     let mut size: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
-    let roots: Vec<u32> = indices.chunks_exact(3).map(|t| find(&mut parent, t[0])).collect();
+    let roots: Vec<u32> = indices.chunks_exact(3).map(|t| sets.find(t[0])).collect();
     for &r in &roots {
         *size.entry(r).or_default() += 1;
     }
@@ -409,9 +399,9 @@ fn split_pinched_vertices(mut indices: Vec<u32>, mut positions: Vec<Vec3>) -> (V
 /// The regions the atlas makes its charts of (one id per triangle): the face, each side of
 /// the head, each ear's front and back, the crown and the back, the front and the back of
 /// the neck, the cut at the bottom. Their borders are the seams: behind the cheeks, round
-/// each ear and along its helix's crest, on the crown, under the jaw, where light varies slowly and the blur meets them least. A side, which the
-/// ear leaves with a hole, is cut open by the flattening along the shortest path from the
-/// ear's root to the side's border.
+/// each ear and along its helix's crest, on the crown, under the jaw, where light varies
+/// slowly and the blur meets them least. A side, which the ear leaves with a hole, is cut
+/// open by the flattening along the shortest path from the ear's root to the side's border.
 fn regions(mesh: &Mesh) -> Vec<u32> {
     let mut label: Vec<u32> = mesh
         .indices

@@ -134,26 +134,16 @@ pub fn collapsed_triangles(mesh: &Mesh, set: UvSet) -> Vec<bool> {
 /// (an atlas splits vertices along its seams), numbered 0.. in order of first appearance;
 /// the count is one more than the largest.
 pub fn chart_of_triangles(mesh: &Mesh) -> Vec<u32> {
-    let mut parent: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
-    fn find(p: &mut [u32], mut i: u32) -> u32 {
-        while p[i as usize] != i {
-            p[i as usize] = p[p[i as usize] as usize];
-            i = p[i as usize];
-        }
-        i
-    }
+    let mut sets = crate::scene::Sets::new(mesh.vertices.len());
     for t in mesh.indices.chunks_exact(3) {
-        let a = find(&mut parent, t[0]);
-        for &k in &t[1..] {
-            let b = find(&mut parent, k);
-            parent[b as usize] = a;
-        }
+        sets.join(t[0], t[1]);
+        sets.join(t[0], t[2]);
     }
     let mut id = std::collections::HashMap::new();
     mesh.indices
         .chunks_exact(3)
         .map(|t| {
-            let root = find(&mut parent, t[0]);
+            let root = sets.find(t[0]);
             let next = id.len() as u32;
             *id.entry(root).or_insert(next)
         })

@@ -25,6 +25,8 @@ use std::collections::HashMap;
 
 use glam::{DVec2, Vec3};
 
+use crate::scene::Sets;
+
 /// The charts: the input's vertices split on their seams, each with a UV in its chart's own
 /// frame (one UV unit is one unit of the mesh's length, each chart's box from the origin).
 #[derive(Clone, Debug)]
@@ -49,29 +51,6 @@ type Edge = (u32, u32);
 
 fn edge(a: u32, b: u32) -> Edge {
     (a.min(b), a.max(b))
-}
-
-/// A union-find over `n` items.
-struct Sets(Vec<u32>);
-
-impl Sets {
-    fn new(n: usize) -> Sets {
-        Sets((0..n as u32).collect())
-    }
-    fn find(&mut self, mut i: u32) -> u32 {
-        while self.0[i as usize] != i {
-            let up = self.0[self.0[i as usize] as usize];
-            self.0[i as usize] = up;
-            i = up;
-        }
-        i
-    }
-    fn join(&mut self, a: u32, b: u32) {
-        let (a, b) = (self.find(a), self.find(b));
-        if a != b {
-            self.0[a.max(b) as usize] = a.min(b);
-        }
-    }
 }
 
 /// One chart while it is made: its triangles (over its own vertex numbers) and, for each of

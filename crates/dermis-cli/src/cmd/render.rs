@@ -34,7 +34,8 @@ pub struct Args {
     #[arg(long)]
     pub timings: bool,
     /// Print the image's speckle figure (skin pixels far from their 5x5 median, silhouettes,
-    /// the outline's and the occluding contours', excluded; `dermis_lab::speckle`) and write its map beside the image (`*_speckle.png`).
+    /// the outline's and the occluding contours', excluded; `dermis_lab::speckle`) and write
+    /// its map beside the image (`*_speckle.png`).
     #[arg(long)]
     pub speckle: bool,
     /// Print the frame plan: which passes and shader variants run, and why.
