@@ -235,14 +235,18 @@ pub fn parts(p: Vec3) -> Parts {
     let column = capsule(p, Vec3::new(4.2, -32.5, 92.0), Vec3::new(5.3, -46.0, 90.2), 1.6, 1.6);
     d = smin(d, smin(lips, smin(philtrum, column, 2.5), 4.0), 5.0);
     // The mouth's line: a rounded groove where the lips meet, cut by an ellipsoid 4.6 mm
-    // tall (a slit carved deeper reads as a black crack; one 3.2 mm tall still drew its
-    // shadowed wall as a line of one or two pixels at the default view, which the speckle
-    // figure counts: 40 speckles there, 26 now).
-    let mouth_line = ellipsoid(bent, Vec3::new(0.0, -55.8, 93.4), Vec3::new(19.5, 2.3, 4.0));
+    // tall, 2 to 3 mm deep (a slit carved deeper reads as a black crack). Its bottom lies in
+    // the upper lip's shadow, and seen from above, toward the far corner, the shadowed wall
+    // narrows to a line of one or two pixels, which the speckle figure counts: 4 mm deep
+    // and 3.2 mm tall, 40 at the default view; 4 mm deep and 4.6 mm tall, 26; now 7.
+    let mouth_line = ellipsoid(bent, Vec3::new(0.0, -55.8, 93.0), Vec3::new(19.5, 2.3, 3.0));
     d = smax(d, -mouth_line, 1.8);
-    // The fold between the lower lip and the chin, blended wide so that the lower lip rolls
-    // into it rather than overhanging it (the overhang's edge drew a dark line).
-    let sulcus = capsule(p, Vec3::new(0.0, -71.0, 88.0), Vec3::new(13.0, -70.0, 84.0), 2.6, 2.2);
+    // The fold between the lower lip and the chin (the labiomental sulcus), blended wide and
+    // about 6 mm deep, so that the lower lip rolls into it with its underside turned 52° from
+    // the front. Carved 2.5 mm deeper, the underside turned 62° away and, lit from above and
+    // seen from a little above, drew a black line one or two pixels wide along the lip
+    // (39 speckles); carved 4.5 mm deeper, the lip overhangs the fold.
+    let sulcus = capsule(p, Vec3::new(0.0, -71.0, 90.5), Vec3::new(13.0, -70.0, 86.5), 2.6, 2.2);
     d = smax(d, -sulcus, 8.0);
 
     // The ear.
