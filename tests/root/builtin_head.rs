@@ -91,7 +91,7 @@ fn closed_and_manifold() {
 }
 
 /// No degenerate triangles: none with an angle under 2° or an area under 0.02 mm² (the
-/// grid's cell is 2.4 mm, a fair triangle about 2.9 mm²); and none wound against the field's
+/// grid's cell is 2.4 mm, a fair triangle about 2.9 mm², one refined twice 0.18 mm²); and none wound against the field's
 /// outward normal (a folded triangle is culled as a back face through the camera and shows
 /// the crease behind it as a dark crack; the meshing's moves are guarded against them).
 #[test]
@@ -125,6 +125,33 @@ fn no_degenerate_or_folded_triangles() {
     assert!(smallest >= 0.02, "a triangle of {smallest} mm²");
     assert!(sharpest >= 2.0, "a triangle with a {sharpest}° angle");
     assert_eq!(folded, 0, "{folded} triangles ({:.3} %) face against the surface's normal", 100.0 * share);
+}
+
+/// Detail where the curvature asks for it: where the surface turns within a grid cell (the
+/// ears, the lids, the lips, the nose), the mesh follows it as closely as elsewhere, within
+/// [`builtin::REFINE_MM`] and a half at the 95th percentile of its edges' midpoints. The
+/// uniform grid alone left the ears' at 0.35 mm, the lids' at 0.39, the lips' at 0.22 and the
+/// nose's at 0.20; the rest of the head is within 0.07 either way.
+#[test]
+fn detail_where_the_curvature_asks() {
+    let h = builtin::build(1);
+    let m = &h.mesh;
+    let names = ["ear", "lids", "lips", "nose", "elsewhere"];
+    let mut off: Vec<Vec<f32>> = vec![vec![]; names.len()];
+    for t in m.indices.chunks_exact(3) {
+        let p = positions_mm(m, t);
+        let parts = shape::parts((p[0] + p[1] + p[2]) / 3.0);
+        let near = [parts.ear, parts.eyelid, parts.lips, parts.nose].iter().position(|d| d.abs() < 1.5);
+        let worst = (0..3).map(|k| shape::distance(0.5 * (p[k] + p[(k + 1) % 3])).abs()).fold(0.0, f32::max);
+        off[near.unwrap_or(names.len() - 1)].push(worst);
+    }
+    for (name, mut v) in names.iter().zip(off) {
+        assert!(v.len() > 100, "{name}: only {} triangles", v.len());
+        v.sort_by(f32::total_cmp);
+        let p95 = v[(v.len() - 1) * 95 / 100];
+        println!("{name}: {} triangles, midpoints off the surface p95 {p95:.3} mm", v.len());
+        assert!(p95 <= 1.5 * builtin::REFINE_MM, "{name}: the mesh lies {p95:.3} mm off the surface (p95)");
+    }
 }
 
 /// The atlas: no overlap, nothing collapsed, flipped or outside [0, 1] (the textures and

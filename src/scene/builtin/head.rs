@@ -6,8 +6,10 @@
 //! the start of the shoulders), meshed by surface nets on a 2.4 mm grid (`fast-surface-nets`,
 //! about 90 k triangles), each vertex then moved onto the surface along the field's gradient
 //! and relaxed, every move guarded so that no triangle turns against the surface (a folded
-//! triangle is culled as a back face and shows the crease behind it as a dark crack). Detail
-//! finer than the grid (the lids' line, the rims of the nostrils and the ear) is the normal
+//! triangle is culled as a back face and shows the crease behind it as a dark crack). Where
+//! the surface turns within a cell (the ears, the lids, the lips, the nostrils), two rounds of
+//! red-green refinement ([`refine`]) split the edges that lie off it, to about 106 k
+//! triangles. Detail finer than that (the lids' line, the rims of the nostrils) is the normal
 //! map's and the paint's. The mesh is closed.
 //! Its UVs are dermis's own atlas: one chart per region ([`regions`]: the face, the sides,
 //! each ear's front and back, the back, the crown, the neck, the cut), flattened by
@@ -226,6 +228,8 @@ pub fn mesh_surface(cell: f32) -> Mesh {
         "the built-in head: {raw_folds} triangles of surface nets face against the surface, {} after",
         folds.count(&positions)
     );
+    let (kept, positions) = refine(kept, positions);
+    let (kept, positions) = refine(kept, positions);
     let kept = without_specks(kept, positions.len());
     let normals: Vec<Vec3> = par_map(positions.len(), |i| shape::normal(positions[i], 0.5));
     let mut remap = vec![u32::MAX; positions.len()];
@@ -239,6 +243,166 @@ pub fn mesh_surface(cell: f32) -> Mesh {
         mesh.indices.push(remap[i as usize]);
     }
     mesh
+}
+
+/// How far off the surface an edge's midpoint may lie before [`refine`] splits the edge, mm.
+/// The uniform grid's triangles lie within 0.05 mm of the surface at their midpoints over 95 %
+/// of the head; in the ears, the lids and the nostrils' rims, where the surface turns within
+/// a cell, 5 % lie 0.2 to 1.7 mm off it.
+pub const REFINE_MM: f32 = 0.1;
+
+/// Smallest angle a triangle [`refine`] makes may have, degrees.
+const REFINE_MIN_ANGLE_DEG: f32 = 6.0;
+
+/// Smallest area a triangle [`refine`] makes may have, mm² (a fair triangle of the grid is
+/// about 2.9 mm², of two rounds of refinement 0.18 mm²).
+const REFINE_MIN_AREA_MM2: f32 = 0.03;
+
+/// Detail where the curvature asks for it: one round of red-green refinement on the surface
+/// nets' mesh. Every edge whose midpoint lies over [`REFINE_MM`] off the surface is split at a
+/// new vertex moved onto the surface (along the field's gradient, by at most a quarter of the
+/// edge); a triangle with two split edges gets its third split too, so that each triangle is
+/// cut into four (all three split: "red") or two (one split: "green", toward the opposite
+/// corner). The mesh stays closed and manifold: both triangles of an edge share its midpoint.
+/// A triangle whose cut would fold a child against the field's normal, or make an angle
+/// under [`REFINE_MIN_ANGLE_DEG`] or an area under [`REFINE_MIN_AREA_MM2`], keeps its edges
+/// whole, and the plan is made again. Two rounds: 90 k triangles become 106 k.
+fn refine(indices: Vec<u32>, mut positions: Vec<Vec3>) -> (Vec<u32>, Vec<Vec3>) {
+    use std::collections::HashMap;
+    let tris = indices.len() / 3;
+    // Edges, each once, and every triangle's three (edge k from corner k to corner k + 1).
+    let mut edge_of: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut ends: Vec<(u32, u32)> = vec![];
+    let tri_edges: Vec<[u32; 3]> = indices
+        .chunks_exact(3)
+        .map(|t| {
+            [0, 1, 2].map(|k| {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                *edge_of.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                    ends.push((a.min(b), a.max(b)));
+                    ends.len() as u32 - 1
+                })
+            })
+        })
+        .collect();
+    let p = &positions;
+    let wanted: Vec<bool> = par_map(ends.len(), |e| {
+        shape::distance(0.5 * (p[ends[e].0 as usize] + p[ends[e].1 as usize])).abs() > REFINE_MM
+    });
+    // Each split edge's new vertex, on the surface.
+    let mids: Vec<Vec3> = par_map(ends.len(), |e| {
+        let (a, b) = (p[ends[e].0 as usize], p[ends[e].1 as usize]);
+        let m = 0.5 * (a + b);
+        if !wanted[e] {
+            return m;
+        }
+        let reach = 0.25 * a.distance(b);
+        let mut q = m;
+        for _ in 0..3 {
+            let g = shape::normal(q, 0.25 * reach);
+            q -= g * shape::distance(q).clamp(-reach, reach);
+        }
+        m + (q - m).clamp_length_max(reach)
+    });
+    let normal_at = |q: Vec3| shape::normal(q, 0.5);
+    // A child triangle is bad when it faces against the field (at its corners or its centre)
+    // or has an angle or an area under the bounds.
+    let bad = |t: [Vec3; 3]| {
+        let n = (t[1] - t[0]).cross(t[2] - t[0]);
+        let sharpest = (0..3)
+            .map(|k| (t[(k + 1) % 3] - t[k]).angle_between(t[(k + 2) % 3] - t[k]).to_degrees())
+            .fold(f32::INFINITY, f32::min);
+        n.dot(normal_at(t[0]) + normal_at(t[1]) + normal_at(t[2])) <= 0.0
+            || n.dot(normal_at((t[0] + t[1] + t[2]) / 3.0)) <= 0.0
+            || sharpest < REFINE_MIN_ANGLE_DEG
+            || 0.5 * n.length() < REFINE_MIN_AREA_MM2
+    };
+    let corner = |t: usize, k: usize| indices[3 * t + k % 3] as usize;
+    // The children of triangle `t` (corners as positions and as ids: a split edge e's
+    // vertex is `base + e`), given which of its edges are split.
+    let base = positions.len();
+    let children = |t: usize, split: [bool; 3]| -> Vec<[usize; 3]> {
+        let e = tri_edges[t];
+        let m = |k: usize| base + e[k] as usize;
+        match split.iter().filter(|&&s| s).count() {
+            0 => vec![[corner(t, 0), corner(t, 1), corner(t, 2)]],
+            1 => {
+                let k = split.iter().position(|&s| s).unwrap_or(0);
+                let (a, b, c) = (corner(t, k), corner(t, k + 1), corner(t, k + 2));
+                vec![[a, m(k), c], [m(k), b, c]]
+            }
+            _ => vec![
+                [corner(t, 0), m(0), m(2)],
+                [m(0), corner(t, 1), m(1)],
+                [m(2), m(1), corner(t, 2)],
+                [m(0), m(1), m(2)],
+            ],
+        }
+    };
+    let at = |v: usize| if v < base { positions[v] } else { mids[v - base] };
+    let mut frozen = vec![false; ends.len()];
+    let split = loop {
+        let mut split: Vec<bool> = (0..ends.len()).map(|e| wanted[e] && !frozen[e]).collect();
+        // Closure: a triangle with two split edges splits its third, or, where that one is
+        // frozen, keeps all three whole (frozen in turn, so that the loop ends).
+        loop {
+            let mut changed = false;
+            for t in 0..tris {
+                let e = tri_edges[t];
+                if e.iter().filter(|&&x| split[x as usize]).count() != 2 {
+                    continue;
+                }
+                let third = e.iter().copied().find(|&x| !split[x as usize]).unwrap_or(e[0]) as usize;
+                if frozen[third] {
+                    for &x in &e {
+                        split[x as usize] = false;
+                        frozen[x as usize] = true;
+                    }
+                } else {
+                    split[third] = true;
+                }
+                changed = true;
+            }
+            if !changed {
+                break;
+            }
+        }
+        // Triangles whose cut makes a bad child freeze their edges, and the plan is made again.
+        let rejected: Vec<usize> = (0..tris)
+            .filter(|&t| {
+                let s = tri_edges[t].map(|x| split[x as usize]);
+                s.iter().any(|&x| x) && children(t, s).iter().any(|c| bad(c.map(at)))
+            })
+            .collect();
+        if rejected.is_empty() {
+            break split;
+        }
+        for t in rejected {
+            for x in tri_edges[t] {
+                frozen[x as usize] = true;
+            }
+        }
+    };
+    let mut out = Vec::with_capacity(indices.len() * 2);
+    let mut id = vec![u32::MAX; ends.len()];
+    for (e, &s) in split.iter().enumerate() {
+        if s {
+            id[e] = positions.len() as u32;
+            positions.push(mids[e]);
+        }
+    }
+    for t in 0..tris {
+        for c in children(t, tri_edges[t].map(|x| split[x as usize])) {
+            out.extend(c.map(|v| if v < base { v as u32 } else { id[v - base] }));
+        }
+    }
+    log::debug!(
+        "the built-in head: {} of {} edges split where the mesh lay over {REFINE_MM} mm off the surface, {} triangles",
+        split.iter().filter(|&&s| s).count(),
+        ends.len(),
+        out.len() / 3
+    );
+    (out, positions)
 }
 
 /// The triangles of the mesh's main surface: closed pieces under 1 % of the triangles (a

@@ -141,10 +141,12 @@ fn ear(p: Vec3, f: &EarFrame) -> f32 {
     let rim_r = 2.8 + 1.2 * smoothstep(-20.0, 20.0, h);
     let front_gap = smoothstep(8.0, 2.0, s) * smoothstep(14.0, 6.0, h);
     let helix = Vec2::new(outline + rim_r, dw - 1.6).length() - rim_r + 12.0 * front_gap;
-    // The antihelix: a lower ridge along an inner arc, on the back and top of the concha.
+    // The antihelix: a lower ridge along an inner arc, on the back and top of the concha,
+    // rounded over 3.2 mm (over 2.4 mm, the refined mesh drew its crest as a highlight one
+    // pixel wide).
     let inner = ellipse(Vec2::new(s - 16.0, h - 5.0), Vec2::new(9.0, 18.0));
     let anti_mask = smoothstep(9.0, 14.0, s).max(smoothstep(10.0, 18.0, h));
-    let antihelix = Vec2::new(inner, dw - 1.8).length() - 2.4 + 8.0 * (1.0 - anti_mask);
+    let antihelix = Vec2::new(inner, dw - 1.0).length() - 3.2 + 8.0 * (1.0 - anti_mask);
     // The lobe: fleshy, 7 mm thick.
     let lobe = {
         let l = Vec3::new(s - 13.0, h + 22.0, dw - 0.3);
@@ -191,11 +193,13 @@ pub fn parts(p: Vec3) -> Parts {
     let socket = ellipsoid(p, Vec3::new(33.0, 17.0, 84.0), Vec3::new(17.0, 11.0, 11.0));
     d = smax(d, -socket, 8.0);
     let lid = ellipsoid(p, Vec3::new(33.0, 15.5, 67.0), Vec3::new(14.0, 12.5, 13.0));
-    // The lids' line: a groove about 2 mm deep and 3 mm wide along the lid's front (its frame
-    // bent to follow the lid round toward the corners). A slit thinner than the mesher's cell
-    // would fold the mesh into a crack; the finer line is the normal map's and the lashes'.
+    // The lids' line: a groove about 1.5 mm deep and 4 mm wide along the lid's front (its
+    // frame bent to follow the lid round toward the corners). A slit thinner than the mesher's
+    // cell would fold the mesh into a crack; the finer line is the normal map's and the
+    // lashes'. Once the mesh was refined to follow it, the groove it had been (2 mm deep,
+    // 3 mm wide) darkened the lashes' line to one pixel (17 speckles in the near eye).
     let lid_frame = Vec3::new(p.x, p.y, p.z + 0.04 * (p.x - 33.0) * (p.x - 33.0));
-    let lid_line = ellipsoid(lid_frame, Vec3::new(33.0, 13.0, 81.0), Vec3::new(14.0, 1.5, 3.0));
+    let lid_line = ellipsoid(lid_frame, Vec3::new(33.0, 13.0, 81.0), Vec3::new(14.0, 2.0, 2.5));
     let eyelid = smax(lid, -lid_line, 1.2);
     d = smin(d, eyelid, 4.0);
 
@@ -234,12 +238,12 @@ pub fn parts(p: Vec3) -> Parts {
     let philtrum = ellipsoid(p, Vec3::new(0.0, -40.0, 82.0), Vec3::new(15.0, 9.0, 7.5));
     let column = capsule(p, Vec3::new(4.2, -32.5, 92.0), Vec3::new(5.3, -46.0, 90.2), 1.6, 1.6);
     d = smin(d, smin(lips, smin(philtrum, column, 2.5), 4.0), 5.0);
-    // The mouth's line: a rounded groove where the lips meet, cut by an ellipsoid 4.6 mm
-    // tall, 2 to 3 mm deep (a slit carved deeper reads as a black crack). Its bottom lies in
+    // The mouth's line: a rounded groove where the lips meet, cut by an ellipsoid 5.2 mm
+    // tall, about 2 mm deep (a slit carved deeper reads as a black crack). Its bottom lies in
     // the upper lip's shadow, and seen from above, toward the far corner, the shadowed wall
-    // narrows to a line of one or two pixels, which the speckle figure counts: 4 mm deep
-    // and 3.2 mm tall, 40 at the default view; 4 mm deep and 4.6 mm tall, 26; now 7.
-    let mouth_line = ellipsoid(bent, Vec3::new(0.0, -55.8, 93.0), Vec3::new(19.5, 2.3, 3.0));
+    // narrows to a line of one or two pixels, which the speckle figure counts: cut 4 mm in
+    // and 3.2 mm tall, 40 at the default view; 4 mm in and 4.6 mm tall, 26; now 11.
+    let mouth_line = ellipsoid(bent, Vec3::new(0.0, -55.8, 92.6), Vec3::new(19.5, 2.6, 2.3));
     d = smax(d, -mouth_line, 1.8);
     // The fold between the lower lip and the chin (the labiomental sulcus), blended wide and
     // about 6 mm deep, so that the lower lip rolls into it with its underside turned 52° from
