@@ -87,7 +87,7 @@ impl SceneFile {
             h.mesh = mesh.clone();
         }
         let atlas = mesh.vertices.iter().any(|v| v.uv != v.light_uv);
-        let maps = head.as_ref().map(|h| builtin::bake_maps(h, m.bake_size));
+        let maps = head.as_ref().map(|h| builtin::cached_maps(h, m.bake_size));
         let unscaled = |v: [f32; 3]| Vec3::from(v) * self.scale;
         let notes_cell = std::cell::RefCell::new(&mut notes);
         // A texture the mesh file names: read it, or (unless strict) say why not and use the

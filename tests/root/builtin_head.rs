@@ -36,7 +36,8 @@ fn edges(m: &Mesh) -> HashMap<([u32; 3], [u32; 3]), (u32, u32)> {
     e
 }
 
-/// The same bytes twice: the surface, and the atlas unwrapped afresh in two empty caches.
+/// The same bytes twice: the surface, and the atlas unwrapped afresh in two empty caches;
+/// the maps the same baked afresh and read from the cache.
 /// The only test here that sets `DERMIS_CACHE_DIR` (the others read the cache it leaves).
 #[test]
 fn deterministic() {
@@ -57,6 +58,20 @@ fn deterministic() {
         let h = builtin::build(1);
         println!("build {run} with an empty cache: {:.2} s", t.elapsed().as_secs_f64());
         built.push(bytes(&h.mesh));
+        if run == 0 {
+            // The maps: baked afresh, baked into the empty cache, and read back from it.
+            let data = |m: &builtin::BuiltinMaps| {
+                [&m.albedo, &m.normal, &m.specular, &m.exponent, &m.kernel_size].map(|f| f.data.clone())
+            };
+            let fresh = data(&builtin::bake_maps(&h, 64));
+            let t = Instant::now();
+            let written = data(&builtin::cached_maps(&h, 64));
+            let baked = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let read = data(&builtin::cached_maps(&h, 64));
+            println!("64² maps: {baked:.3} s baked into the cache, {:.3} s read back", t.elapsed().as_secs_f64());
+            assert!(fresh == written && written == read, "the maps from the cache differ from the ones baked");
+        }
     }
     let t = Instant::now();
     let cached = builtin::build(1);

@@ -977,9 +977,127 @@ pub fn bake_maps(head: &BuiltinHead, size: u32) -> BuiltinMaps {
     BuiltinMaps { albedo, normal, specular, exponent, kernel_size }
 }
 
+/// [`bake_maps`], cached in dermis's cache (`builtin/*.maps`, keyed by the mesh's bytes, the
+/// size and the text of the code that paints and bakes them, so that an edit to any of it
+/// makes a new entry): the bake was 0.8 s of the 1.0 s a default scene took to build.
+pub fn cached_maps(head: &BuiltinHead, size: u32) -> BuiltinMaps {
+    let mut key = Fnv::default();
+    key.u64(MAPS_VERSION);
+    key.u64(size as u64);
+    key.u64(head.mesh.vertices.len() as u64);
+    key.bytes(bytemuck::cast_slice(&head.mesh.vertices));
+    key.bytes(bytemuck::cast_slice(&head.mesh.indices));
+    for source in [
+        include_str!("head.rs"),
+        include_str!("shape.rs"),
+        include_str!("../bake/mod.rs"),
+        include_str!("../bake/maps.rs"),
+        include_str!("../bake/geometry.rs"),
+        include_str!("../bake/raycast.rs"),
+        include_str!("../uv/raster.rs"),
+        include_str!("../../kernel/profile.rs"),
+    ] {
+        key.bytes(source.as_bytes());
+    }
+    let path = cache::dir("builtin").join(format!("{:016x}.maps", key.0));
+    if let Some(maps) = cache::read_entry(&path).and_then(|b| decode_maps(&b, size)) {
+        return maps;
+    }
+    let maps = bake_maps(head, size);
+    // The cache is an optimisation: failing to write it is not an error.
+    let _ = cache::write_entry(&path, &encode_maps(&maps));
+    maps
+}
+
+/// Bumped when the maps change in a way the hash of their code misses (the ray caster's
+/// crate, the helpers they call).
+const MAPS_VERSION: u64 = 1;
+
+/// The five maps in [`BuiltinMaps`]'s order, each as its width, height and channels (u32 LE)
+/// and its texels (f32 LE).
+fn encode_maps(m: &BuiltinMaps) -> Vec<u8> {
+    let mut b = vec![];
+    for map in [&m.albedo, &m.normal, &m.specular, &m.exponent, &m.kernel_size] {
+        for d in [map.width, map.height, map.channels as u32] {
+            b.extend_from_slice(&d.to_le_bytes());
+        }
+        for v in &map.data {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    b
+}
+
+/// [`encode_maps`]'s inverse; `None` where the entry does not hold five whole maps of `size`²
+/// with 3, 3, 1, 1 and 1 channels and finite texels.
+fn decode_maps(b: &[u8], size: u32) -> Option<BuiltinMaps> {
+    let mut rest = b;
+    let mut maps = Vec::with_capacity(5);
+    for channels in [3usize, 3, 1, 1, 1] {
+        let (head, tail) = rest.split_at_checked(12)?;
+        let d: Vec<u32> = head.chunks_exact(4).map(|c| u32::from_le_bytes(c.try_into().expect("4 bytes"))).collect();
+        if d[0] != size || d[1] != size || d[2] as usize != channels {
+            return None;
+        }
+        let n = (size as usize).checked_mul(size as usize)?.checked_mul(channels)?;
+        let (texels, tail) = tail.split_at_checked(n.checked_mul(4)?)?;
+        let data: Vec<f32> =
+            texels.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes"))).collect();
+        if !data.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        maps.push(FloatMap { width: size, height: size, channels, data });
+        rest = tail;
+    }
+    if !rest.is_empty() {
+        return None;
+    }
+    let mut it = maps.into_iter();
+    let mut next = || it.next().expect("five maps");
+    Some(BuiltinMaps { albedo: next(), normal: next(), specular: next(), exponent: next(), kernel_size: next() })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The maps' cache entry reads back as the maps it was made from, and one that does not
+    /// hold five whole maps of the size asked for is refused.
+    #[test]
+    fn maps_entries_read_back_and_partial_ones_are_refused() {
+        let map = |channels: usize, seed: f32| FloatMap {
+            width: 4,
+            height: 4,
+            channels,
+            data: (0..16 * channels).map(|i| seed + i as f32 * 0.25).collect(),
+        };
+        let maps = BuiltinMaps {
+            albedo: map(3, 0.0),
+            normal: map(3, 1.0),
+            specular: map(1, 2.0),
+            exponent: map(1, 3.0),
+            kernel_size: map(1, 4.0),
+        };
+        let b = encode_maps(&maps);
+        let back = decode_maps(&b, 4).expect("a whole entry");
+        for (a, z) in [
+            (&maps.albedo, &back.albedo),
+            (&maps.normal, &back.normal),
+            (&maps.specular, &back.specular),
+            (&maps.exponent, &back.exponent),
+            (&maps.kernel_size, &back.kernel_size),
+        ] {
+            assert_eq!((a.width, a.height, a.channels, &a.data), (z.width, z.height, z.channels, &z.data));
+        }
+        assert!(decode_maps(&b, 8).is_none(), "an entry of another size");
+        assert!(decode_maps(&b[..b.len() - 4], 4).is_none(), "a truncated entry");
+        let mut longer = b.clone();
+        longer.extend_from_slice(&[0; 4]);
+        assert!(decode_maps(&longer, 4).is_none(), "an entry with bytes left over");
+        let mut nan = b.clone();
+        nan[12..16].copy_from_slice(&f32::NAN.to_le_bytes());
+        assert!(decode_maps(&nan, 4).is_none(), "a texel that is not finite");
+    }
 
     /// The surface's cache entry reads back as the mesh it was made from, and one that does
     /// not hold a whole mesh is refused (the envelope's checksum catches damage; this catches

@@ -95,7 +95,7 @@ pub fn export_builtin(dir: &Path, bake_size: u32) -> Result<Vec<String>> {
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let head = builtin::build(1);
-    let maps = builtin::bake_maps(&head, bake_size);
+    let maps = builtin::cached_maps(&head, bake_size);
     let mut names = vec![];
     let mut write = |name: &str, bytes: &[u8]| -> Result<()> {
         let p = dir.join(name);
