@@ -209,9 +209,9 @@ fn soak(name: &str, ctx: &Context, frame: impl FnMut(usize)) {
 /// A check that cannot fail is a bug: a host that keeps 48 KB a frame, touched (1.5 times
 /// the resident set's bound, 3 times the heap's), fails: through malloc by the heap's rule,
 /// in pages of its own (`mmap`, as a driver's) by the resident set's. One block of 8 MB kept
-/// at frame 120 (lavapipe's lump) fails neither, nor a lump in the heap and another outside
-/// it in two different steps (the fresh-clone CI's run that failed the rule which read the
-/// resident set whole). No GPU is needed for any.
+/// at frame 120 (lavapipe's lump) fails neither, nor a lump of 16 MB in the heap and another
+/// outside it in two different steps (as the fresh-clone CI's run that failed the rule which
+/// read the resident set whole, made larger so that the old rule fails them with room). No GPU is needed for any.
 #[test]
 fn the_soak_sees_a_leak_at_its_bound() {
     let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
@@ -244,22 +244,42 @@ fn the_soak_sees_a_leak_at_its_bound() {
     let (mut heap_lump, mut page_lump) = (None, None);
     let twice = run(
         |i| {
+            // 16 MB each, twice the old rule's bound, so that the resident set read whole fails
+            // it with room where it carries both.
             if i == 70 {
-                heap_lump = Some(vec![1u8; 10 << 20]);
+                heap_lump = Some(vec![1u8; 16 << 20]);
             }
             if i == 170 {
-                page_lump = Some(common::malloc::Pages::touched(12 << 20));
+                page_lump = Some(common::malloc::Pages::touched(16 << 20));
             }
         },
         || {},
     );
     assert!(heap_lump.is_some() && page_lump.is_some());
     check_memory(&twice).expect("a lump in the heap and one outside it failed the soak");
-    // Read whole, the resident set carries both lumps, and one of them is over its bound.
+    let steps = |v: &[u64]| -> Vec<i64> { v.windows(2).map(|w| w[1] as i64 - w[0] as i64).collect() };
+    let seen = 15 << 20;
     let trimmed: Vec<u64> = twice.iter().map(|m| m.trimmed).collect();
-    let err =
-        check_steps("the resident set", &trimmed, RSS_BOUND).expect_err("two lumps passed the whole resident set");
-    println!("two lumps, the resident set read whole: {err}");
+    // Both lumps were measured, each as one step: the heap's in the heap, the pages' outside it.
+    if let Some(heap) = twice.iter().map(|m| m.heap).collect::<Option<Vec<u64>>>() {
+        let outside: Vec<u64> = trimmed.iter().zip(&heap).map(|(t, h)| t.saturating_sub(*h)).collect();
+        assert!(steps(&heap).into_iter().max() >= Some(seen), "the heap missed its lump (readings {heap:?})");
+        assert!(steps(&outside).into_iter().max() >= Some(seen), "the pages' lump was missed (readings {outside:?})");
+    }
+    // Read whole, the resident set carries both lumps where the heap's lands on new pages,
+    // and the old rule then fails them. Where malloc puts it on pages it already held (a
+    // fresh-clone CI's run, after the soaks before it had freed theirs), the resident set
+    // read whole shows the pages' lump only, and there is nothing to compare.
+    let mut whole = steps(&trimmed);
+    whole.sort_unstable();
+    if whole.len() >= 2 && whole[whole.len() - 2] >= seen {
+        let err = check_steps("the resident set", &trimmed, RSS_BOUND)
+            .err()
+            .unwrap_or_else(|| panic!("two lumps passed the whole resident set (readings {trimmed:?})"));
+        println!("two lumps, the resident set read whole: {err}");
+    } else {
+        println!("the heap's lump landed on resident pages: the resident set read whole {trimmed:?}");
+    }
 }
 
 fn turn_key_light(s: &mut Scene, base: &Scene, i: usize) {
