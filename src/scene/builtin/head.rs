@@ -289,7 +289,8 @@ fn refine(indices: Vec<u32>, mut positions: Vec<Vec3>) -> (Vec<u32>, Vec<Vec3>) 
     let wanted: Vec<bool> = par_map(ends.len(), |e| {
         shape::distance(0.5 * (p[ends[e].0 as usize] + p[ends[e].1 as usize])).abs() > REFINE_MM
     });
-    // Each split edge's new vertex, on the surface.
+    // Each split edge's new vertex, on the surface. An edge the closure splits that was not
+    // wanted keeps its plain midpoint, which lies within REFINE_MM of the surface already.
     let mids: Vec<Vec3> = par_map(ends.len(), |e| {
         let (a, b) = (p[ends[e].0 as usize], p[ends[e].1 as usize]);
         let m = 0.5 * (a + b);
