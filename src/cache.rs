@@ -84,6 +84,23 @@ pub fn read_entry(path: &Path) -> Option<Vec<u8>> {
     payload.map(<[u8]>::to_vec)
 }
 
+/// The value cached at `path`: its entry, decoded; or, where there is none or it does not
+/// decode, `make`'s, written there as `encode` gives it. The cache is an optimisation: failing
+/// to write the entry is not an error.
+pub fn read_or_make<T>(
+    path: &Path,
+    decode: impl FnOnce(Vec<u8>) -> Option<T>,
+    make: impl FnOnce() -> T,
+    encode: impl FnOnce(&T) -> Vec<u8>,
+) -> T {
+    if let Some(value) = read_entry(path).and_then(decode) {
+        return value;
+    }
+    let value = make();
+    let _ = write_entry(path, &encode(&value));
+    value
+}
+
 fn check_entry(bytes: &[u8]) -> Option<&[u8]> {
     let rest = bytes.strip_prefix(ENTRY_MAGIC)?;
     let len = u64::from_le_bytes(rest.get(..8)?.try_into().ok()?);

@@ -143,15 +143,15 @@ fn per_vertex(mesh: &Mesh, mm_per_unit: f32, f: impl Fn(&Tracer, DVec3, DVec3) -
 pub fn inward_thickness(mesh: &Mesh, mm_per_unit: f32) -> Vec<f32> {
     let key = mesh_key(mesh, mm_per_unit, &[u32::MAX]);
     let path = crate::cache::dir("geometry").join(format!("{key:016x}.thickness"));
-    if let Some(bytes) = crate::cache::read_entry(&path) {
-        if bytes.len() == mesh.vertices.len() * 4 {
-            return bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
-        }
-    }
-    let t = per_vertex(mesh, mm_per_unit, inward_thickness_at);
-    let bytes: Vec<u8> = t.iter().flat_map(|v| v.to_le_bytes()).collect();
-    let _ = crate::cache::write_entry(&path, &bytes);
-    t
+    crate::cache::read_or_make(
+        &path,
+        |bytes| {
+            (bytes.len() == mesh.vertices.len() * 4)
+                .then(|| bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect())
+        },
+        || per_vertex(mesh, mm_per_unit, inward_thickness_at),
+        |t: &Vec<f32>| t.iter().flat_map(|v| v.to_le_bytes()).collect(),
+    )
 }
 
 /// The openness at every vertex, 0..1 ([`openness_at`]).
@@ -219,15 +219,14 @@ pub fn geometry_map(mesh: &Mesh, mm_per_unit: f32, size: u32) -> TextureData {
     let key = mesh_key(mesh, mm_per_unit, &[size]);
     let path = crate::cache::dir("geometry").join(format!("{key:016x}.map"));
     let n = (size * size * 4) as usize;
-    if let Some(bytes) = crate::cache::read_entry(&path) {
-        if bytes.len() == n {
-            return TextureData { width: size, height: size, format: TexelFormat::Rgba8, bytes };
-        }
-    }
-    let map = geometry_map_uncached(mesh, mm_per_unit, size);
-    // The cache is an optimisation: failing to write it is not an error.
-    let _ = crate::cache::write_entry(&path, &map.bytes);
-    map
+    crate::cache::read_or_make(
+        &path,
+        |bytes| {
+            (bytes.len() == n).then_some(TextureData { width: size, height: size, format: TexelFormat::Rgba8, bytes })
+        },
+        || geometry_map_uncached(mesh, mm_per_unit, size),
+        |map| map.bytes.clone(),
+    )
 }
 
 /// Bumped when what the geometry terms compute changes, so old cache entries are not reused.

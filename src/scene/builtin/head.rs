@@ -305,18 +305,15 @@ fn refine(indices: Vec<u32>, mut positions: Vec<Vec3>) -> (Vec<u32>, Vec<Vec3>) 
         }
         m + (q - m).clamp_length_max(reach)
     });
-    let normal_at = |q: Vec3| shape::normal(q, 0.5);
     // A child triangle is bad when it faces against the field (at its corners or its centre)
     // or has an angle or an area under the bounds.
     let bad = |t: [Vec3; 3]| {
-        let n = (t[1] - t[0]).cross(t[2] - t[0]);
         let sharpest = (0..3)
             .map(|k| (t[(k + 1) % 3] - t[k]).angle_between(t[(k + 2) % 3] - t[k]).to_degrees())
             .fold(f32::INFINITY, f32::min);
-        n.dot(normal_at(t[0]) + normal_at(t[1]) + normal_at(t[2])) <= 0.0
-            || n.dot(normal_at((t[0] + t[1] + t[2]) / 3.0)) <= 0.0
+        against_field(t, t.map(|q| shape::normal(q, 0.5)))
             || sharpest < REFINE_MIN_ANGLE_DEG
-            || 0.5 * n.length() < REFINE_MIN_AREA_MM2
+            || 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length() < REFINE_MIN_AREA_MM2
     };
     let corner = |t: usize, k: usize| indices[3 * t + k % 3] as usize;
     // The children of triangle `t` (corners as positions and as ids: a split edge e's
@@ -424,6 +421,14 @@ fn without_specks(indices: Vec<u32>, vertices: usize) -> Vec<u32> {
     indices.chunks_exact(3).zip(&roots).filter(|(_, r)| size[r] >= least).flat_map(|(t, _)| t.to_vec()).collect()
 }
 
+/// Whether triangle `t` faces against the surface: its normal against the sum of its corners'
+/// field normals `n`, or against the field's normal at its centre (where a crease is narrower
+/// than the triangle, the corners may agree while the middle lies across the crease).
+fn against_field(t: [Vec3; 3], n: [Vec3; 3]) -> bool {
+    let cross = (t[1] - t[0]).cross(t[2] - t[0]);
+    cross.dot(n[0] + n[1] + n[2]) <= 0.0 || cross.dot(shape::normal((t[0] + t[1] + t[2]) / 3.0, 0.5)) <= 0.0
+}
+
 /// Which triangles face against the surface: their normal against the sum of their
 /// corners' field normals, or against the field's normal at their centre.
 struct Folds<'a> {
@@ -449,12 +454,12 @@ impl<'a> Folds<'a> {
         let [a, b, c] = [0, 1, 2].map(|k| t[k] as usize);
         (p[b] - p[a]).cross(p[c] - p[a]).dot(n[a] + n[b] + n[c]) <= 0.0
     }
-    /// Against the field's normal at the triangle's centre (where a crease is narrower than
-    /// the triangle, the corners may agree while the middle lies across the crease).
-    fn folded_at_centre(&self, f: u32, p: &[Vec3]) -> bool {
+    /// [`folded`](Self::folded), or against the field at the triangle's centre
+    /// ([`against_field`]).
+    fn folded_anywhere(&self, f: u32, p: &[Vec3], n: &[Vec3]) -> bool {
         let t = &self.indices[3 * f as usize..3 * f as usize + 3];
-        let [a, b, c] = [0, 1, 2].map(|k| p[t[k] as usize]);
-        (b - a).cross(c - a).dot(shape::normal((a + b + c) / 3.0, 0.5)) <= 0.0
+        let [a, b, c] = [0, 1, 2].map(|k| t[k] as usize);
+        against_field([p[a], p[b], p[c]], [n[a], n[b], n[c]])
     }
     fn count(&self, p: &[Vec3]) -> usize {
         (0..self.indices.len() as u32 / 3).filter(|&f| self.folded(f, p, &self.normals)).count()
@@ -474,8 +479,7 @@ fn guarded_move(folds: &mut Folds, positions: &mut [Vec3], target: Vec<Vec3>) {
         let (p_ref, n_ref, oldp, oldn) = (&p, &n, &old_p, &old_n);
         let newly = par_map(check.len(), |i| {
             let f = check[i];
-            let now = folds.folded(f, p_ref, n_ref) || folds.folded_at_centre(f, p_ref);
-            now && !(folds.folded(f, oldp, oldn) || folds.folded_at_centre(f, oldp))
+            folds.folded_anywhere(f, p_ref, n_ref) && !folds.folded_anywhere(f, oldp, oldn)
         });
         let mut next = vec![];
         for (&f, newly) in check.iter().zip(newly) {
@@ -704,13 +708,7 @@ fn cached_surface(cell: f32) -> Mesh {
     key.bytes(include_str!("shape.rs").as_bytes());
     key.bytes(include_str!("head.rs").as_bytes());
     let path = cache::dir("builtin").join(format!("{:016x}.surface", key.0));
-    if let Some(mesh) = cache::read_entry(&path).and_then(|b| decode_surface(&b)) {
-        return mesh;
-    }
-    let mesh = mesh_surface(cell);
-    // The cache is an optimisation: failing to write it is not an error.
-    let _ = cache::write_entry(&path, &encode_surface(&mesh));
-    mesh
+    cache::read_or_make(&path, |b| decode_surface(&b), || mesh_surface(cell), encode_surface)
 }
 
 /// Bumped when the surface changes in a way the hash of `head.rs` and `shape.rs` misses (the
@@ -1001,13 +999,7 @@ pub fn cached_maps(head: &BuiltinHead, size: u32) -> BuiltinMaps {
         key.bytes(source.as_bytes());
     }
     let path = cache::dir("builtin").join(format!("{:016x}.maps", key.0));
-    if let Some(maps) = cache::read_entry(&path).and_then(|b| decode_maps(&b, size)) {
-        return maps;
-    }
-    let maps = bake_maps(head, size);
-    // The cache is an optimisation: failing to write it is not an error.
-    let _ = cache::write_entry(&path, &encode_maps(&maps));
-    maps
+    cache::read_or_make(&path, |b| decode_maps(&b, size), || bake_maps(head, size), encode_maps)
 }
 
 /// Bumped when the maps change in a way the hash of their code misses (the ray caster's
